@@ -1,0 +1,178 @@
+//! The linear part at one speed, per harmonic: dynamic stiffness
+//! Z_j = K̃ − Ω_j² M + iΩ_j C̃ (paper Eq. B7 in complex form), its
+//! receptance at the rub DOFs (x_h, y_h), and the linear forced response.
+//! Always `f64`; the residual layers cast what they need.
+//!
+//! Complex amplitude convention: a DOF `a cos Ωt + b sin Ωt` has complex
+//! amplitude `a − i b`, so that `Z (a − i b) = c − i d` is Eq. B7's real
+//! block `[[A, B], [−B, A]] [a; b] = [c; d]` with A = K̃ − Ω²M, B = ΩC̃.
+
+use crate::error::Error;
+use crate::layout::{harmonic_index, lambda_max, Buf, Dims, Zeroed, COND_DOFS, NCOND, NDOF, XH, XL, YH, YL};
+use crate::model::RotorModel;
+use crate::scalar::Cplx;
+use core::marker::PhantomData;
+use nalgebra::SMatrix;
+
+/// Highest LP speed accepted by the solver [rad/s].
+pub const OMEGA_MAX: f64 = 1.0e5;
+
+type C64 = Cplx<f64>;
+
+/// Linear data of one harmonic at the prepared speed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HarmonicLinear {
+    /// Frequency Ω_j = k1 ω1 + k2 ω2 [rad/s].
+    pub omega: f64,
+    /// Condensed dynamic stiffness D_j = R_j⁻¹ at (x_h, y_h) [N/m], where
+    /// R_j is the 2 × 2 receptance of the full linear system at those DOFs.
+    pub dyn_stiffness: [[C64; NCOND]; NCOND],
+    /// Receptance columns T_j = Z_j⁻¹ Pᵀ (8 × 2): response of every DOF to
+    /// a unit force on x_h / y_h [m/N].
+    pub transfer: [[C64; NCOND]; NDOF],
+    /// Linear forced response Z_j⁻¹ F_j of every DOF (gravity for j = 0,
+    /// LP unbalance at k = (1,0), HP unbalance at k = (0,1), else 0) [m].
+    pub forced: [C64; NDOF],
+    /// External force F_j (complex amplitude) [N].
+    pub force: [C64; NDOF],
+}
+
+impl Zeroed for HarmonicLinear {
+    const ZEROED: Self = HarmonicLinear {
+        omega: 0.0,
+        dyn_stiffness: [[C64::ZEROED; NCOND]; NCOND],
+        transfer: [[C64::ZEROED; NCOND]; NDOF],
+        forced: [C64::ZEROED; NDOF],
+        force: [C64::ZEROED; NDOF],
+    };
+}
+
+/// The linear part at one LP speed for every harmonic of order `D`.
+pub struct Receptance<D: Dims> {
+    omega1: f64,
+    lambda: f64,
+    harmonics: D::PerHarmonic<HarmonicLinear>,
+    _d: PhantomData<D>,
+}
+
+impl<D: Dims> Default for Receptance<D> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<D: Dims> Receptance<D> {
+    /// Zeroed storage; call [`Receptance::prepare`] before use.
+    pub const fn new() -> Self {
+        Receptance {
+            omega1: 0.0,
+            lambda: 0.0,
+            harmonics: <D::PerHarmonic<HarmonicLinear> as Buf<HarmonicLinear>>::ZEROED,
+            _d: PhantomData,
+        }
+    }
+
+    /// LP speed ω1 of the last successful `prepare` [rad/s].
+    pub fn omega1(&self) -> f64 {
+        self.omega1
+    }
+
+    /// Speed ratio λ used.
+    pub fn lambda(&self) -> f64 {
+        self.lambda
+    }
+
+    /// Per-harmonic data (index = position in `D::SET`).
+    pub fn harmonics(&self) -> &[HarmonicLinear] {
+        self.harmonics.as_ref()
+    }
+
+    /// Checks ω1 and λ against the solver's preconditions.
+    pub fn check_speed(model: &RotorModel, omega1: f64) -> Result<(), Error> {
+        if !(omega1.is_finite() && (0.0..=OMEGA_MAX).contains(&omega1)) {
+            return Err(Error::SpeedOutOfRange { omega1 });
+        }
+        let lambda = model.lambda();
+        let max = lambda_max(D::NH);
+        if !(lambda > 1.0 && lambda < max) {
+            return Err(Error::SpeedRatioOutOfRange { lambda, max });
+        }
+        Ok(())
+    }
+
+    /// Computes every harmonic's linear data at LP speed `omega1`.
+    pub fn prepare(&mut self, model: &RotorModel, omega1: f64) -> Result<(), Error> {
+        Self::check_speed(model, omega1)?;
+        let lambda = model.lambda();
+        let kt = model.k_total();
+        let ct = model.c_total(omega1);
+        let (lp, hp) = model.unbalance(omega1);
+        let j_lp = harmonic_index(D::SET, 1, 0);
+        let j_hp = harmonic_index(D::SET, 0, 1);
+        for (j, (h, out)) in D::SET
+            .iter()
+            .zip(self.harmonics.as_mut().iter_mut())
+            .enumerate()
+        {
+            let w = h.frequency(omega1, lambda);
+            let mut z = SMatrix::<C64, NDOF, NDOF>::zeros();
+            for r in 0..NDOF {
+                for c in 0..NDOF {
+                    z[(r, c)] = C64::new(kt[(r, c)] - w * w * model.m[(r, c)], w * ct[(r, c)]);
+                }
+            }
+            let mut force = [C64::new(0.0, 0.0); NDOF];
+            if j == 0 {
+                for (d, f) in force.iter_mut().enumerate() {
+                    *f = C64::new(model.gravity[d], 0.0);
+                }
+            }
+            // x: F cos Ωt -> F;  y: F sin Ωt -> −iF.
+            if Some(j) == j_lp {
+                force[XL] = C64::new(lp, 0.0);
+                force[YL] = C64::new(0.0, -lp);
+            }
+            if Some(j) == j_hp {
+                force[XH] = C64::new(hp, 0.0);
+                force[YH] = C64::new(0.0, -hp);
+            }
+            let mut rhs = SMatrix::<C64, NDOF, 3>::zeros();
+            rhs[(XH, 0)] = C64::new(1.0, 0.0);
+            rhs[(YH, 1)] = C64::new(1.0, 0.0);
+            for d in 0..NDOF {
+                rhs[(d, 2)] = force[d];
+            }
+            let singular = Error::SingularReceptance { harmonic: j as u16 };
+            let sol = z.lu().solve(&rhs).ok_or(singular)?;
+            if sol.iter().any(|v| !(v.re.is_finite() && v.im.is_finite())) {
+                return Err(singular);
+            }
+            let mut transfer = [[C64::new(0.0, 0.0); NCOND]; NDOF];
+            let mut forced = [C64::new(0.0, 0.0); NDOF];
+            for d in 0..NDOF {
+                transfer[d] = [sol[(d, 0)], sol[(d, 1)]];
+                forced[d] = sol[(d, 2)];
+            }
+            let r = [transfer[COND_DOFS[0]], transfer[COND_DOFS[1]]];
+            let det = r[0][0] * r[1][1] - r[0][1] * r[1][0];
+            if !(det.norm_sqr() > 0.0) || !det.re.is_finite() || !det.im.is_finite() {
+                return Err(singular);
+            }
+            let inv = C64::new(1.0, 0.0) / det;
+            let dyn_stiffness = [
+                [r[1][1] * inv, -r[0][1] * inv],
+                [-r[1][0] * inv, r[0][0] * inv],
+            ];
+            *out = HarmonicLinear {
+                omega: w,
+                dyn_stiffness,
+                transfer,
+                forced,
+                force,
+            };
+        }
+        self.omega1 = omega1;
+        self.lambda = lambda;
+        Ok(())
+    }
+}

@@ -1,0 +1,234 @@
+//! The top layer: a caller-owned [`Workspace`] and [`solve`], which prepares
+//! the linear part at ω1, starts from the linear solution (or the current
+//! iterate), runs Newton on the condensed system, and reports amplitudes.
+
+use crate::aft::Aft;
+use crate::amplitude::{radial_peaks, Peak, DEFAULT_GRID};
+use crate::dft::{MicroFft, RowTransform, SparseDft};
+use crate::error::Error;
+use crate::layout::{cond_index, cos_coef, sin_coef, Buf, Dims, Nh5, COND_DOFS, CONST_COEF, NCOND, XL, YL};
+use crate::model::RotorModel;
+use crate::newton::{self, NewtonBuffers, NewtonOptions, NewtonReport};
+use crate::receptance::Receptance;
+use crate::residual::{CondensedSystem, FullSystem};
+use crate::scalar::{Cplx, Scalar};
+
+/// Everything one condensed Newton solve needs, sized at compile time:
+/// harmonic order `D`, AFT grid `N × N`, row transform `E` (which fixes the
+/// scalar). Build it with the `const fn` [`Workspace::new`] (it can live in
+/// a `static`: all-zero, so it goes to `.bss`).
+pub struct Workspace<E: RowTransform<N>, D: Dims, const N: usize> {
+    rec: Receptance<D>,
+    aft: Aft<E, D, N>,
+    u: D::Vector<E::Scalar>,
+    g: D::Vector<E::Scalar>,
+    dx: D::Vector<E::Scalar>,
+    trial: D::Vector<E::Scalar>,
+    jac: D::Matrix<E::Scalar>,
+    piv: D::Vector<usize>,
+    prepared: bool,
+}
+
+/// The host path: f64, direct sparse DFT, Nh = 5, N = 32.
+pub type Workspace64 = Workspace<SparseDft<f64>, Nh5, 32>;
+/// The firmware path: f32, microfft, Nh = 5, N = 32.
+pub type Workspace32 = Workspace<MicroFft, Nh5, 32>;
+
+/// Where Newton starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Guess {
+    /// The exact linear (no-contact) solution at the target speed.
+    Linear,
+    /// Whatever the workspace holds (e.g. the previous solution).
+    Current,
+}
+
+/// A converged steady state at one speed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Solution {
+    /// LP speed ω1 [rad/s].
+    pub omega1: f64,
+    /// HP speed ω2 = λ ω1 [rad/s].
+    pub omega2: f64,
+    /// LP amplitude r_l = max √(x_l² + y_l²) [m].
+    pub r_l: f64,
+    /// HP amplitude r_h = max √(x_h² + y_h²) [m].
+    pub r_h: f64,
+    /// Newton report (iterations, ‖ΔX‖∞, ‖g‖∞).
+    pub newton: NewtonReport,
+    /// AFT grid points in contact (of N²) at the solution.
+    pub contact_points: u32,
+}
+
+impl<E: RowTransform<N>, D: Dims, const N: usize> Default for Workspace<E, D, N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<E: RowTransform<N>, D: Dims, const N: usize> Workspace<E, D, N> {
+    /// Zeroed workspace (no speed prepared).
+    pub const fn new() -> Self {
+        Workspace {
+            rec: Receptance::new(),
+            aft: Aft::new(),
+            u: <D::Vector<E::Scalar> as Buf<_>>::ZEROED,
+            g: <D::Vector<E::Scalar> as Buf<_>>::ZEROED,
+            dx: <D::Vector<E::Scalar> as Buf<_>>::ZEROED,
+            trial: <D::Vector<E::Scalar> as Buf<_>>::ZEROED,
+            jac: <D::Matrix<E::Scalar> as Buf<_>>::ZEROED,
+            piv: <D::Vector<usize> as Buf<_>>::ZEROED,
+            prepared: false,
+        }
+    }
+
+    /// Prepares the linear part at `omega1` and the contact constants.
+    pub fn prepare(&mut self, model: &RotorModel, omega1: f64) -> Result<(), Error> {
+        self.prepared = false;
+        self.rec.prepare(model, omega1)?;
+        self.aft.set_contact(model);
+        self.prepared = true;
+        Ok(())
+    }
+
+    /// The prepared linear part.
+    pub fn receptance(&self) -> &Receptance<D> {
+        &self.rec
+    }
+
+    /// The condensed coefficients (x_h, y_h) of the current iterate.
+    pub fn condensed(&self) -> &[E::Scalar] {
+        self.u.as_ref()
+    }
+
+    /// Mutable condensed coefficients (to set an initial guess).
+    pub fn condensed_mut(&mut self) -> &mut [E::Scalar] {
+        self.u.as_mut()
+    }
+
+    /// Sets the iterate to the linear (no-contact) solution.
+    pub fn set_linear_guess(&mut self) {
+        CondensedSystem::<E, D, N>::linear_guess(&self.rec, self.u.as_mut());
+    }
+
+    /// Runs Newton on the condensed system from the current iterate at the
+    /// prepared speed.
+    pub fn newton(&mut self, opts: &NewtonOptions) -> Result<NewtonReport, Error> {
+        if !self.prepared {
+            return Err(Error::SpeedOutOfRange { omega1: f64::NAN });
+        }
+        let mut sys = CondensedSystem::new(&self.rec, &mut self.aft);
+        let buf = NewtonBuffers {
+            g: self.g.as_mut(),
+            dx: self.dx.as_mut(),
+            trial: self.trial.as_mut(),
+            jac: self.jac.as_mut(),
+            piv: self.piv.as_mut(),
+        };
+        newton::solve(&mut sys, self.u.as_mut(), buf, opts)
+    }
+
+    /// Condensed residual g(u) and Jacobian at `u` into caller buffers
+    /// (lengths NQ and NQ²) — for verification and continuation.
+    pub fn condensed_system(&mut self) -> CondensedSystem<'_, E, D, N> {
+        CondensedSystem::new(&self.rec, &mut self.aft)
+    }
+
+    /// The full 8·NX system at the prepared speed; `u`, `f` are scratch of
+    /// length ≥ NQ.
+    pub fn full_system<'a>(
+        &'a mut self,
+        model: &RotorModel,
+        u: &'a mut [E::Scalar],
+        f: &'a mut [E::Scalar],
+    ) -> FullSystem<'a, E, D, N> {
+        FullSystem::new(model, &self.rec, &mut self.aft, u, f)
+    }
+
+    /// Coefficients (per-DOF layout) of full DOF `dof` recovered from the
+    /// condensed iterate: U_j = U_j^lin + T_j Q_j, Q_j = −F̂_j (rub force on the
+    /// rotor). The HP translations are copied from the iterate itself.
+    pub fn recover_dof(&mut self, dof: usize, out: &mut [f64]) {
+        if let Some(c) = COND_DOFS.iter().position(|&d| d == dof) {
+            for coef in 0..D::NX.min(out.len()) {
+                out[coef] = self.u.as_ref()[cond_index(coef, c)].to_f64();
+            }
+            return;
+        }
+        // Rub-force coefficients at the iterate (into the residual scratch).
+        self.aft.evaluate(self.u.as_ref(), self.g.as_mut(), false);
+        let f = self.g.as_ref();
+        for (j, hl) in self.rec.harmonics().iter().enumerate() {
+            let mut z = hl.forced[dof];
+            for c in 0..NCOND {
+                let q = if j == 0 {
+                    Cplx::new(-f[cond_index(CONST_COEF, c)].to_f64(), 0.0)
+                } else {
+                    let fa = f[cond_index(cos_coef(j), c)].to_f64();
+                    let fb = f[cond_index(sin_coef(j), c)].to_f64();
+                    -Cplx::new(fa, -fb)
+                };
+                z += hl.transfer[dof][c] * q;
+            }
+            if j == 0 {
+                if let Some(o) = out.get_mut(CONST_COEF) {
+                    *o = z.re;
+                }
+            } else if sin_coef(j) < out.len() {
+                out[cos_coef(j)] = z.re;
+                out[sin_coef(j)] = -z.im;
+            }
+        }
+    }
+
+    /// Amplitudes (r_l, r_h) of the current iterate on a `grid × grid` scan
+    /// with local refinement (see [`crate::amplitude`]).
+    pub fn amplitudes(&mut self, grid: usize) -> (Peak, Peak) {
+        let mut xl = <D::Coefs<f64> as Buf<f64>>::ZEROED;
+        let mut yl = <D::Coefs<f64> as Buf<f64>>::ZEROED;
+        let mut xh = <D::Coefs<f64> as Buf<f64>>::ZEROED;
+        let mut yh = <D::Coefs<f64> as Buf<f64>>::ZEROED;
+        self.recover_dof(XL, xl.as_mut());
+        self.recover_dof(YL, yl.as_mut());
+        self.recover_dof(COND_DOFS[0], xh.as_mut());
+        self.recover_dof(COND_DOFS[1], yh.as_mut());
+        let [pl, ph] = radial_peaks(
+            D::SET,
+            &[[xl.as_ref(), yl.as_ref()], [xh.as_ref(), yh.as_ref()]],
+            grid,
+            true,
+        );
+        (pl, ph)
+    }
+}
+
+/// Solves the steady state at LP speed `omega1` from the linear guess:
+/// prepare → linear guess → Newton → amplitudes (grid [`DEFAULT_GRID`]).
+/// The converged condensed coefficients stay in `ws`.
+pub fn solve<E: RowTransform<N>, D: Dims, const N: usize>(
+    model: &RotorModel,
+    ws: &mut Workspace<E, D, N>,
+    omega1: f64,
+    guess: Guess,
+    opts: &NewtonOptions,
+) -> Result<Solution, Error> {
+    ws.prepare(model, omega1)?;
+    if guess == Guess::Linear {
+        ws.set_linear_guess();
+    }
+    let report = ws.newton(opts)?;
+    let contact_points = ws.aft.contact_points();
+    let (pl, ph) = ws.amplitudes(DEFAULT_GRID);
+    Ok(Solution {
+        omega1,
+        omega2: model.lambda() * omega1,
+        r_l: pl.radius,
+        r_h: ph.radius,
+        newton: report,
+        contact_points,
+    })
+}
+
+/// Marker so the unused-import lint stays quiet for `Scalar` in docs.
+#[allow(dead_code)]
+fn _scalar_bound<S: Scalar>() {}
