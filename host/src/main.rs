@@ -1,0 +1,2 @@
+//! The `dualrub` command-line tool.
+fn main() {}
