@@ -1,13 +1,47 @@
+use dualrub_core::newton::NewtonSystem;
 use dualrub_core::*;
+use std::time::Instant;
 fn main() {
     let model = RotorModel::reference();
     let mut ws = Box::new(Workspace64::new());
     let opts = NewtonOptions::default_for::<f64>();
-    for w in [100.0, 500.0, 800.0, 880.0, 886.0, 900.0, 950.0, 1000.0, 1050.0, 1065.0, 1080.0, 1100.0, 1120.0, 1150.0, 1200.0, 1400.0] {
-        let t = std::time::Instant::now();
-        match solve(&model, &mut ws, w, Guess::Linear, &opts) {
-            Ok(s) => println!("{w}: r_l {:.4e} r_h {:.4e} it {} res {:.2e} contact {} {:?}", s.r_l, s.r_h, s.newton.iterations, s.newton.residual_norm, s.contact_points, t.elapsed()),
-            Err(e) => println!("{w}: {e}"),
-        }
+    let s = solve(&model, &mut ws, 1100.0, Guess::Linear, &opts).unwrap();
+    println!("{s:?}");
+    let u: Vec<f64> = ws.condensed().to_vec();
+    let n = u.len();
+    let mut g = vec![0.0; n];
+    let mut j = vec![0.0; n * n];
+    let reps = 2000;
+    let t = Instant::now();
+    for _ in 0..reps {
+        ws.condensed_system().residual(&u, &mut g);
     }
+    println!("residual {:?}", t.elapsed() / reps);
+    let t = Instant::now();
+    for _ in 0..reps {
+        ws.condensed_system().residual_jacobian(&u, &mut g, &mut j);
+    }
+    println!("res+jac {:?}", t.elapsed() / reps);
+    let mut piv = vec![0usize; n];
+    let t = Instant::now();
+    for _ in 0..reps {
+        let mut a = j.clone();
+        dualrub_core::lu::factor(&mut a, n, &mut piv).unwrap();
+    }
+    println!("lu {:?}", t.elapsed() / reps);
+    let t = Instant::now();
+    for _ in 0..reps {
+        ws.prepare(&model, 1100.0).unwrap();
+    }
+    println!("prepare {:?}", t.elapsed() / reps);
+    let t = Instant::now();
+    for _ in 0..reps {
+        ws.amplitudes(64);
+    }
+    println!("amplitudes {:?}", t.elapsed() / reps);
+    let t = Instant::now();
+    for _ in 0..200 {
+        solve(&model, &mut ws, 1100.0, Guess::Linear, &opts).unwrap();
+    }
+    println!("solve {:?}", t.elapsed() / 200);
 }

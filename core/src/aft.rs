@@ -98,7 +98,10 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Default for Aft<E, D, N> {
 impl<E: RowTransform<N>, D: Dims, const N: usize> Aft<E, D, N> {
     const CHECK: () = {
         assert!(N.is_power_of_two(), "AFT grid N must be a power of two");
-        assert!(N > 4 * D::NH, "AFT grid N must exceed 4 Nh (unaliased 2 Nh kernel)");
+        assert!(
+            N > 4 * D::NH,
+            "AFT grid N must exceed 4 Nh (unaliased 2 Nh kernel)"
+        );
         assert!(N <= 4096, "AFT grid N above 4096 is not supported");
     };
 
@@ -121,9 +124,19 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Aft<E, D, N> {
             rows: [[zs; N]; 8],
             vx: <D::Bins<Cplx<E::Scalar>> as Buf<_>>::ZEROED,
             vy: <D::Bins<Cplx<E::Scalar>> as Buf<_>>::ZEROED,
-            bins: [bins, <D::Bins<Cplx<E::Scalar>> as Buf<_>>::ZEROED, <D::Bins<Cplx<E::Scalar>> as Buf<_>>::ZEROED, <D::Bins<Cplx<E::Scalar>> as Buf<_>>::ZEROED],
+            bins: [
+                bins,
+                <D::Bins<Cplx<E::Scalar>> as Buf<_>>::ZEROED,
+                <D::Bins<Cplx<E::Scalar>> as Buf<_>>::ZEROED,
+                <D::Bins<Cplx<E::Scalar>> as Buf<_>>::ZEROED,
+            ],
             force_acc: [per, <D::PerHarmonic<Cplx<E::Scalar>> as Buf<_>>::ZEROED],
-            kernel: [diam, <D::Diamond<Cplx<E::Scalar>> as Buf<_>>::ZEROED, <D::Diamond<Cplx<E::Scalar>> as Buf<_>>::ZEROED, <D::Diamond<Cplx<E::Scalar>> as Buf<_>>::ZEROED],
+            kernel: [
+                diam,
+                <D::Diamond<Cplx<E::Scalar>> as Buf<_>>::ZEROED,
+                <D::Diamond<Cplx<E::Scalar>> as Buf<_>>::ZEROED,
+                <D::Diamond<Cplx<E::Scalar>> as Buf<_>>::ZEROED,
+            ],
             contact_points: 0,
             _p: PhantomData,
         }
@@ -177,11 +190,17 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Aft<E, D, N> {
             for (j, h) in D::SET.iter().enumerate().skip(1) {
                 let e = conj(tw[twiddle_index(h.k1 as i32, n1, N)]);
                 let zx = cmul(
-                    Cplx::new(u[cond_index(cos_coef(j), 0)], -u[cond_index(sin_coef(j), 0)]),
+                    Cplx::new(
+                        u[cond_index(cos_coef(j), 0)],
+                        -u[cond_index(sin_coef(j), 0)],
+                    ),
                     e,
                 );
                 let zy = cmul(
-                    Cplx::new(u[cond_index(cos_coef(j), 1)], -u[cond_index(sin_coef(j), 1)]),
+                    Cplx::new(
+                        u[cond_index(cos_coef(j), 1)],
+                        -u[cond_index(sin_coef(j), 1)],
+                    ),
                     e,
                 );
                 if h.k2 >= 0 {

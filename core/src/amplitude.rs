@@ -30,7 +30,12 @@ pub struct Peak {
 pub type RotorCoefs<'a> = [&'a [f64]; 2];
 
 /// Deflection (x, y) at (τ1, τ2), with first and second derivatives.
-fn eval(set: &[Harmonic], rc: &RotorCoefs<'_>, t1: f64, t2: f64) -> ([f64; 2], [[f64; 2]; 2], [[f64; 3]; 2]) {
+fn eval(
+    set: &[Harmonic],
+    rc: &RotorCoefs<'_>,
+    t1: f64,
+    t2: f64,
+) -> ([f64; 2], [[f64; 2]; 2], [[f64; 3]; 2]) {
     let mut v = [rc[0][CONST_COEF], rc[1][CONST_COEF]];
     let mut d1 = [[0.0; 2]; 2];
     let mut d2 = [[0.0; 3]; 2];
@@ -69,9 +74,12 @@ fn refine(set: &[Harmonic], rc: &RotorCoefs<'_>, start: Peak) -> Peak {
             2.0 * (v[0] * d1[0][0] + v[1] * d1[1][0]),
             2.0 * (v[0] * d1[0][1] + v[1] * d1[1][1]),
         ];
-        let h11 = 2.0 * (d1[0][0] * d1[0][0] + v[0] * d2[0][0] + d1[1][0] * d1[1][0] + v[1] * d2[1][0]);
-        let h12 = 2.0 * (d1[0][0] * d1[0][1] + v[0] * d2[0][1] + d1[1][0] * d1[1][1] + v[1] * d2[1][1]);
-        let h22 = 2.0 * (d1[0][1] * d1[0][1] + v[0] * d2[0][2] + d1[1][1] * d1[1][1] + v[1] * d2[1][2]);
+        let h11 =
+            2.0 * (d1[0][0] * d1[0][0] + v[0] * d2[0][0] + d1[1][0] * d1[1][0] + v[1] * d2[1][0]);
+        let h12 =
+            2.0 * (d1[0][0] * d1[0][1] + v[0] * d2[0][1] + d1[1][0] * d1[1][1] + v[1] * d2[1][1]);
+        let h22 =
+            2.0 * (d1[0][1] * d1[0][1] + v[0] * d2[0][2] + d1[1][1] * d1[1][1] + v[1] * d2[1][2]);
         let det = h11 * h22 - h12 * h12;
         // Only a concave local model is trusted; otherwise stop at the grid point.
         if !(h11 < 0.0 && det > 0.0) {
@@ -112,7 +120,11 @@ pub fn radial_peaks<const R: usize>(
     refine_peak: bool,
 ) -> [Peak; R] {
     let m = grid.max(4);
-    let nh = set.iter().map(|h| h.k2.unsigned_abs() as usize).max().unwrap_or(0);
+    let nh = set
+        .iter()
+        .map(|h| h.k2.unsigned_abs() as usize)
+        .max()
+        .unwrap_or(0);
     let mut best = [Peak {
         radius: -1.0,
         tau1: 0.0,
@@ -124,14 +136,20 @@ pub fn radial_peaks<const R: usize>(
     let mut vrow = [[[Cplx::new(0.0, 0.0); 8]; 2]; R];
     for n1 in 0..m {
         let t1 = step * n1 as f64;
+        // e^{i k1 τ1} for k1 = −7..=7 from one sin/cos and powers.
+        let e1 = Cplx::new(libm::cos(t1), libm::sin(t1));
+        let mut pw1 = [Cplx::new(1.0, 0.0); 15];
+        for k in 1..=7 {
+            pw1[7 + k] = pw1[6 + k] * e1;
+            pw1[7 - k] = pw1[7 + k].conj();
+        }
         for (r, rc) in rotors.iter().enumerate() {
             for q in 0..2 {
                 let v = &mut vrow[r][q];
                 *v = [Cplx::new(0.0, 0.0); 8];
                 v[0].re = rc[q][CONST_COEF];
                 for (j, h) in set.iter().enumerate().skip(1) {
-                    let th = h.k1 as f64 * t1;
-                    let e = Cplx::new(libm::cos(th), libm::sin(th));
+                    let e = pw1[(7 + h.k1 as i32) as usize];
                     let z = Cplx::new(rc[q][cos_coef(j)], -rc[q][sin_coef(j)]) * e;
                     if h.k2 >= 0 {
                         v[h.k2 as usize] += z;

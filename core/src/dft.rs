@@ -17,9 +17,17 @@ pub trait RowTransform<const N: usize>: 'static {
     type Scalar: Scalar;
     /// `out[m] = Σ_n row[n] e^{−2πi m n/N}` for m = 0..out.len() (≤ N/2);
     /// `tw` is the table e^{−2πi j/N}.
-    fn forward(tw: &[Cplx<Self::Scalar>; N], row: &[Self::Scalar; N], out: &mut [Cplx<Self::Scalar>]);
+    fn forward(
+        tw: &[Cplx<Self::Scalar>; N],
+        row: &[Self::Scalar; N],
+        out: &mut [Cplx<Self::Scalar>],
+    );
     /// `row[n] = Re Σ_m v[m] e^{+2πi m n/N}` for m = 0..v.len() (≤ N/2).
-    fn inverse_real(tw: &[Cplx<Self::Scalar>; N], v: &[Cplx<Self::Scalar>], row: &mut [Self::Scalar; N]);
+    fn inverse_real(
+        tw: &[Cplx<Self::Scalar>; N],
+        v: &[Cplx<Self::Scalar>],
+        row: &mut [Self::Scalar; N],
+    );
 }
 
 /// Fills `t` with e^{−2πi j/N}, computed in f64 and rounded to `S`.

@@ -239,7 +239,4 @@ impl fmt::Display for Error {
 }
 
 #[cfg(feature = "std")]
-extern crate std;
-
-#[cfg(feature = "std")]
 impl std::error::Error for Error {}

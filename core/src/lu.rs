@@ -11,44 +11,86 @@ pub struct Singular {
     pub col: usize,
 }
 
+/// Panel width of the blocked factorisation.
+const NB: usize = 8;
+
 /// Factorises `a` (row-major, `n × n`) in place as P A = L U; `piv[k]` is the
 /// row swapped with row k at step k. `a.len() >= n*n`, `piv.len() >= n`.
+///
+/// Right-looking blocked LU with partial pivoting: panels of [`NB`] columns
+/// are factorised unblocked, then the trailing matrix gets one rank-NB
+/// update per panel, so each trailing row is streamed through L1 once per
+/// panel rather than once per column.
 pub fn factor<S: Scalar>(a: &mut [S], n: usize, piv: &mut [usize]) -> Result<(), Singular> {
     if a.len() < n * n || piv.len() < n {
         return Err(Singular { col: 0 });
     }
-    for k in 0..n {
-        // Pivot search in column k.
-        let mut p = k;
-        let mut best = a[mat_index(n, k, k)].abs();
-        for i in k + 1..n {
-            let v = a[mat_index(n, i, k)].abs();
-            if v > best {
-                best = v;
-                p = i;
+    let a = &mut a[..n * n];
+    let mut kb = 0;
+    while kb < n {
+        let kend = (kb + NB).min(n);
+        // 1. Panel: columns kb..kend, rows kb..n.
+        for k in kb..kend {
+            let mut p = k;
+            let mut best = a[mat_index(n, k, k)].abs();
+            for i in k + 1..n {
+                let v = a[mat_index(n, i, k)].abs();
+                if v > best {
+                    best = v;
+                    p = i;
+                }
             }
-        }
-        if !(best > S::ZERO) || !best.is_finite() {
-            return Err(Singular { col: k });
-        }
-        piv[k] = p;
-        if p != k {
-            for j in 0..n {
-                a.swap(mat_index(n, k, j), mat_index(n, p, j));
+            if !(best > S::ZERO) || !best.is_finite() {
+                return Err(Singular { col: k });
             }
-        }
-        let inv = S::ONE / a[mat_index(n, k, k)];
-        let (top, bottom) = a.split_at_mut((k + 1) * n);
-        let pivot_row = &top[k * n + k + 1..k * n + n];
-        for row in bottom.chunks_exact_mut(n) {
-            let l = row[k] * inv;
-            row[k] = l;
-            if l != S::ZERO {
-                for (x, &u) in row[k + 1..].iter_mut().zip(pivot_row) {
-                    *x -= l * u;
+            piv[k] = p;
+            if p != k {
+                let (top, bottom) = a.split_at_mut(p * n);
+                top[k * n..k * n + n].swap_with_slice(&mut bottom[..n]);
+            }
+            let inv = S::ONE / a[mat_index(n, k, k)];
+            let (top, bottom) = a.split_at_mut((k + 1) * n);
+            let prow = &top[k * n + k + 1..k * n + kend];
+            for row in bottom.chunks_exact_mut(n) {
+                let l = row[k] * inv;
+                row[k] = l;
+                if l != S::ZERO {
+                    for (x, &u) in row[k + 1..kend].iter_mut().zip(prow) {
+                        *x -= l * u;
+                    }
                 }
             }
         }
+        if kend < n {
+            // 2. U12 = L11⁻¹ A12 (unit lower, rows kb..kend).
+            for k in kb..kend {
+                let (top, bottom) = a.split_at_mut((k + 1) * n);
+                let urow = &top[k * n + kend..k * n + n];
+                for row in bottom[..(kend - k - 1) * n].chunks_exact_mut(n) {
+                    let l = row[k];
+                    if l != S::ZERO {
+                        for (x, &u) in row[kend..].iter_mut().zip(urow) {
+                            *x -= l * u;
+                        }
+                    }
+                }
+            }
+            // 3. A22 −= L21 U12 (rank-NB update).
+            let (top, bottom) = a.split_at_mut(kend * n);
+            let u12 = &top[kb * n..kend * n];
+            for row in bottom.chunks_exact_mut(n) {
+                let (left, right) = row.split_at_mut(kend);
+                for (k, urow) in (kb..kend).zip(u12.chunks_exact(n)) {
+                    let l = left[k];
+                    if l != S::ZERO {
+                        for (x, &u) in right.iter_mut().zip(&urow[kend..]) {
+                            *x -= l * u;
+                        }
+                    }
+                }
+            }
+        }
+        kb = kend;
     }
     Ok(())
 }
@@ -103,6 +145,39 @@ mod tests {
         for i in 0..n {
             // Well-conditioned 7x7: agreement to a few ulps of the solution scale.
             assert!((b[i] - xr[i]).abs() < 1e-12 * xr.amax(), "{i}");
+        }
+    }
+
+    #[test]
+    fn blocked_factor_matches_nalgebra_on_130x130() {
+        // Reference: nalgebra's LU. Size not a multiple of the panel width.
+        const N: usize = 130;
+        let mut a = [0.0f64; N * N];
+        let mut seed = 12345u64;
+        for v in a.iter_mut() {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            *v = ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
+        }
+        let b0: [f64; N] = core::array::from_fn(|i| (i as f64 * 0.37).sin());
+        let na = nalgebra::DMatrix::<f64>::from_row_slice(N, N, &a);
+        let xr = na
+            .lu()
+            .solve(&nalgebra::DVector::from_column_slice(&b0))
+            .unwrap();
+        let mut piv = [0usize; N];
+        let mut b = b0;
+        factor(&mut a, N, &mut piv).unwrap();
+        solve(&a, N, &piv, &mut b);
+        for i in 0..N {
+            // Random 130x130 (condition ~1e3): 1e-10 of the solution scale.
+            assert!(
+                (b[i] - xr[i]).abs() < 1e-10 * xr.amax(),
+                "{i}: {} vs {}",
+                b[i],
+                xr[i]
+            );
         }
     }
 

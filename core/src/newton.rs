@@ -18,7 +18,12 @@ pub trait NewtonSystem {
     /// Writes g(x) into `g` (length n).
     fn residual(&mut self, x: &[Self::Scalar], g: &mut [Self::Scalar]);
     /// Writes g(x) and the row-major Jacobian ∂g/∂x (n × n) into `g`, `jac`.
-    fn residual_jacobian(&mut self, x: &[Self::Scalar], g: &mut [Self::Scalar], jac: &mut [Self::Scalar]);
+    fn residual_jacobian(
+        &mut self,
+        x: &[Self::Scalar],
+        g: &mut [Self::Scalar],
+        jac: &mut [Self::Scalar],
+    );
 }
 
 /// Newton options. Build with [`NewtonOptions::default_for`] and adjust.
@@ -119,6 +124,17 @@ fn all_finite<S: Scalar>(v: &[S]) -> bool {
 
 /// Solves `sys(x) = 0` from the initial guess in `x` (overwritten with the
 /// solution on success; on error `x` holds the last iterate).
+///
+/// Each iteration factorises the Jacobian once and takes the Newton step
+/// Δ = −J⁻¹ g (Eq. 22), damped by Deuflhard's natural monotonicity test: a
+/// trial x + tΔ is accepted when its simplified correction Δ̄ = −J⁻¹ g(x + tΔ)
+/// (same factors) satisfies ‖Δ̄‖∞ ≤ (1 − t/4) ‖Δ‖∞, else t is halved. The test
+/// is affine invariant, so the very different force scales of the harmonics
+/// do not matter. After a full step, the simplified corrections are applied
+/// as chord steps while they contract by at least 4× (each costs one
+/// residual and one back-substitution instead of a factorisation).
+/// Convergence (Eq. 23): the last applied step satisfies
+/// ‖ΔX‖∞ ≤ `step_tolerance` · max(‖X‖∞, `scale`).
 pub fn solve<Sys: NewtonSystem>(
     sys: &mut Sys,
     x: &mut [Sys::Scalar],
@@ -143,14 +159,22 @@ pub fn solve<Sys: NewtonSystem>(
     check(buf.trial.len(), n)?;
     check(buf.jac.len(), n * n)?;
     check(buf.piv.len(), n)?;
-    let (x, g, dx, trial) = (&mut x[..n], &mut buf.g[..n], &mut buf.dx[..n], &mut buf.trial[..n]);
+    let (x, g, dx, trial) = (
+        &mut x[..n],
+        &mut buf.g[..n],
+        &mut buf.dx[..n],
+        &mut buf.trial[..n],
+    );
     let (jac, piv) = (&mut buf.jac[..n * n], &mut buf.piv[..n]);
     if !all_finite(x) {
         return Err(Error::NonFinite { iteration: 0 });
     }
     let tol = opts.step_tolerance;
+    let converged =
+        |step: f64, x: &[Sys::Scalar]| step <= tol * inf_norm(x).to_f64().max(opts.scale);
     let mut step_norm = f64::INFINITY;
-    let mut res_norm;
+    let mut res_norm = f64::INFINITY;
+    let quarter = Sys::Scalar::from_f64(0.25);
     for it in 0..opts.max_iterations {
         sys.residual_jacobian(x, g, jac);
         if !all_finite(g) || !all_finite(jac) {
@@ -165,55 +189,104 @@ pub fn solve<Sys: NewtonSystem>(
         if !all_finite(dx) {
             return Err(Error::NonFinite { iteration: it });
         }
-        // Backtracking: accept the first t = 1, 1/2, ... that does not
-        // increase ‖g‖∞; if none does, take the smallest step tried (the
-        // rub force is only piecewise smooth, so a strict decrease test can
-        // stall near a contact boundary).
+        let dnorm = inf_norm(dx);
+        if converged(dnorm.to_f64(), x) {
+            for (xi, &d) in x.iter_mut().zip(dx.iter()) {
+                *xi += d;
+            }
+            return finish(sys, x, g, it + 1, dnorm.to_f64());
+        }
+        // Damped step with the natural monotonicity test; `g` then holds
+        // the simplified correction Δ̄ at the accepted trial point.
         let mut t = Sys::Scalar::ONE;
-        let half = Sys::Scalar::from_f64(0.5);
-        let mut trial_norm;
         let mut halvings = 0u8;
+        let mut bar_norm;
         loop {
             for ((y, &xi), &d) in trial.iter_mut().zip(x.iter()).zip(dx.iter()) {
                 *y = xi + t * d;
             }
             sys.residual(trial, g);
-            trial_norm = if all_finite(g) {
-                inf_norm(g).to_f64()
+            let ok = all_finite(g);
+            if ok {
+                for v in g.iter_mut() {
+                    *v = -*v;
+                }
+                lu::solve(jac, n, piv, g);
+            }
+            bar_norm = if ok && all_finite(g) {
+                inf_norm(g)
             } else {
-                f64::INFINITY
+                Sys::Scalar::from_f64(f64::INFINITY)
             };
-            if trial_norm <= res_norm || halvings >= opts.max_halvings {
+            if bar_norm <= (Sys::Scalar::ONE - quarter * t) * dnorm || halvings >= opts.max_halvings
+            {
                 break;
             }
-            t *= half;
+            t *= Sys::Scalar::from_f64(0.5);
             halvings += 1;
         }
-        if !trial_norm.is_finite() {
+        if !bar_norm.is_finite() {
             return Err(Error::NonFinite { iteration: it });
         }
         x.copy_from_slice(trial);
-        step_norm = (t.abs() * inf_norm(dx)).to_f64();
-        res_norm = trial_norm;
-        let xnorm = inf_norm(x).to_f64().max(opts.scale);
-        if step_norm <= tol * xnorm {
-            return Ok(NewtonReport {
-                iterations: it + 1,
-                step_norm,
-                residual_norm: res_norm,
-            });
+        step_norm = (t * dnorm).to_f64();
+        if converged(step_norm, x) {
+            return finish(sys, x, dx, it + 1, step_norm);
         }
-        if it + 1 == opts.max_iterations {
-            return Err(Error::NoConvergence {
-                iterations: opts.max_iterations,
-                step_norm,
-                residual_norm: res_norm,
-            });
+        if t != Sys::Scalar::ONE {
+            continue;
+        }
+        // Chord steps with the current factors while they contract ≥ 4×.
+        let mut prev = dnorm;
+        let mut chords = 0;
+        while bar_norm <= quarter * prev && chords < 4 {
+            for (xi, &d) in x.iter_mut().zip(g.iter()) {
+                *xi += d;
+            }
+            step_norm = bar_norm.to_f64();
+            if converged(step_norm, x) {
+                return finish(sys, x, dx, it + 1, step_norm);
+            }
+            prev = bar_norm;
+            sys.residual(x, g);
+            if !all_finite(g) {
+                return Err(Error::NonFinite { iteration: it });
+            }
+            for v in g.iter_mut() {
+                *v = -*v;
+            }
+            lu::solve(jac, n, piv, g);
+            bar_norm = inf_norm(g);
+            if !bar_norm.is_finite() {
+                return Err(Error::NonFinite { iteration: it });
+            }
+            chords += 1;
         }
     }
     Err(Error::NoConvergence {
         iterations: opts.max_iterations,
         step_norm,
-        residual_norm: f64::NAN,
+        residual_norm: res_norm,
+    })
+}
+
+/// Evaluates ‖g‖∞ at the returned solution and builds the report.
+fn finish<Sys: NewtonSystem>(
+    sys: &mut Sys,
+    x: &[Sys::Scalar],
+    g: &mut [Sys::Scalar],
+    iterations: u16,
+    step_norm: f64,
+) -> Result<NewtonReport, Error> {
+    sys.residual(x, g);
+    if !all_finite(g) || !all_finite(x) {
+        return Err(Error::NonFinite {
+            iteration: iterations,
+        });
+    }
+    Ok(NewtonReport {
+        iterations,
+        step_norm,
+        residual_norm: inf_norm(g).to_f64(),
     })
 }

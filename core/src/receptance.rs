@@ -8,7 +8,9 @@
 //! block `[[A, B], [−B, A]] [a; b] = [c; d]` with A = K̃ − Ω²M, B = ΩC̃.
 
 use crate::error::Error;
-use crate::layout::{harmonic_index, lambda_max, Buf, Dims, Zeroed, COND_DOFS, NCOND, NDOF, XH, XL, YH, YL};
+use crate::layout::{
+    harmonic_index, lambda_max, Buf, Dims, Zeroed, COND_DOFS, NCOND, NDOF, XH, XL, YH, YL,
+};
 use crate::model::RotorModel;
 use crate::scalar::Cplx;
 use core::marker::PhantomData;

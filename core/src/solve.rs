@@ -6,7 +6,9 @@ use crate::aft::Aft;
 use crate::amplitude::{radial_peaks, Peak, DEFAULT_GRID};
 use crate::dft::{MicroFft, RowTransform, SparseDft};
 use crate::error::Error;
-use crate::layout::{cond_index, cos_coef, sin_coef, Buf, Dims, Nh5, COND_DOFS, CONST_COEF, NCOND, XL, YL};
+use crate::layout::{
+    cond_index, cos_coef, sin_coef, Buf, Dims, Nh5, COND_DOFS, CONST_COEF, NCOND, XL, YL,
+};
 use crate::model::RotorModel;
 use crate::newton::{self, NewtonBuffers, NewtonOptions, NewtonReport};
 use crate::receptance::Receptance;
@@ -145,40 +147,53 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Workspace<E, D, N> {
         FullSystem::new(model, &self.rec, &mut self.aft, u, f)
     }
 
-    /// Coefficients (per-DOF layout) of full DOF `dof` recovered from the
-    /// condensed iterate: U_j = U_j^lin + T_j Q_j, Q_j = −F̂_j (rub force on the
-    /// rotor). The HP translations are copied from the iterate itself.
-    pub fn recover_dof(&mut self, dof: usize, out: &mut [f64]) {
-        if let Some(c) = COND_DOFS.iter().position(|&d| d == dof) {
-            for coef in 0..D::NX.min(out.len()) {
-                out[coef] = self.u.as_ref()[cond_index(coef, c)].to_f64();
-            }
-            return;
-        }
+    /// Coefficients (per-DOF layout, length ≥ NX) of the full DOFs `dofs`
+    /// recovered from the condensed iterate: U_j = U_j^lin + T_j Q_j with
+    /// Q_j = −F̂_j (rub force on the rotor); the HP translations are copied
+    /// from the iterate itself. One AFT evaluation serves all DOFs.
+    pub fn recover_dofs<const K: usize>(&mut self, dofs: [usize; K], out: [&mut [f64]; K]) {
         // Rub-force coefficients at the iterate (into the residual scratch).
         self.aft.evaluate(self.u.as_ref(), self.g.as_mut(), false);
         let f = self.g.as_ref();
-        for (j, hl) in self.rec.harmonics().iter().enumerate() {
-            let mut z = hl.forced[dof];
-            for c in 0..NCOND {
-                let q = if j == 0 {
-                    Cplx::new(-f[cond_index(CONST_COEF, c)].to_f64(), 0.0)
-                } else {
-                    let fa = f[cond_index(cos_coef(j), c)].to_f64();
-                    let fb = f[cond_index(sin_coef(j), c)].to_f64();
-                    -Cplx::new(fa, -fb)
-                };
-                z += hl.transfer[dof][c] * q;
-            }
-            if j == 0 {
-                if let Some(o) = out.get_mut(CONST_COEF) {
-                    *o = z.re;
+        let u = self.u.as_ref();
+        for (&dof, out) in dofs.iter().zip(out) {
+            let n = D::NX.min(out.len());
+            if let Some(c) = COND_DOFS.iter().position(|&d| d == dof) {
+                for coef in 0..n {
+                    out[coef] = u[cond_index(coef, c)].to_f64();
                 }
-            } else if sin_coef(j) < out.len() {
-                out[cos_coef(j)] = z.re;
-                out[sin_coef(j)] = -z.im;
+                continue;
+            }
+            if dof >= crate::layout::NDOF {
+                continue;
+            }
+            for (j, hl) in self.rec.harmonics().iter().enumerate() {
+                let mut z = hl.forced[dof];
+                for c in 0..NCOND {
+                    let q = if j == 0 {
+                        Cplx::new(-f[cond_index(CONST_COEF, c)].to_f64(), 0.0)
+                    } else {
+                        let fa = f[cond_index(cos_coef(j), c)].to_f64();
+                        let fb = f[cond_index(sin_coef(j), c)].to_f64();
+                        -Cplx::new(fa, -fb)
+                    };
+                    z += hl.transfer[dof][c] * q;
+                }
+                if j == 0 {
+                    if n > CONST_COEF {
+                        out[CONST_COEF] = z.re;
+                    }
+                } else if sin_coef(j) < n {
+                    out[cos_coef(j)] = z.re;
+                    out[sin_coef(j)] = -z.im;
+                }
             }
         }
+    }
+
+    /// [`Workspace::recover_dofs`] for one DOF.
+    pub fn recover_dof(&mut self, dof: usize, out: &mut [f64]) {
+        self.recover_dofs([dof], [out]);
     }
 
     /// Amplitudes (r_l, r_h) of the current iterate on a `grid × grid` scan
@@ -188,10 +203,10 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Workspace<E, D, N> {
         let mut yl = <D::Coefs<f64> as Buf<f64>>::ZEROED;
         let mut xh = <D::Coefs<f64> as Buf<f64>>::ZEROED;
         let mut yh = <D::Coefs<f64> as Buf<f64>>::ZEROED;
-        self.recover_dof(XL, xl.as_mut());
-        self.recover_dof(YL, yl.as_mut());
-        self.recover_dof(COND_DOFS[0], xh.as_mut());
-        self.recover_dof(COND_DOFS[1], yh.as_mut());
+        self.recover_dofs(
+            [XL, YL, COND_DOFS[0], COND_DOFS[1]],
+            [xl.as_mut(), yl.as_mut(), xh.as_mut(), yh.as_mut()],
+        );
         let [pl, ph] = radial_peaks(
             D::SET,
             &[[xl.as_ref(), yl.as_ref()], [xh.as_ref(), yh.as_ref()]],

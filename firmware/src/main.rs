@@ -1,0 +1,290 @@
+//! On-target example of `dualrub-core`: one condensed Newton solve of the
+//! rub-impact dual rotor at ω1 = 1065 rad/s (in contact), in f64 and in f32,
+//! on a Cortex-M7 (QEMU `mps2-an500`), printing machine-readable lines over
+//! semihosting and exiting with status 0 on success, ≠ 0 on any error.
+//!
+//! Output (one `key value` pair per line; `ci.sh` saves it for comparison
+//! with host values):
+//!
+//! ```text
+//! omega1 1065
+//! r_h_f64 <{:e}, shortest round-trip>   r_l_f64 …   iterations_f64 …
+//! residual_f64 …   step_f64 …   contact_f64 …   stack_f64 <bytes>
+//! r_h_f32 …        r_l_f32 …    iterations_f32 …  …   stack_f32 <bytes>
+//! status ok
+//! ```
+//!
+//! No allocation: `dualrub-core` is linked without `std` and this crate has
+//! no global allocator, so any `alloc`/`std` use that creeps into the core
+//! breaks this build. The workspaces live in one static (`.bss`), never on
+//! the stack; the stack used by each `solve` call is measured by painting.
+//!
+//! With `--features baseline` the solves are skipped (same runtime,
+//! printing and painting) so that `size-report.sh` can attribute flash and
+//! RAM to the core.
+
+#![no_std]
+#![no_main]
+
+use core::arch::asm;
+use core::mem::{size_of, ManuallyDrop};
+use core::ptr;
+
+use cortex_m_rt::{entry, exception, ExceptionFrame};
+use cortex_m_semihosting::{debug, hprintln};
+
+use dualrub_core::{Error, Solution, Workspace32, Workspace64};
+#[cfg(not(feature = "baseline"))]
+use dualrub_core::{solve, Guess, NewtonOptions, RotorModel};
+
+/// The contact speed of the check [rad/s].
+const OMEGA1: f64 = 1065.0;
+
+// ---------------------------------------------------------------------------
+// Workspaces
+// ---------------------------------------------------------------------------
+
+/// The two workspaces are used one after the other, so they share one
+/// static: static RAM is max(f64, f32) instead of the sum. Both `new()` are
+/// all-zero `const fn`s, so the static goes to `.bss`.
+union Arena {
+    f64: ManuallyDrop<Workspace64>,
+    f32: ManuallyDrop<Workspace32>,
+}
+
+// ---------------------------------------------------------------------------
+// Stack painting
+// ---------------------------------------------------------------------------
+
+/// Paint pattern of the unused stack.
+const PAINT: u32 = 0xC0FF_EE55;
+/// Stack kept unpainted below the caller's SP (covers `paint`'s own frame).
+const MARGIN: usize = 256;
+
+extern "C" {
+    /// Lowest address the stack may reach: end of `.bss`/`.uninit`
+    /// (cortex-m-rt 0.7 `link.x`; equals `__sheap`, no heap here).
+    static _stack_end: u32;
+    /// Initial SP, top of RAM (cortex-m-rt 0.7 `link.x`).
+    static _stack_start: u32;
+}
+
+#[inline(always)]
+fn sp() -> usize {
+    let sp: usize;
+    // SAFETY: reads the stack pointer; no memory access.
+    unsafe { asm!("mov {}, sp", out(reg) sp, options(nomem, nostack, preserves_flags)) };
+    sp
+}
+
+fn stack_bottom() -> usize {
+    // SAFETY: only the address of the linker symbol is taken.
+    unsafe { ptr::addr_of!(_stack_end) as usize }
+}
+
+fn stack_top() -> usize {
+    // SAFETY: only the address of the linker symbol is taken.
+    unsafe { ptr::addr_of!(_stack_start) as usize }
+}
+
+/// Fills `[bottom, top)` (word aligned, below the live stack) with `PAINT`.
+#[inline(never)]
+fn paint(bottom: usize, top: usize) {
+    let mut p = bottom;
+    while p < top {
+        // SAFETY: `[bottom, top)` is RAM between the end of `.bss` and the
+        // current SP minus `MARGIN`: no live object is there.
+        unsafe { ptr::write_volatile(p as *mut u32, PAINT) };
+        p += 4;
+    }
+}
+
+/// Lowest address in `[bottom, top)` whose word is no longer `PAINT`
+/// (`top` if none).
+#[inline(never)]
+fn lowest_dirty(bottom: usize, top: usize) -> usize {
+    let mut p = bottom;
+    while p < top {
+        // SAFETY: see `paint`.
+        if unsafe { ptr::read_volatile(p as *const u32) } != PAINT {
+            return p;
+        }
+        p += 4;
+    }
+    top
+}
+
+/// Peak stack of one call.
+struct StackUse {
+    /// Bytes below the SP at the call site.
+    bytes: usize,
+    /// The painted region was exhausted (the stack reached `.bss`).
+    overflow: bool,
+}
+
+/// Runs `f` (which must be an `#[inline(never)]` function so that its
+/// frames are all below our SP) and measures how deep it went.
+#[inline(always)]
+fn measure<R>(f: impl FnOnce() -> R) -> (R, StackUse) {
+    let bottom = (stack_bottom() + 3) & !3;
+    let top = (sp() - MARGIN) & !3;
+    paint(bottom, top);
+    let base = sp();
+    let r = f();
+    let low = lowest_dirty(bottom, top);
+    let overflow = low == bottom;
+    (r, StackUse { bytes: base - low, overflow })
+}
+
+// ---------------------------------------------------------------------------
+// The solves
+// ---------------------------------------------------------------------------
+
+#[cfg(not(feature = "baseline"))]
+#[inline(never)]
+fn solve64(ws: &mut Workspace64) -> Result<Solution, Error> {
+    solve(&RotorModel::reference(), ws, OMEGA1, Guess::Linear, &NewtonOptions::default_for::<f64>())
+}
+
+#[cfg(not(feature = "baseline"))]
+#[inline(never)]
+fn solve32(ws: &mut Workspace32) -> Result<Solution, Error> {
+    solve(&RotorModel::reference(), ws, OMEGA1, Guess::Linear, &NewtonOptions::default_for::<f32>())
+}
+
+/// Baseline build: same control flow and printing, no core code.
+#[cfg(feature = "baseline")]
+#[inline(never)]
+fn solve64(ws: &mut Workspace64) -> Result<Solution, Error> {
+    core::hint::black_box(ws);
+    Err(Error::SingularJacobian { iteration: 0 })
+}
+
+#[cfg(feature = "baseline")]
+#[inline(never)]
+fn solve32(ws: &mut Workspace32) -> Result<Solution, Error> {
+    core::hint::black_box(ws);
+    Err(Error::SingularJacobian { iteration: 0 })
+}
+
+fn report(tag: &str, sol: &Solution, stack: &StackUse) {
+    hprintln!("r_h_{} {:e}", tag, sol.r_h);
+    hprintln!("r_l_{} {:e}", tag, sol.r_l);
+    hprintln!("iterations_{} {}", tag, sol.newton.iterations);
+    hprintln!("residual_{} {:e}", tag, sol.newton.residual_norm);
+    hprintln!("step_{} {:e}", tag, sol.newton.step_norm);
+    hprintln!("contact_{} {}", tag, sol.contact_points);
+    hprintln!("stack_{} {}", tag, stack.bytes);
+}
+
+/// Runs one measured solve and prints its lines; `Err` after printing why.
+fn run<W>(tag: &str, ws: &mut W, f: fn(&mut W) -> Result<Solution, Error>) -> Result<Solution, ()> {
+    let (res, stack) = measure(|| f(ws));
+    if stack.overflow {
+        hprintln!("error_{} stack overflowed into .bss ({} bytes)", tag, stack.bytes);
+        return Err(());
+    }
+    match res {
+        Ok(sol) => {
+            report(tag, &sol, &stack);
+            Ok(sol)
+        }
+        Err(e) => {
+            hprintln!("stack_{} {}", tag, stack.bytes);
+            hprintln!("error_{} {}", tag, e);
+            Err(())
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Envelope checks
+// ---------------------------------------------------------------------------
+
+/// Acceptance checks on the on-target results.
+///
+/// ENVELOPE CHECKS GO HERE (a later issue): bounds on r_h/r_l against the
+/// host reference, f32-vs-f64 agreement, iteration and stack budgets.
+/// Return `Err(reason)` to make the firmware exit with failure. For now
+/// only sanity (finite, positive amplitudes) is checked.
+fn check_envelope(s64: &Solution, s32: &Solution) -> Result<(), &'static str> {
+    for s in [s64, s32] {
+        if !(s.r_h.is_finite() && s.r_h > 0.0 && s.r_l.is_finite() && s.r_l > 0.0) {
+            return Err("non-finite or non-positive amplitude");
+        }
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------
+// Entry, exit, faults
+// ---------------------------------------------------------------------------
+
+fn exit(ok: bool) -> ! {
+    hprintln!("status {}", if ok { "ok" } else { "fail" });
+    debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
+    // Only reached without a semihosting host.
+    loop {
+        cortex_m::asm::bkpt();
+    }
+}
+
+#[entry]
+fn main() -> ! {
+    // `#[entry]` turns this into a `&'static mut Arena`, handed out once.
+    static mut ARENA: Arena = Arena { f64: ManuallyDrop::new(Workspace64::new()) };
+
+    hprintln!("firmware dualrub-firmware {}", env!("CARGO_PKG_VERSION"));
+    hprintln!("omega1 {}", OMEGA1);
+    hprintln!("workspace64_bytes {}", size_of::<Workspace64>());
+    hprintln!("workspace32_bytes {}", size_of::<Workspace32>());
+    hprintln!("stack_region_bytes {}", stack_top() - stack_bottom());
+
+    // SAFETY: the arena was initialised with the f64 field.
+    let ws64: &mut Workspace64 = unsafe { &mut ARENA.f64 };
+    let s64 = run("f64", ws64, solve64);
+
+    // Switch the arena to the f32 workspace (ends the f64 borrow). Writing a
+    // union field is always sound; `new()` is all-zero, so this is a memset.
+    // SAFETY: we write, then read, the same field.
+    let ws32: &mut Workspace32 = unsafe {
+        ptr::write(ptr::addr_of_mut!(ARENA.f32), ManuallyDrop::new(Workspace32::new()));
+        &mut ARENA.f32
+    };
+    let s32 = run("f32", ws32, solve32);
+
+    let (Ok(s64), Ok(s32)) = (s64, s32) else { exit(false) };
+    if s64.r_h > 0.0 {
+        let d = s32.r_h - s64.r_h;
+        hprintln!("rel_diff_r_h_f32_f64 {:e}", if d < 0.0 { -d } else { d } / s64.r_h);
+    }
+    if let Err(why) = check_envelope(&s64, &s32) {
+        hprintln!("error_envelope {}", why);
+        exit(false);
+    }
+    exit(true)
+}
+
+#[exception]
+unsafe fn HardFault(ef: &ExceptionFrame) -> ! {
+    hprintln!("error_hardfault pc={:#010x} lr={:#010x}", ef.pc(), ef.lr());
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::bkpt();
+    }
+}
+
+#[exception]
+unsafe fn DefaultHandler(irqn: i16) {
+    hprintln!("error_unexpected_exception {}", irqn);
+    debug::exit(debug::EXIT_FAILURE);
+}
+
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo) -> ! {
+    hprintln!("error_panic {}", info);
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::bkpt();
+    }
+}

@@ -1,0 +1,108 @@
+//! The command line: a clap [`Cli`] with one [`Command`] variant per
+//! subcommand; each subcommand lives in its own module under [`crate::cmd`].
+//!
+//! To add a subcommand: create `cmd/<name>.rs` with an `Args` struct
+//! (`#[derive(clap::Args)]`, flatten [`ModelArgs`] if it needs a rotor) and a
+//! `run(&Args, &mut dyn Write) -> Result<(), HostError>`, then add a variant
+//! here and one arm in [`Cli::run`].
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+use dualrub_core::{RotorModel, OMEGA_MAX};
+
+use crate::cmd;
+use crate::error::HostError;
+use crate::params_file;
+
+/// `dualrub`: steady-state responses of the rub-impact dual rotor
+/// (multi-dimensional harmonic balance).
+#[derive(Debug, Parser)]
+#[command(name = "dualrub", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Solve the steady state at one LP speed, starting from the linear solution.
+    Solve(cmd::solve::Args),
+}
+
+impl Cli {
+    /// Runs the chosen subcommand, writing its results to `out` (stdout in
+    /// the binary). Errors are returned for the caller to print.
+    pub fn run(&self, out: &mut dyn Write) -> Result<(), HostError> {
+        match &self.command {
+            Command::Solve(args) => cmd::solve::run(args, out),
+        }
+    }
+}
+
+/// Options shared by every subcommand that needs a rotor.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ModelArgs {
+    /// Rotor parameter file (TOML with a [rotor] table); default: the
+    /// built-in reference rotor (host/data/rotor.toml).
+    #[arg(long, value_name = "FILE.toml")]
+    pub params: Option<PathBuf>,
+}
+
+impl ModelArgs {
+    /// The validated model: from `--params`, or the reference rotor.
+    pub fn load(&self) -> Result<RotorModel, HostError> {
+        match &self.params {
+            Some(path) => params_file::load_model(path),
+            None => Ok(RotorModel::reference()),
+        }
+    }
+}
+
+/// Parses an LP speed ω1 [rad/s]: finite and in `[0, OMEGA_MAX]`.
+/// (clap value parser; the message is shown after clap's
+/// "invalid value '…' for '--omega …'").
+pub fn parse_omega(s: &str) -> Result<f64, String> {
+    let omega: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("omega must be a number in rad/s, got `{s}`"))?;
+    if !(omega.is_finite() && (0.0..=OMEGA_MAX).contains(&omega)) {
+        return Err(format!(
+            "omega must be finite and in [0, {OMEGA_MAX}] rad/s, got {omega}"
+        ));
+    }
+    Ok(omega)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn omega_parser() {
+        assert_eq!(parse_omega("1100"), Ok(1100.0));
+        assert_eq!(parse_omega("0"), Ok(0.0));
+        assert_eq!(parse_omega("1e5"), Ok(OMEGA_MAX));
+        for bad in ["-1", "nan", "NaN", "inf", "1e6", "fast", ""] {
+            let e = parse_omega(bad).unwrap_err();
+            assert!(e.contains("omega"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn negative_omega_reaches_the_value_parser() {
+        let e = Cli::try_parse_from(["dualrub", "solve", "--omega", "-1"]).unwrap_err();
+        assert_eq!(e.kind(), clap::error::ErrorKind::ValueValidation);
+        assert!(e.to_string().contains("omega"), "{e}");
+    }
+}

@@ -1,0 +1,5 @@
+//! One module per subcommand of the `dualrub` CLI (see [`crate::cli`]).
+//! Each has an `Args` struct (clap derive) and a `run` function that writes
+//! its results to a `&mut dyn Write`.
+
+pub mod solve;

@@ -1,0 +1,240 @@
+//! `dualrub solve --omega <rad/s> [--params FILE.toml] [--json]`: the steady
+//! state at one LP speed, from the linear (no-contact) solution.
+
+use std::io::Write;
+
+use dualrub_core::{solve, Error, Guess, NewtonOptions, RotorModel, Solution, Workspace64};
+use serde::{Deserialize, Serialize};
+
+use crate::cli::{parse_omega, ModelArgs};
+use crate::error::HostError;
+
+/// Arguments of `dualrub solve`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// LP speed omega1 [rad/s], finite, in [0, 1e5].
+    #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true, value_parser = parse_omega)]
+    pub omega: f64,
+    /// The rotor.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Print one JSON object (keys: omega1, omega2, r_l, r_h, converged,
+    /// iterations, residual_norm) instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Newton iteration cap (1..=1000).
+    #[arg(long, value_name = "N", default_value_t = 50,
+          value_parser = clap::value_parser!(u16).range(1..=1000))]
+    pub max_iterations: u16,
+}
+
+/// The JSON record of one solve (`--json`). The field names are a public
+/// interface: `omega1, omega2, r_l, r_h, converged, iterations,
+/// residual_norm`, plus `error` only when the solve failed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SolveRecord {
+    /// LP speed ω1 [rad/s].
+    pub omega1: f64,
+    /// HP speed ω2 = λ ω1 [rad/s].
+    pub omega2: f64,
+    /// LP amplitude r_l [m] (`null` on failure).
+    pub r_l: Option<f64>,
+    /// HP amplitude r_h [m] (`null` on failure).
+    pub r_h: Option<f64>,
+    /// Whether Newton converged.
+    pub converged: bool,
+    /// Newton iterations (`null` when unknown).
+    pub iterations: Option<u16>,
+    /// ‖g‖∞ of the condensed residual at the returned point [N]
+    /// (`null` when unknown).
+    pub residual_norm: Option<f64>,
+    /// The failure message; absent on success.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+impl SolveRecord {
+    /// The record of a converged solution.
+    pub fn converged(sol: &Solution) -> Self {
+        SolveRecord {
+            omega1: sol.omega1,
+            omega2: sol.omega2,
+            r_l: Some(sol.r_l),
+            r_h: Some(sol.r_h),
+            converged: true,
+            iterations: Some(sol.newton.iterations),
+            residual_norm: Some(sol.newton.residual_norm),
+            error: None,
+        }
+    }
+
+    /// The record of a failed solve at `omega1`.
+    pub fn failed(model: &RotorModel, omega1: f64, error: &Error) -> Self {
+        let (iterations, residual_norm) = match *error {
+            Error::NoConvergence {
+                iterations,
+                residual_norm,
+                ..
+            } => (
+                Some(iterations),
+                Some(residual_norm).filter(|r| r.is_finite()),
+            ),
+            _ => (None, None),
+        };
+        SolveRecord {
+            omega1,
+            omega2: model.lambda() * omega1,
+            r_l: None,
+            r_h: None,
+            converged: false,
+            iterations,
+            residual_norm,
+            error: Some(error.to_string()),
+        }
+    }
+}
+
+/// `true` for failures of the solver at a valid speed (as opposed to
+/// invalid input): these get a `converged: false` JSON record.
+pub fn is_solver_failure(error: &Error) -> bool {
+    matches!(
+        error,
+        Error::NoConvergence { .. }
+            | Error::SingularJacobian { .. }
+            | Error::NonFinite { .. }
+            | Error::SingularReceptance { .. }
+    )
+}
+
+/// Newton options of `dualrub solve`: the f64 defaults with the given cap.
+pub fn newton_options(max_iterations: u16) -> NewtonOptions {
+    NewtonOptions {
+        max_iterations,
+        ..NewtonOptions::default_for::<f64>()
+    }
+}
+
+/// Solves at `omega1` from the linear guess in a fresh (boxed, ~150 KB)
+/// workspace — exactly `dualrub_core::solve(model, &mut Workspace64::new(),
+/// omega1, Guess::Linear, opts)`.
+pub fn solve_linear(
+    model: &RotorModel,
+    omega1: f64,
+    opts: &NewtonOptions,
+) -> Result<Solution, Error> {
+    let mut ws = Box::new(Workspace64::new());
+    solve(model, &mut ws, omega1, Guess::Linear, opts)
+}
+
+/// Runs `dualrub solve`.
+pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
+    let model = args.model.load()?;
+    let opts = newton_options(args.max_iterations);
+    let omega1 = args.omega;
+    match solve_linear(&model, omega1, &opts) {
+        Ok(sol) => {
+            if args.json {
+                let record = SolveRecord::converged(&sol);
+                let text = serde_json::to_string(&record).map_err(HostError::Json)?;
+                writeln!(out, "{text}").map_err(HostError::Output)?;
+            } else {
+                write_text(&model, &sol, out).map_err(HostError::Output)?;
+            }
+            Ok(())
+        }
+        Err(error) => {
+            if args.json && is_solver_failure(&error) {
+                let record = SolveRecord::failed(&model, omega1, &error);
+                let text = serde_json::to_string(&record).map_err(HostError::Json)?;
+                writeln!(out, "{text}").map_err(HostError::Output)?;
+            }
+            Err(HostError::Solve { omega1, error })
+        }
+    }
+}
+
+/// The human-readable report.
+fn write_text(model: &RotorModel, sol: &Solution, out: &mut dyn Write) -> std::io::Result<()> {
+    let delta = model.params().delta;
+    let state = if sol.r_h > delta {
+        "rubbing"
+    } else {
+        "no contact"
+    };
+    writeln!(
+        out,
+        "steady state at omega1 = {} rad/s (lam = {}, {} of {} AFT points in contact)",
+        sol.omega1,
+        model.lambda(),
+        sol.contact_points,
+        32 * 32
+    )?;
+    writeln!(out, "  r_l        = {:.6e} m", sol.r_l)?;
+    writeln!(
+        out,
+        "  r_h        = {:.6e} m   (clearance delta = {delta:e} m: {state})",
+        sol.r_h
+    )?;
+    writeln!(out, "  omega2     = {} rad/s", sol.omega2)?;
+    writeln!(out, "  iterations = {}", sol.newton.iterations)?;
+    writeln!(
+        out,
+        "  residual   = {:.3e} (|g|inf), last step {:.3e} m",
+        sol.newton.residual_norm, sol.newton.step_norm
+    )?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cli::Cli;
+    use clap::Parser;
+
+    fn run_cli(argv: &[&str]) -> (Result<(), HostError>, String) {
+        let cli = Cli::try_parse_from(argv).unwrap();
+        let mut out = Vec::new();
+        let r = cli.run(&mut out);
+        (r, String::from_utf8(out).unwrap())
+    }
+
+    #[test]
+    fn json_record_matches_library() {
+        let (r, out) = run_cli(&["dualrub", "solve", "--omega", "1100", "--json"]);
+        r.unwrap();
+        assert_eq!(out.lines().count(), 1);
+        let rec: SolveRecord = serde_json::from_str(&out).unwrap();
+        let model = RotorModel::reference();
+        let sol = solve_linear(&model, 1100.0, &NewtonOptions::default_for::<f64>()).unwrap();
+        assert_eq!(rec, SolveRecord::converged(&sol));
+        assert!(rec.error.is_none() && !out.contains("error"));
+    }
+
+    #[test]
+    fn text_report() {
+        let (r, out) = run_cli(&["dualrub", "solve", "--omega", "1100"]);
+        r.unwrap();
+        for key in ["r_l", "r_h", "omega2", "iterations", "residual", "rubbing"] {
+            assert!(out.contains(key), "{key}: {out}");
+        }
+    }
+
+    #[test]
+    fn newton_failure_gives_a_record_and_an_error() {
+        let (r, out) = run_cli(&[
+            "dualrub",
+            "solve",
+            "--omega",
+            "1100",
+            "--json",
+            "--max-iterations",
+            "1",
+        ]);
+        let err = r.unwrap_err();
+        assert!(matches!(err, HostError::Solve { .. }), "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(v["converged"], false);
+        assert_eq!(v["iterations"], 1);
+        assert!(v["error"].as_str().unwrap().contains("did not converge"));
+    }
+}

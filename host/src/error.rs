@@ -1,0 +1,105 @@
+//! The host error type: every failure of parameter files, output files and
+//! the CLI, with messages that name the offending key, path or value.
+
+use std::path::PathBuf;
+
+/// Every failure of the host layer. `Display` gives a complete one-line
+/// message (nested errors are included in it, so printing the top-level
+/// error is enough).
+#[derive(Debug, thiserror::Error)]
+pub enum HostError {
+    /// A file could not be read.
+    #[error("cannot read `{}`: {error}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        error: std::io::Error,
+    },
+    /// A file could not be written (atomically).
+    #[error("cannot write `{}`: {error}", path.display())]
+    Write {
+        /// The target file.
+        path: PathBuf,
+        /// The I/O error.
+        error: std::io::Error,
+    },
+    /// A parameter-file problem, attributed to the file it came from.
+    #[error("parameter file `{}`: {error}", path.display())]
+    InFile {
+        /// The parameter file.
+        path: PathBuf,
+        /// What is wrong with its contents.
+        error: Box<HostError>,
+    },
+    /// The text is not valid TOML.
+    #[error("TOML syntax error: {error}")]
+    Syntax {
+        /// The parser's message (with line and column).
+        error: Box<toml::de::Error>,
+    },
+    /// The `[rotor]` table is absent.
+    #[error("missing the [rotor] table")]
+    MissingTable,
+    /// `rotor` exists but is not a table.
+    #[error("`rotor` must be a table ([rotor]), found {found}")]
+    NotATable {
+        /// TOML type actually found.
+        found: &'static str,
+    },
+    /// A top-level key outside any table (probably meant for `[rotor]`).
+    #[error("key `{key}` is outside the [rotor] table")]
+    StrayKey {
+        /// The key.
+        key: String,
+    },
+    /// A key of `[rotor]` that is not a rotor parameter.
+    #[error("unknown key `{key}` in [rotor]{}", hint.map(|h| format!(" (did you mean `{h}`? keys are case-sensitive)")).unwrap_or_default())]
+    UnknownKey {
+        /// The key.
+        key: String,
+        /// A parameter whose name matches case-insensitively.
+        hint: Option<&'static str>,
+    },
+    /// Rotor parameters absent from `[rotor]` (all of them, in file order).
+    #[error("missing key{} in [rotor]: {}", if keys.len() == 1 { "" } else { "s" }, keys.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", "))]
+    MissingKeys {
+        /// Names of the missing parameters.
+        keys: Vec<&'static str>,
+    },
+    /// A `[rotor]` value that is not a number.
+    #[error("key `{key}` in [rotor] must be a number, found {found}")]
+    WrongType {
+        /// The parameter's name.
+        key: &'static str,
+        /// TOML type actually found.
+        found: &'static str,
+    },
+    /// The core rejected the parameters (the message names the field).
+    #[error("invalid rotor parameters: {0}")]
+    InvalidParams(dualrub_core::Error),
+    /// The core solver failed at one speed.
+    #[error("solve at omega1 = {omega1} rad/s failed: {error}")]
+    Solve {
+        /// LP speed [rad/s].
+        omega1: f64,
+        /// The core's error.
+        error: dualrub_core::Error,
+    },
+    /// Writing to standard output failed.
+    #[error("cannot write output: {0}")]
+    Output(std::io::Error),
+    /// JSON serialisation failed.
+    #[error("cannot serialise JSON: {0}")]
+    Json(serde_json::Error),
+}
+
+impl HostError {
+    /// Attributes a content error to the file `path` it came from.
+    pub fn in_file(self, path: impl Into<PathBuf>) -> Self {
+        HostError::InFile {
+            path: path.into(),
+            error: Box::new(self),
+        }
+    }
+}
