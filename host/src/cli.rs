@@ -19,7 +19,7 @@ use crate::params_file;
 /// `dualrub`: steady-state responses of the rub-impact dual rotor
 /// (multi-dimensional harmonic balance).
 #[derive(Debug, Parser)]
-#[command(name = "dualrub", version, about, long_about = None)]
+#[command(name = "dualrub", version)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
