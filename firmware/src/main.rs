@@ -27,15 +27,16 @@
 #![no_main]
 
 use core::arch::asm;
-use core::mem::{size_of, ManuallyDrop};
+use core::mem::{size_of, ManuallyDrop, MaybeUninit};
 use core::ptr;
 
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use cortex_m_semihosting::{debug, hprintln};
 
 use dualrub_core::{Error, Solution, Workspace32, Workspace64};
+use dualrub_core::RotorModel;
 #[cfg(not(feature = "baseline"))]
-use dualrub_core::{solve, Guess, NewtonOptions, RotorModel};
+use dualrub_core::{solve, Guess, NewtonOptions};
 
 /// The contact speed of the check [rad/s].
 const OMEGA1: f64 = 1065.0;
@@ -78,13 +79,13 @@ fn sp() -> usize {
 }
 
 fn stack_bottom() -> usize {
-    // SAFETY: only the address of the linker symbol is taken.
-    unsafe { ptr::addr_of!(_stack_end) as usize }
+    // Only the address of the linker symbol is taken (no unsafe needed).
+    ptr::addr_of!(_stack_end) as usize
 }
 
 fn stack_top() -> usize {
-    // SAFETY: only the address of the linker symbol is taken.
-    unsafe { ptr::addr_of!(_stack_start) as usize }
+    // Only the address of the linker symbol is taken (no unsafe needed).
+    ptr::addr_of!(_stack_start) as usize
 }
 
 /// Fills `[bottom, top)` (word aligned, below the live stack) with `PAINT`.
@@ -142,28 +143,28 @@ fn measure<R>(f: impl FnOnce() -> R) -> (R, StackUse) {
 
 #[cfg(not(feature = "baseline"))]
 #[inline(never)]
-fn solve64(ws: &mut Workspace64) -> Result<Solution, Error> {
-    solve(&RotorModel::reference(), ws, OMEGA1, Guess::Linear, &NewtonOptions::default_for::<f64>())
+fn solve64(model: &RotorModel, ws: &mut Workspace64) -> Result<Solution, Error> {
+    solve(model, ws, OMEGA1, Guess::Linear, &NewtonOptions::default_for::<f64>())
 }
 
 #[cfg(not(feature = "baseline"))]
 #[inline(never)]
-fn solve32(ws: &mut Workspace32) -> Result<Solution, Error> {
-    solve(&RotorModel::reference(), ws, OMEGA1, Guess::Linear, &NewtonOptions::default_for::<f32>())
+fn solve32(model: &RotorModel, ws: &mut Workspace32) -> Result<Solution, Error> {
+    solve(model, ws, OMEGA1, Guess::Linear, &NewtonOptions::default_for::<f32>())
 }
 
 /// Baseline build: same control flow and printing, no core code.
 #[cfg(feature = "baseline")]
 #[inline(never)]
-fn solve64(ws: &mut Workspace64) -> Result<Solution, Error> {
-    core::hint::black_box(ws);
+fn solve64(model: &RotorModel, ws: &mut Workspace64) -> Result<Solution, Error> {
+    core::hint::black_box((model, ws));
     Err(Error::SingularJacobian { iteration: 0 })
 }
 
 #[cfg(feature = "baseline")]
 #[inline(never)]
-fn solve32(ws: &mut Workspace32) -> Result<Solution, Error> {
-    core::hint::black_box(ws);
+fn solve32(model: &RotorModel, ws: &mut Workspace32) -> Result<Solution, Error> {
+    core::hint::black_box((model, ws));
     Err(Error::SingularJacobian { iteration: 0 })
 }
 
@@ -178,8 +179,13 @@ fn report(tag: &str, sol: &Solution, stack: &StackUse) {
 }
 
 /// Runs one measured solve and prints its lines; `Err` after printing why.
-fn run<W>(tag: &str, ws: &mut W, f: fn(&mut W) -> Result<Solution, Error>) -> Result<Solution, ()> {
-    let (res, stack) = measure(|| f(ws));
+fn run<W>(
+    tag: &str,
+    model: &RotorModel,
+    ws: &mut W,
+    f: fn(&RotorModel, &mut W) -> Result<Solution, Error>,
+) -> Result<Solution, ()> {
+    let (res, stack) = measure(|| f(model, ws));
     if stack.overflow {
         hprintln!("error_{} stack overflowed into .bss ({} bytes)", tag, stack.bytes);
         return Err(());
@@ -233,16 +239,21 @@ fn exit(ok: bool) -> ! {
 fn main() -> ! {
     // `#[entry]` turns this into a `&'static mut Arena`, handed out once.
     static mut ARENA: Arena = Arena { f64: ManuallyDrop::new(Workspace64::new()) };
+    // The model (six 8×8 f64 matrices, ~3.3 KB) is an input of `solve`, not
+    // part of its stack: keep it in `.bss` too.
+    static mut MODEL: MaybeUninit<RotorModel> = MaybeUninit::uninit();
 
     hprintln!("firmware dualrub-firmware {}", env!("CARGO_PKG_VERSION"));
     hprintln!("omega1 {}", OMEGA1);
     hprintln!("workspace64_bytes {}", size_of::<Workspace64>());
     hprintln!("workspace32_bytes {}", size_of::<Workspace32>());
+    hprintln!("model_bytes {}", size_of::<RotorModel>());
     hprintln!("stack_region_bytes {}", stack_top() - stack_bottom());
+    let model: &RotorModel = MODEL.write(RotorModel::reference());
 
     // SAFETY: the arena was initialised with the f64 field.
     let ws64: &mut Workspace64 = unsafe { &mut ARENA.f64 };
-    let s64 = run("f64", ws64, solve64);
+    let s64 = run("f64", model, ws64, solve64);
 
     // Switch the arena to the f32 workspace (ends the f64 borrow). Writing a
     // union field is always sound; `new()` is all-zero, so this is a memset.
@@ -251,7 +262,7 @@ fn main() -> ! {
         ptr::write(ptr::addr_of_mut!(ARENA.f32), ManuallyDrop::new(Workspace32::new()));
         &mut ARENA.f32
     };
-    let s32 = run("f32", ws32, solve32);
+    let s32 = run("f32", model, ws32, solve32);
 
     let (Ok(s64), Ok(s32)) = (s64, s32) else { exit(false) };
     if s64.r_h > 0.0 {
