@@ -30,6 +30,7 @@ use dualrub_core::layout::{cond_index, full_index, Dims, Nh5, COND_DOFS, NDOF};
 use dualrub_core::newton::NewtonSystem;
 use dualrub_core::RotorModel;
 use proptest::prelude::*;
+use proptest::test_runner::FileFailurePersistence;
 
 const H: f64 = 1e-9; // FD step [m]
 const TOL: f64 = 1e-6; // acceptance bound of the issue (see module docs)
@@ -54,7 +55,10 @@ fn fd_check<S: NewtonSystem<Scalar = f64>>(sys: &mut S, x: &[f64], h: f64) -> Fd
     for i in 0..n {
         // Same arithmetic on the same inputs: identical to rounding of the
         // (possibly different) summation order, 1e-12 of the scale.
-        assert!((g[i] - g2[i]).abs() <= 1e-12 * inf_norm(&g2).max(1.0), "residual mismatch at {i}");
+        assert!(
+            (g[i] - g2[i]).abs() <= 1e-12 * inf_norm(&g2).max(1.0),
+            "residual mismatch at {i}"
+        );
     }
     let jmax = inf_norm(&jac);
     let (mut gp, mut gm) = (vec![0.0; n], vec![0.0; n]);
@@ -78,7 +82,10 @@ fn fd_check<S: NewtonSystem<Scalar = f64>>(sys: &mut S, x: &[f64], h: f64) -> Fd
             col_max = col_max.max(a.abs());
             col_err = col_err.max((fd - a).abs());
         }
-        assert!(col_max > 0.0, "column {c} of the Jacobian is identically zero");
+        assert!(
+            col_max > 0.0,
+            "column {c} of the Jacobian is identically zero"
+        );
         worst_col = worst_col.max(col_err / col_max);
         worst_abs = worst_abs.max(col_err);
     }
@@ -122,10 +129,16 @@ fn condensed_states(model: &RotorModel, omega1: f64) -> Vec<(String, Vec<f64>)> 
     let nz = noise(omega1 as u64, u.len());
     out.push((
         format!("perturbed 0.5% {omega1}"),
-        u.iter().zip(&nz).map(|(a, e)| a + 5e-3 * scale * e).collect(),
+        u.iter()
+            .zip(&nz)
+            .map(|(a, e)| a + 5e-3 * scale * e)
+            .collect(),
     ));
     // Scaled up by 4 %: deeper contact, more grid points in contact.
-    out.push((format!("scaled 1.04 {omega1}"), u.iter().map(|a| a * 1.04).collect()));
+    out.push((
+        format!("scaled 1.04 {omega1}"),
+        u.iter().map(|a| a * 1.04).collect(),
+    ));
     out
 }
 
@@ -138,7 +151,10 @@ fn condensed_jacobian_matches_central_differences() {
         for (name, u) in condensed_states(&model, omega1) {
             let (x, y) = split_cond(Nh5::NX, &u);
             let contact = contact_count(set5(), &x, &y, 32, delta);
-            assert!(contact > 0, "{name}: no contact, the test would not exercise the rub Jacobian");
+            assert!(
+                contact > 0,
+                "{name}: no contact, the test would not exercise the rub Jacobian"
+            );
             let Some((h, gap)) = safe_step(&x, &y, delta) else {
                 println!("{name}: skipped, a grid point is at the kink");
                 continue;
@@ -153,7 +169,11 @@ fn condensed_jacobian_matches_central_differences() {
                 e.per_column, e.global
             );
             // Bound of the issue; expected ~1e-9 (module docs).
-            assert!(e.per_column <= TOL, "{name}: per-column FD error {:.3e}", e.per_column);
+            assert!(
+                e.per_column <= TOL,
+                "{name}: per-column FD error {:.3e}",
+                e.per_column
+            );
             assert!(e.global <= TOL, "{name}: global FD error {:.3e}", e.global);
             checked += 1;
         }
@@ -175,7 +195,9 @@ fn aft_jacobian_matches_central_differences() {
     for omega1 in [880.0, 1065.0, 1100.0] {
         for (name, u) in condensed_states(&model, omega1) {
             let (x, y) = split_cond(Nh5::NX, &u);
-            let Some((h, _)) = safe_step(&x, &y, delta) else { continue };
+            let Some((h, _)) = safe_step(&x, &y, delta) else {
+                continue;
+            };
             let mut f = vec![0.0; n];
             aft.evaluate(&u, &mut f, true);
             let mut jac = vec![0.0; n * n];
@@ -224,13 +246,23 @@ fn full_jacobian_matches_central_differences() {
             (format!("solution {omega1}"), x0.clone()),
             (
                 format!("perturbed 0.5% {omega1}"),
-                x0.iter().zip(&nz).map(|(a, e)| a + 5e-3 * scale * e).collect::<Vec<_>>(),
+                x0.iter()
+                    .zip(&nz)
+                    .map(|(a, e)| a + 5e-3 * scale * e)
+                    .collect::<Vec<_>>(),
             ),
         ];
         for (name, x) in states {
-            let xh: Vec<f64> = (0..Nh5::NX).map(|c| x[full_index(c, COND_DOFS[0])]).collect();
-            let yh: Vec<f64> = (0..Nh5::NX).map(|c| x[full_index(c, COND_DOFS[1])]).collect();
-            assert!(contact_count(set5(), &xh, &yh, 32, delta) > 0, "{name}: no contact");
+            let xh: Vec<f64> = (0..Nh5::NX)
+                .map(|c| x[full_index(c, COND_DOFS[0])])
+                .collect();
+            let yh: Vec<f64> = (0..Nh5::NX)
+                .map(|c| x[full_index(c, COND_DOFS[1])])
+                .collect();
+            assert!(
+                contact_count(set5(), &xh, &yh, 32, delta) > 0,
+                "{name}: no contact"
+            );
             let Some((h, gap)) = safe_step(&xh, &yh, delta) else {
                 println!("{name}: skipped, a grid point is at the kink");
                 continue;
@@ -244,7 +276,11 @@ fn full_jacobian_matches_central_differences() {
                 e.per_column, e.global
             );
             // Bound of the issue (module docs).
-            assert!(e.per_column <= TOL, "{name}: per-column FD error {:.3e}", e.per_column);
+            assert!(
+                e.per_column <= TOL,
+                "{name}: per-column FD error {:.3e}",
+                e.per_column
+            );
             assert!(e.global <= TOL, "{name}: global FD error {:.3e}", e.global);
             checked += 1;
         }
@@ -254,7 +290,14 @@ fn full_jacobian_matches_central_differences() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig {
+        cases: 48,
+        // Failing seeds are kept in core/tests/proptest-regressions/ (committed).
+        failure_persistence: Some(Box::new(FileFailurePersistence::Direct(
+            "tests/proptest-regressions/jacobian.txt",
+        ))),
+        ..ProptestConfig::default()
+    })]
 
     /// Random perturbations (relative size 1e-4 … 3e-2 of ‖u‖∞) of a contact
     /// solution: the condensed Jacobian still matches central differences.
