@@ -46,7 +46,7 @@ impl Cli {
 /// Options shared by every subcommand that needs a rotor.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ModelArgs {
-    /// Rotor parameter file (TOML with a [rotor] table); default: the
+    /// Rotor parameter file (TOML, parameters in the rotor table); default: the
     /// built-in reference rotor (host/data/rotor.toml).
     #[arg(long, value_name = "FILE.toml")]
     pub params: Option<PathBuf>,

@@ -37,15 +37,15 @@ pub struct SolveRecord {
     pub omega1: f64,
     /// HP speed ω2 = λ ω1 [rad/s].
     pub omega2: f64,
-    /// LP amplitude r_l [m] (`null` on failure).
+    /// LP amplitude r_l \[m\] (`null` on failure).
     pub r_l: Option<f64>,
-    /// HP amplitude r_h [m] (`null` on failure).
+    /// HP amplitude r_h \[m\] (`null` on failure).
     pub r_h: Option<f64>,
     /// Whether Newton converged.
     pub converged: bool,
     /// Newton iterations (`null` when unknown).
     pub iterations: Option<u16>,
-    /// ‖g‖∞ of the condensed residual at the returned point [N]
+    /// ‖g‖∞ of the condensed residual at the returned point \[N\]
     /// (`null` when unknown).
     pub residual_norm: Option<f64>,
     /// The failure message; absent on success.
