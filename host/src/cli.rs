@@ -16,7 +16,7 @@ use crate::cmd;
 use crate::error::HostError;
 use crate::params_file;
 
-/// `dualrub`: steady-state responses of the rub-impact dual rotor
+/// dualrub: steady-state responses of the rub-impact dual rotor
 /// (multi-dimensional harmonic balance).
 #[derive(Debug, Parser)]
 #[command(name = "dualrub", version)]
