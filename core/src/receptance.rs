@@ -37,6 +37,10 @@ pub struct HarmonicLinear {
     pub forced: [C64; NDOF],
     /// External force F_j (complex amplitude) [N].
     pub force: [C64; NDOF],
+    /// ∂D_j/∂ω1 (condensed dynamic stiffness derivative) [N s/m].
+    pub dyn_stiffness_dw: [[C64; NCOND]; NCOND],
+    /// ∂(Z_j⁻¹ F_j)/∂ω1 of every DOF [m s].
+    pub forced_dw: [C64; NDOF],
 }
 
 impl Zeroed for HarmonicLinear {
@@ -46,6 +50,8 @@ impl Zeroed for HarmonicLinear {
         transfer: [[C64::ZEROED; NCOND]; NDOF],
         forced: [C64::ZEROED; NDOF],
         force: [C64::ZEROED; NDOF],
+        dyn_stiffness_dw: [[C64::ZEROED; NCOND]; NCOND],
+        forced_dw: [C64::ZEROED; NDOF],
     };
 }
 
@@ -145,7 +151,8 @@ impl<D: Dims> Receptance<D> {
                 rhs[(d, 2)] = force[d];
             }
             let singular = Error::SingularReceptance { harmonic: j as u16 };
-            let sol = z.lu().solve(&rhs).ok_or(singular)?;
+            let lu = z.lu();
+            let sol = lu.solve(&rhs).ok_or(singular)?;
             if sol.iter().any(|v| !(v.re.is_finite() && v.im.is_finite())) {
                 return Err(singular);
             }
@@ -156,25 +163,85 @@ impl<D: Dims> Receptance<D> {
                 forced[d] = sol[(d, 2)];
             }
             let r = [transfer[COND_DOFS[0]], transfer[COND_DOFS[1]]];
-            let det = r[0][0] * r[1][1] - r[0][1] * r[1][0];
-            if !(det.norm_sqr() > 0.0) || !det.re.is_finite() || !det.im.is_finite() {
+            let dyn_stiffness = inverse2(r).ok_or(singular)?;
+            // Speed derivatives: Z' = −2ΩΩ'M + iΩ'C̃ + iΩC̃', Ω' = k1 + λk2,
+            // C̃' = G1 + λG2, F' = 2F/ω1 for the unbalances (∝ ω1²), 0 for gravity.
+            // R' = −P Z⁻¹ Z' T, D' = −D R' D, (Z⁻¹F)' = Z⁻¹ (F' − Z' Z⁻¹ F).
+            let wp = h.k1 as f64 + h.k2 as f64 * lambda;
+            let mut zp = SMatrix::<C64, NDOF, NDOF>::zeros();
+            for r_ in 0..NDOF {
+                for c in 0..NDOF {
+                    let dc = model.g1[(r_, c)] + lambda * model.g2[(r_, c)];
+                    zp[(r_, c)] = C64::new(-2.0 * w * wp * model.m[(r_, c)], wp * ct[(r_, c)] + w * dc);
+                }
+            }
+            let mut rhs2 = SMatrix::<C64, NDOF, 3>::zeros();
+            let zt = zp * sol;
+            for d in 0..NDOF {
+                rhs2[(d, 0)] = zt[(d, 0)];
+                rhs2[(d, 1)] = zt[(d, 1)];
+                let fp = if j == 0 || omega1 == 0.0 {
+                    C64::new(0.0, 0.0)
+                } else {
+                    force[d] * (2.0 / omega1)
+                };
+                rhs2[(d, 2)] = fp - zt[(d, 2)];
+            }
+            let sol2 = lu.solve(&rhs2).ok_or(singular)?;
+            let mut rp = [[C64::new(0.0, 0.0); NCOND]; NCOND];
+            for a in 0..NCOND {
+                for b in 0..NCOND {
+                    rp[a][b] = -sol2[(COND_DOFS[a], b)];
+                }
+            }
+            let mut dyn_stiffness_dw = [[C64::new(0.0, 0.0); NCOND]; NCOND];
+            for a in 0..NCOND {
+                for b in 0..NCOND {
+                    let mut acc = C64::new(0.0, 0.0);
+                    for p in 0..NCOND {
+                        for q in 0..NCOND {
+                            acc -= dyn_stiffness[a][p] * rp[p][q] * dyn_stiffness[q][b];
+                        }
+                    }
+                    dyn_stiffness_dw[a][b] = acc;
+                }
+            }
+            let mut forced_dw = [C64::new(0.0, 0.0); NDOF];
+            for d in 0..NDOF {
+                forced_dw[d] = sol2[(d, 2)];
+            }
+            if forced_dw
+                .iter()
+                .chain(dyn_stiffness_dw.iter().flatten())
+                .any(|v| !(v.re.is_finite() && v.im.is_finite()))
+            {
                 return Err(singular);
             }
-            let inv = C64::new(1.0, 0.0) / det;
-            let dyn_stiffness = [
-                [r[1][1] * inv, -r[0][1] * inv],
-                [-r[1][0] * inv, r[0][0] * inv],
-            ];
             *out = HarmonicLinear {
                 omega: w,
                 dyn_stiffness,
                 transfer,
                 forced,
                 force,
+                dyn_stiffness_dw,
+                forced_dw,
             };
         }
         self.omega1 = omega1;
         self.lambda = lambda;
         Ok(())
     }
+}
+
+/// Inverse of a 2 × 2 complex matrix; `None` if singular or non-finite.
+fn inverse2(r: [[C64; 2]; 2]) -> Option<[[C64; 2]; 2]> {
+    let det = r[0][0] * r[1][1] - r[0][1] * r[1][0];
+    if !(det.norm_sqr() > 0.0) || !det.re.is_finite() || !det.im.is_finite() {
+        return None;
+    }
+    let inv = C64::new(1.0, 0.0) / det;
+    Some([
+        [r[1][1] * inv, -r[0][1] * inv],
+        [-r[1][0] * inv, r[0][0] * inv],
+    ])
 }

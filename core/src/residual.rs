@@ -111,6 +111,41 @@ impl<'a, E: RowTransform<N>, D: Dims, const N: usize> CondensedSystem<'a, E, D, 
     }
 }
 
+impl<E: RowTransform<N>, D: Dims, const N: usize> CondensedSystem<'_, E, D, N> {
+    /// ∂g/∂ω1 at `u` (analytic, from the receptance derivatives):
+    /// D_j'(u_j − u_j^lin) − D_j u_j^lin' per harmonic, into `out` (length NQ).
+    /// The rub force does not depend on ω1 explicitly.
+    pub fn omega_derivative(&self, u: &[E::Scalar], out: &mut [E::Scalar]) {
+        for (j, hl) in self.rec.harmonics().iter().enumerate() {
+            let mut delta = [Cplx::new(0.0, 0.0); NCOND];
+            for d in 0..NCOND {
+                let ud = if j == 0 {
+                    Cplx::new(u[cond_index(CONST_COEF, d)].to_f64(), 0.0)
+                } else {
+                    amplitude(
+                        u[cond_index(cos_coef(j), d)].to_f64(),
+                        u[cond_index(sin_coef(j), d)].to_f64(),
+                    )
+                };
+                delta[d] = ud - hl.forced[COND_DOFS[d]];
+            }
+            for c in 0..NCOND {
+                let mut p = Cplx::new(0.0, 0.0);
+                for d in 0..NCOND {
+                    p += hl.dyn_stiffness_dw[c][d] * delta[d]
+                        - hl.dyn_stiffness[c][d] * hl.forced_dw[COND_DOFS[d]];
+                }
+                if j == 0 {
+                    out[cond_index(CONST_COEF, c)] = E::Scalar::from_f64(p.re);
+                } else {
+                    out[cond_index(cos_coef(j), c)] = E::Scalar::from_f64(p.re);
+                    out[cond_index(sin_coef(j), c)] = E::Scalar::from_f64(-p.im);
+                }
+            }
+        }
+    }
+}
+
 impl<E: RowTransform<N>, D: Dims, const N: usize> NewtonSystem for CondensedSystem<'_, E, D, N> {
     type Scalar = E::Scalar;
     fn len(&self) -> usize {
@@ -256,5 +291,43 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> NewtonSystem for FullSystem<'_
         }
         self.aft
             .add_jacobian(jac, n, |coef, c| full_index(coef, COND_DOFS[c]));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::newton::NewtonSystem;
+    use crate::{solve, Guess, NewtonOptions, RotorModel, Workspace64};
+
+    extern crate std;
+    use std::boxed::Box;
+    use std::vec;
+
+    #[test]
+    fn omega_derivative_matches_central_differences() {
+        let model = RotorModel::reference();
+        let mut ws = Box::new(Workspace64::new());
+        let opts = NewtonOptions::default_for::<f64>();
+        for &w in &[500.0, 1065.0, 1100.0] {
+            solve(&model, &mut ws, w, Guess::Linear, &opts).unwrap();
+            let u = ws.condensed().to_vec();
+            let n = u.len();
+            let mut ana = vec![0.0; n];
+            ws.condensed_system().omega_derivative(&u, &mut ana);
+            let h = 1e-6 * w;
+            let (mut gp, mut gm) = (vec![0.0; n], vec![0.0; n]);
+            ws.prepare(&model, w + h).unwrap();
+            ws.condensed_system().residual(&u, &mut gp);
+            ws.prepare(&model, w - h).unwrap();
+            ws.condensed_system().residual(&u, &mut gm);
+            let scale = ana.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            let err = (0..n)
+                .map(|i| ((gp[i] - gm[i]) / (2.0 * h) - ana[i]).abs())
+                .fold(0.0f64, f64::max);
+            // Central difference, h = 1e-6 ω: the receptance varies on the damping
+            // bandwidth (~10 rad/s), truncation ~ (h/10)² ~ 1e-8, rounding ~ 1e-9 of the
+            // scale (g is smooth in ω at fixed u); 1e-6 leaves margin.
+            assert!(err <= 1e-6 * scale, "ω = {w}: err {err:e}, scale {scale:e}");
+        }
     }
 }
