@@ -40,7 +40,7 @@ pub fn factor<S: Scalar>(a: &mut [S], n: usize, piv: &mut [usize]) -> Result<(),
                     p = i;
                 }
             }
-            if !(best > S::ZERO) || !best.is_finite() {
+            if best == S::ZERO || !best.is_finite() {
                 return Err(Singular { col: k });
             }
             piv[k] = p;

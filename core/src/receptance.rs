@@ -172,7 +172,8 @@ impl<D: Dims> Receptance<D> {
             for r_ in 0..NDOF {
                 for c in 0..NDOF {
                     let dc = model.g1[(r_, c)] + lambda * model.g2[(r_, c)];
-                    zp[(r_, c)] = C64::new(-2.0 * w * wp * model.m[(r_, c)], wp * ct[(r_, c)] + w * dc);
+                    zp[(r_, c)] =
+                        C64::new(-2.0 * w * wp * model.m[(r_, c)], wp * ct[(r_, c)] + w * dc);
                 }
             }
             let mut rhs2 = SMatrix::<C64, NDOF, 3>::zeros();
@@ -236,7 +237,7 @@ impl<D: Dims> Receptance<D> {
 /// Inverse of a 2 × 2 complex matrix; `None` if singular or non-finite.
 fn inverse2(r: [[C64; 2]; 2]) -> Option<[[C64; 2]; 2]> {
     let det = r[0][0] * r[1][1] - r[0][1] * r[1][0];
-    if !(det.norm_sqr() > 0.0) || !det.re.is_finite() || !det.im.is_finite() {
+    if det.norm_sqr() == 0.0 || !det.re.is_finite() || !det.im.is_finite() {
         return None;
     }
     let inv = C64::new(1.0, 0.0) / det;
