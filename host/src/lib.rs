@@ -34,6 +34,7 @@ pub use dualrub_core as core;
 
 pub mod cli;
 pub mod cmd;
+pub mod continuation;
 pub mod error;
 pub mod output;
 pub mod params_file;
