@@ -27,16 +27,18 @@
 #![no_main]
 
 use core::arch::asm;
-use core::mem::{size_of, ManuallyDrop, MaybeUninit};
+#[cfg(not(feature = "baseline"))]
+use core::mem::MaybeUninit;
+use core::mem::{size_of, ManuallyDrop};
 use core::ptr;
 
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use cortex_m_semihosting::{debug, hprintln};
 
-use dualrub_core::{Error, Solution, Workspace32, Workspace64};
 use dualrub_core::RotorModel;
 #[cfg(not(feature = "baseline"))]
 use dualrub_core::{solve, Guess, NewtonOptions};
+use dualrub_core::{Error, Solution, Workspace32, Workspace64};
 
 /// The contact speed of the check [rad/s].
 const OMEGA1: f64 = 1065.0;
@@ -117,8 +119,11 @@ fn lowest_dirty(bottom: usize, top: usize) -> usize {
 
 /// Peak stack of one call.
 struct StackUse {
-    /// Bytes below the SP at the call site.
+    /// Bytes below the SP at the call site: the stack of the call itself.
     bytes: usize,
+    /// Bytes already in use at the call site (reset, `main`, `run`), so the
+    /// program's peak is `caller + bytes`.
+    caller: usize,
     /// The painted region was exhausted (the stack reached `.bss`).
     overflow: bool,
 }
@@ -134,38 +139,75 @@ fn measure<R>(f: impl FnOnce() -> R) -> (R, StackUse) {
     let r = f();
     let low = lowest_dirty(bottom, top);
     let overflow = low == bottom;
-    (r, StackUse { bytes: base - low, overflow })
+    (
+        r,
+        StackUse {
+            bytes: base - low,
+            caller: stack_top() - base,
+            overflow,
+        },
+    )
 }
 
 // ---------------------------------------------------------------------------
 // The solves
 // ---------------------------------------------------------------------------
 
+/// What a solve reads besides its workspace: the rotor model. The
+/// baseline build has none, so that it contains no core code at all.
+#[cfg(not(feature = "baseline"))]
+type Model = RotorModel;
+#[cfg(feature = "baseline")]
+type Model = ();
+
+/// The f64 solve: `Workspace64` (exact sparse DFT), f64 Newton tolerances.
+/// `#[inline(never)]` so that all of `solve`'s frames are below the SP at
+/// which `measure` painted.
 #[cfg(not(feature = "baseline"))]
 #[inline(never)]
-fn solve64(model: &RotorModel, ws: &mut Workspace64) -> Result<Solution, Error> {
-    solve(model, ws, OMEGA1, Guess::Linear, &NewtonOptions::default_for::<f64>())
+fn solve64(model: &Model, ws: &mut Workspace64) -> Result<Solution, Error> {
+    solve(
+        model,
+        ws,
+        OMEGA1,
+        Guess::Linear,
+        &NewtonOptions::default_for::<f64>(),
+    )
 }
 
+/// The f32 solve: `Workspace32` (microfft AFT), f32 Newton tolerances.
 #[cfg(not(feature = "baseline"))]
 #[inline(never)]
-fn solve32(model: &RotorModel, ws: &mut Workspace32) -> Result<Solution, Error> {
-    solve(model, ws, OMEGA1, Guess::Linear, &NewtonOptions::default_for::<f32>())
+fn solve32(model: &Model, ws: &mut Workspace32) -> Result<Solution, Error> {
+    solve(
+        model,
+        ws,
+        OMEGA1,
+        Guess::Linear,
+        &NewtonOptions::default_for::<f32>(),
+    )
 }
 
-/// Baseline build: same control flow and printing, no core code.
+/// Baseline build: an opaque result instead of the core, so that the
+/// printing of both outcomes stays in the binary.
 #[cfg(feature = "baseline")]
 #[inline(never)]
-fn solve64(model: &RotorModel, ws: &mut Workspace64) -> Result<Solution, Error> {
-    core::hint::black_box((model, ws));
-    Err(Error::SingularJacobian { iteration: 0 })
+fn solve64(_: &Model, _: &mut Workspace64) -> Result<Solution, Error> {
+    core::hint::black_box(Err(Error::SingularJacobian { iteration: 0 }))
 }
 
 #[cfg(feature = "baseline")]
 #[inline(never)]
-fn solve32(model: &RotorModel, ws: &mut Workspace32) -> Result<Solution, Error> {
-    core::hint::black_box((model, ws));
-    Err(Error::SingularJacobian { iteration: 0 })
+fn solve32(_: &Model, _: &mut Workspace32) -> Result<Solution, Error> {
+    core::hint::black_box(Err(Error::SingularJacobian { iteration: 0 }))
+}
+
+/// Builds the model into its static; out of line so that the by-value
+/// temporary of `reference()` is not part of `main`'s frame during the solves.
+#[cfg(not(feature = "baseline"))]
+#[inline(never)]
+fn init_model(slot: &'static mut MaybeUninit<RotorModel>) -> &'static RotorModel {
+    slot.write(RotorModel::reference())
 }
 
 fn report(tag: &str, sol: &Solution, stack: &StackUse) {
@@ -176,18 +218,23 @@ fn report(tag: &str, sol: &Solution, stack: &StackUse) {
     hprintln!("step_{} {:e}", tag, sol.newton.step_norm);
     hprintln!("contact_{} {}", tag, sol.contact_points);
     hprintln!("stack_{} {}", tag, stack.bytes);
+    hprintln!("stack_caller_{} {}", tag, stack.caller);
 }
 
 /// Runs one measured solve and prints its lines; `Err` after printing why.
 fn run<W>(
     tag: &str,
-    model: &RotorModel,
+    model: &Model,
     ws: &mut W,
-    f: fn(&RotorModel, &mut W) -> Result<Solution, Error>,
+    f: fn(&Model, &mut W) -> Result<Solution, Error>,
 ) -> Result<Solution, ()> {
     let (res, stack) = measure(|| f(model, ws));
     if stack.overflow {
-        hprintln!("error_{} stack overflowed into .bss ({} bytes)", tag, stack.bytes);
+        hprintln!(
+            "error_{} stack overflowed into .bss ({} bytes)",
+            tag,
+            stack.bytes
+        );
         return Err(());
     }
     match res {
@@ -228,7 +275,11 @@ fn check_envelope(s64: &Solution, s32: &Solution) -> Result<(), &'static str> {
 
 fn exit(ok: bool) -> ! {
     hprintln!("status {}", if ok { "ok" } else { "fail" });
-    debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
+    debug::exit(if ok {
+        debug::EXIT_SUCCESS
+    } else {
+        debug::EXIT_FAILURE
+    });
     // Only reached without a semihosting host.
     loop {
         cortex_m::asm::bkpt();
@@ -238,9 +289,12 @@ fn exit(ok: bool) -> ! {
 #[entry]
 fn main() -> ! {
     // `#[entry]` turns this into a `&'static mut Arena`, handed out once.
-    static mut ARENA: Arena = Arena { f64: ManuallyDrop::new(Workspace64::new()) };
+    static mut ARENA: Arena = Arena {
+        f64: ManuallyDrop::new(Workspace64::new()),
+    };
     // The model (six 8×8 f64 matrices, ~3.3 KB) is an input of `solve`, not
     // part of its stack: keep it in `.bss` too.
+    #[cfg(not(feature = "baseline"))]
     static mut MODEL: MaybeUninit<RotorModel> = MaybeUninit::uninit();
 
     hprintln!("firmware dualrub-firmware {}", env!("CARGO_PKG_VERSION"));
@@ -249,7 +303,10 @@ fn main() -> ! {
     hprintln!("workspace32_bytes {}", size_of::<Workspace32>());
     hprintln!("model_bytes {}", size_of::<RotorModel>());
     hprintln!("stack_region_bytes {}", stack_top() - stack_bottom());
-    let model: &RotorModel = MODEL.write(RotorModel::reference());
+    #[cfg(not(feature = "baseline"))]
+    let model: &Model = init_model(MODEL);
+    #[cfg(feature = "baseline")]
+    let model: &Model = &();
 
     // SAFETY: the arena was initialised with the f64 field.
     let ws64: &mut Workspace64 = unsafe { &mut ARENA.f64 };
@@ -259,15 +316,21 @@ fn main() -> ! {
     // union field is always sound; `new()` is all-zero, so this is a memset.
     // SAFETY: we write, then read, the same field.
     let ws32: &mut Workspace32 = unsafe {
-        ptr::write(ptr::addr_of_mut!(ARENA.f32), ManuallyDrop::new(Workspace32::new()));
+        ptr::write(
+            ptr::addr_of_mut!(ARENA.f32),
+            ManuallyDrop::new(Workspace32::new()),
+        );
         &mut ARENA.f32
     };
     let s32 = run("f32", model, ws32, solve32);
 
-    let (Ok(s64), Ok(s32)) = (s64, s32) else { exit(false) };
+    let (Ok(s64), Ok(s32)) = (s64, s32) else {
+        exit(false)
+    };
     if s64.r_h > 0.0 {
         let d = s32.r_h - s64.r_h;
-        hprintln!("rel_diff_r_h_f32_f64 {:e}", if d < 0.0 { -d } else { d } / s64.r_h);
+        let d = if d < 0.0 { -d } else { d };
+        hprintln!("rel_diff_r_h_f32_f64 {:e}", d / s64.r_h);
     }
     if let Err(why) = check_envelope(&s64, &s32) {
         hprintln!("error_envelope {}", why);

@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# Firmware CI: build the Cortex-M7 firmware (no_std core, no allocator),
+# run it under QEMU (mps2-an500, semihosting), require exit status 0 and
+# `status ok`, print the output and, if given, save it to $1.
+#
+#   bash firmware/ci.sh [OUTPUT_FILE]
+#
+# Works on a fresh machine with only a stable Rust toolchain (no nightly):
+# adds the thumbv7em-none-eabihf target and, if missing, installs QEMU with
+# apt (root, or sudo). Environment:
+#   FIRMWARE_SIZE_REPORT=0   skip the size report (default: print it)
+#   FIRMWARE_RUN_TIMEOUT     seconds for the QEMU run (default 120)
+set -euo pipefail
+
+out_arg=${1:-}
+# Resolve the output path against the caller's directory before cd.
+if [ -n "$out_arg" ]; then
+  case "$out_arg" in /*) out=$out_arg ;; *) out=$PWD/$out_arg ;; esac
+else
+  out=
+fi
+cd "$(dirname "$0")"
+export CARGO_TERM_COLOR=never
+TARGET=thumbv7em-none-eabihf
+ELF=target/$TARGET/release/dualrub-firmware
+timeout_s=${FIRMWARE_RUN_TIMEOUT:-120}
+
+say() { echo "--- firmware: $*"; }
+
+say "rust target $TARGET"
+if ! rustup target list --installed | grep -qx "$TARGET"; then
+  rustup target add "$TARGET"
+fi
+
+if ! command -v qemu-system-arm >/dev/null; then
+  say "installing qemu-system-arm"
+  SUDO=
+  if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends qemu-system-arm >/dev/null
+fi
+qemu-system-arm --version | head -n 1
+
+say "build (release)"
+cargo build --release
+
+if [ "${FIRMWARE_SIZE_REPORT:-1}" != 0 ]; then
+  say "size report"
+  bash size-report.sh
+fi
+
+say "run under QEMU (timeout ${timeout_s}s)"
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+set +e
+# The runner (qemu-system-arm ... -kernel) comes from .cargo/config.toml.
+timeout "$timeout_s" cargo run --release -q </dev/null >"$log" 2>&1
+rc=$?
+set -e
+cat "$log"
+if [ -n "$out" ]; then
+  cp "$log" "$out"
+  say "output saved to $out"
+fi
+
+if [ "$rc" = 124 ]; then
+  say "FAIL: QEMU run timed out after ${timeout_s}s"; exit 1
+fi
+if [ "$rc" != 0 ]; then
+  say "FAIL: firmware exited with status $rc"; exit 1
+fi
+for key in r_h_f64 r_l_f64 iterations_f64 stack_f64 r_h_f32 stack_f32; do
+  if ! grep -q "^$key " "$log"; then
+    say "FAIL: no '$key' line in the output"; exit 1
+  fi
+done
+if ! grep -qx "status ok" "$log"; then
+  say "FAIL: no 'status ok' line"; exit 1
+fi
+say "ok"
