@@ -132,8 +132,11 @@ pub fn radial_peaks<const R: usize>(
     }; R];
     let step = 2.0 * PI / m as f64;
     let rot = Cplx::new(libm::cos(step), libm::sin(step));
-    // Row spectra V(k2) for k2 = 0..=7 (Nh ≤ 7), per rotor and DOF.
-    let mut vrow = [[[Cplx::new(0.0, 0.0); 8]; 2]; R];
+    // Row spectra V(k2), k2 = 0..=7 (Nh ≤ 7, zero-padded), per rotor and
+    // DOF, as separate real/imaginary arrays so the point loop unrolls.
+    let mut vre = [[[0.0f64; 8]; 2]; R];
+    let mut vim = [[[0.0f64; 8]; 2]; R];
+    let mut best_r2 = [-1.0f64; R];
     for n1 in 0..m {
         let t1 = step * n1 as f64;
         // e^{i k1 τ1} for k1 = −7..=7 from one sin/cos and powers.
@@ -145,8 +148,7 @@ pub fn radial_peaks<const R: usize>(
         }
         for (r, rc) in rotors.iter().enumerate() {
             for q in 0..2 {
-                let v = &mut vrow[r][q];
-                *v = [Cplx::new(0.0, 0.0); 8];
+                let mut v = [Cplx::new(0.0, 0.0); 8];
                 v[0].re = rc[q][CONST_COEF];
                 for (j, h) in set.iter().enumerate().skip(1) {
                     let e = pw1[(7 + h.k1 as i32) as usize];
@@ -157,35 +159,47 @@ pub fn radial_peaks<const R: usize>(
                         v[(-h.k2) as usize] += z.conj();
                     }
                 }
+                for k in 0..8 {
+                    vre[r][q][k] = v[k].re;
+                    vim[r][q][k] = v[k].im;
+                }
             }
         }
         // Walk τ2 with a rotation recurrence (drift ~ M ε, negligible).
         let mut w = Cplx::new(1.0, 0.0);
         for n2 in 0..m {
-            let mut pw = [Cplx::new(0.0, 0.0); 8];
-            pw[0] = Cplx::new(1.0, 0.0);
-            for k in 1..=nh {
-                pw[k] = pw[k - 1] * w;
+            let mut pre = [0.0f64; 8];
+            let mut pim = [0.0f64; 8];
+            pre[0] = 1.0;
+            for k in 1..8 {
+                if k > nh {
+                    break;
+                }
+                pre[k] = pre[k - 1] * w.re - pim[k - 1] * w.im;
+                pim[k] = pre[k - 1] * w.im + pim[k - 1] * w.re;
             }
             for r in 0..R {
-                let mut xy = [0.0; 2];
+                let mut xy = [0.0f64; 2];
                 for q in 0..2 {
-                    for k in 0..=nh {
-                        let v = vrow[r][q][k];
-                        xy[q] += v.re * pw[k].re - v.im * pw[k].im;
+                    let (a, b) = (&vre[r][q], &vim[r][q]);
+                    let mut s = 0.0;
+                    for k in 0..8 {
+                        s += a[k] * pre[k] - b[k] * pim[k];
                     }
+                    xy[q] = s;
                 }
-                let rad = libm::sqrt(xy[0] * xy[0] + xy[1] * xy[1]);
-                if rad > best[r].radius {
-                    best[r] = Peak {
-                        radius: rad,
-                        tau1: t1,
-                        tau2: step * n2 as f64,
-                    };
+                let r2 = xy[0] * xy[0] + xy[1] * xy[1];
+                if r2 > best_r2[r] {
+                    best_r2[r] = r2;
+                    best[r].tau1 = t1;
+                    best[r].tau2 = step * n2 as f64;
                 }
             }
             w *= rot;
         }
+    }
+    for r in 0..R {
+        best[r].radius = libm::sqrt(best_r2[r].max(0.0));
     }
     if refine_peak {
         for r in 0..R {

@@ -161,8 +161,10 @@ pub struct SweepStats {
     pub linear_points: usize,
     /// Points of the arc-length continuation.
     pub continuation_points: usize,
-    /// Corrector/Newton iterations (Jacobian factorisations) in total.
+    /// Corrector/Newton iterations (residual evaluations) in total.
     pub newton_iterations: u64,
+    /// Jacobian factorisations in total.
+    pub factorisations: u64,
     /// Rejected arc-length steps.
     pub rejected_steps: u64,
     /// Wall time [s].
@@ -212,6 +214,7 @@ struct Engine<'m> {
     piv: Vec<usize>,
     rhs: Vec<f64>,
     iterations: u64,
+    factorisations: u64,
 }
 
 /// A converged corrector: the scaled state and the tangent there.
@@ -219,6 +222,7 @@ struct Corrected {
     y: Vec<f64>,
     tangent: Vec<f64>,
     iterations: u32,
+    factorisations: u32,
 }
 
 fn inf_norm(v: &[f64]) -> f64 {
@@ -247,6 +251,7 @@ impl<'m> Engine<'m> {
             piv: vec![0; NB],
             rhs: vec![0.0; NB],
             iterations: 0,
+            factorisations: 0,
         }
     }
 
@@ -323,6 +328,7 @@ impl<'m> Engine<'m> {
         self.bordered_at(y, prev)?;
         lu::factor(&mut self.bordered, NB, &mut self.piv)
             .map_err(|_| CoreError::SingularJacobian { iteration: 0 })?;
+        self.factorisations += 1;
         let mut t = vec![0.0; NB];
         t[NQ] = 1.0;
         lu::solve(&self.bordered, NB, &self.piv, &mut t);
@@ -330,13 +336,42 @@ impl<'m> Engine<'m> {
         Ok(t)
     }
 
-    /// Corrector from the predictor `yp` on the hyperplane ⟂ `tau`.
-    fn correct(&mut self, yp: &[f64], tau: &[f64], settings: &SweepSettings) -> Option<Corrected> {
+    /// Residual g(u, ω) at scaled ỹ into `self.g`.
+    fn residual_at(&mut self, y: &[f64]) -> Result<(), CoreError> {
+        let (u, omega) = self.unscale(y);
+        if !(omega.is_finite() && (0.0..=dualrub_core::OMEGA_MAX).contains(&omega)) {
+            return Err(CoreError::SpeedOutOfRange { omega1: omega });
+        }
+        self.prepare(omega)?;
+        self.ws.condensed_system().residual(&u, &mut self.g);
+        Ok(())
+    }
+
+    /// Corrector from the predictor `yp` on the hyperplane ⟂ `tau`: Newton
+    /// on the bordered system with chord iterations (the factors are reused
+    /// while successive corrections shrink at least 2×). With
+    /// `exact_tangent`, the tangent is computed from a fresh factorisation at
+    /// the converged point (used when locating folds), otherwise from the
+    /// last factorisation.
+    fn correct(
+        &mut self,
+        yp: &[f64],
+        tau: &[f64],
+        settings: &SweepSettings,
+        exact_tangent: bool,
+    ) -> Option<Corrected> {
         let mut y = yp.to_vec();
         let mut last = f64::INFINITY;
+        let mut refactor = true;
+        let mut factorisations = 0u32;
         for it in 1..=settings.corrector_iterations {
-            if self.bordered_at(&y, tau).is_err() {
-                return None;
+            if refactor {
+                self.bordered_at(&y, tau).ok()?;
+                lu::factor(&mut self.bordered, NB, &mut self.piv).ok()?;
+                self.factorisations += 1;
+                factorisations += 1;
+            } else {
+                self.residual_at(&y).ok()?;
             }
             self.iterations += 1;
             let mut c = 0.0;
@@ -347,21 +382,23 @@ impl<'m> Engine<'m> {
                 self.rhs[i] = -self.g[i];
             }
             self.rhs[NQ] = -c;
-            if lu::factor(&mut self.bordered, NB, &mut self.piv).is_err() {
-                return None;
-            }
             lu::solve(&self.bordered, NB, &self.piv, &mut self.rhs);
             let step = inf_norm(&self.rhs);
             if !step.is_finite() || (it > 2 && step > last) {
                 return None;
             }
+            // Chord while the corrections contract well; refactor otherwise.
+            refactor = step > 0.5 * last;
             for (yi, d) in y.iter_mut().zip(&self.rhs) {
                 *yi += d;
             }
             last = step;
             if step <= settings.tolerance * (1.0 + inf_norm(&y)) {
-                // Tangent from the last factorisation (Jacobian at the
-                // previous iterate, one quadratically small step away).
+                if exact_tangent {
+                    self.bordered_at(&y, tau).ok()?;
+                    lu::factor(&mut self.bordered, NB, &mut self.piv).ok()?;
+                    self.factorisations += 1;
+                }
                 let mut t = vec![0.0; NB];
                 t[NQ] = 1.0;
                 lu::solve(&self.bordered, NB, &self.piv, &mut t);
@@ -373,6 +410,7 @@ impl<'m> Engine<'m> {
                     y,
                     tangent: t,
                     iterations: it as u32,
+                    factorisations,
                 });
             }
         }
@@ -555,9 +593,9 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
                 // Fix ω = to exactly: the constraint row is e_ω.
                 let mut yp2 = yp.clone();
                 yp2[NQ] = settings.to / settings.omega_scale;
-                eng.correct(&yp2, &e_omega, settings)
+                eng.correct(&yp2, &e_omega, settings, false)
             } else {
-                eng.correct(&yp, &tau, settings)
+                eng.correct(&yp, &tau, settings, false)
             };
             let Some(c) = corrected else {
                 stats.rejected_steps += 1;
@@ -576,6 +614,20 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
             if dot < 0.0 {
                 t_new.iter_mut().for_each(|v| *v = -*v);
             }
+            // Near a fold (small or sign-changing dω/ds) use the exact
+            // tangent at the new point, so fold detection is reliable.
+            if t_new[NQ] * tau[NQ] < 0.0 || t_new[NQ].abs() < 0.3 {
+                match eng.tangent(&c.y, &tau) {
+                    Ok(mut t) => {
+                        if t.iter().zip(&tau).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
+                            t.iter_mut().for_each(|v| *v = -*v);
+                        }
+                        t_new = t;
+                    }
+                    Err(e) => break 'outer fail(c.y[NQ] * settings.omega_scale, e),
+                }
+            }
+            let dot: f64 = t_new.iter().zip(&tau).map(|(a, b)| a * b).sum();
             let turn = dot.abs().min(1.0).acos();
             if turn > settings.max_turn && !reach_end && ds > settings.min_step * 4.0 {
                 stats.rejected_steps += 1;
@@ -610,9 +662,11 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
             }
             y = c.y;
             tau = t_new;
-            ds = if c.iterations <= 3 {
+            // Easy corrections (one factorisation, few chord steps) grow the
+            // step; hard ones shrink it.
+            ds = if c.factorisations == 1 && c.iterations <= 5 {
                 (ds * 1.5).min(settings.max_step)
-            } else if c.iterations >= 7 {
+            } else if c.factorisations >= 3 || c.iterations >= 9 {
                 (ds * 0.6).max(settings.min_step)
             } else {
                 ds
@@ -626,6 +680,7 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
         }
     };
     stats.elapsed_s = start.elapsed().as_secs_f64();
+    stats.factorisations += eng.factorisations;
     let rub_bands = rub_bands(&points);
     Branch {
         points,
@@ -654,24 +709,41 @@ fn locate_fold(
     } else {
         FoldKind::TurnsForward
     };
-    let (mut sa, mut fa) = (0.0, t0[NQ]);
-    let (mut sb, mut fb) = (h, t1[NQ]);
+    // Exact tangents at both ends (the path tangents may come from chord
+    // factors), then regula falsi with the Illinois modification.
+    let mut ta = eng.tangent(y0, t0).ok()?;
+    if ta.iter().zip(t0).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
+        ta.iter_mut().for_each(|v| *v = -*v);
+    }
+    let y1: Vec<f64> = {
+        let yp: Vec<f64> = y0.iter().zip(t0).map(|(a, t)| a + h * t).collect();
+        eng.correct(&yp, t0, settings, true)?.y
+    };
+    let mut tb = eng.tangent(&y1, t1).ok()?;
+    if tb.iter().zip(t1).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
+        tb.iter_mut().for_each(|v| *v = -*v);
+    }
+    let (mut sa, mut fa) = (0.0, ta[NQ]);
+    let (mut sb, mut fb) = (h, tb[NQ]);
+    if fa * fb > 0.0 {
+        return None; // no sign change once the tangents are exact
+    }
     let mut best: Option<(Vec<f64>, Vec<f64>, f64)> = None;
-    for _ in 0..8 {
+    let mut side = 0i8;
+    for _ in 0..30 {
         let s = if (fb - fa).abs() > 0.0 {
             sa - fa * (sb - sa) / (fb - fa)
         } else {
             0.5 * (sa + sb)
         };
-        let s = s.clamp(0.0, h);
         let yp: Vec<f64> = y0.iter().zip(t0).map(|(a, t)| a + s * t).collect();
-        let c = eng.correct(&yp, t0, settings)?;
+        let c = eng.correct(&yp, t0, settings, true)?;
         let mut t = c.tangent;
         if t.iter().zip(t0).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
             t.iter_mut().for_each(|v| *v = -*v);
         }
         let f = t[NQ];
-        let done = f.abs() < 1e-9;
+        let done = f.abs() < 1e-9 || (sb - sa).abs() < 1e-12;
         best = Some((c.y, t, s));
         if done {
             break;
@@ -679,9 +751,17 @@ fn locate_fold(
         if (f > 0.0) == (fa > 0.0) {
             sa = s;
             fa = f;
+            if side == -1 {
+                fb *= 0.5;
+            }
+            side = -1;
         } else {
             sb = s;
             fb = f;
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
         }
     }
     let (y, t, s) = best?;

@@ -55,7 +55,7 @@ impl SweepSettings {
         Ok(SweepSettings {
             from,
             to,
-            linear_step: 5.0,
+            linear_step: 20.0,
             initial_step: 0.05,
             min_step: 1e-6,
             max_step: 0.3,
@@ -75,7 +75,7 @@ impl SweepSettings {
     }
 
     /// Largest speed step of the linear (no-contact) march [rad/s],
-    /// (0, 100]; default 5. Steps shrink automatically near resonances.
+    /// (0, 100]; default 20. Steps shrink automatically near resonances.
     pub fn with_linear_step(mut self, v: f64) -> Result<Self, SettingError> {
         check("linear_step", v, v > 0.0 && v <= 100.0, "must be in (0, 100] rad/s")?;
         self.linear_step = v;
