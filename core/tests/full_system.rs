@@ -212,3 +212,66 @@ fn full_residual_matches_independent_formula_off_solution() {
         assert!(inf_norm(&gi) > 1e-3 * scale);
     }
 }
+
+/// Newton on the full 488-unknown system (its own Jacobian, no
+/// condensation), started from the exact linear solution of model.md,
+/// converges to the condensed solution expanded with `recover_dof`.
+#[test]
+fn full_newton_converges_to_the_condensed_solution() {
+    use dualrub_core::newton::{self, NewtonBuffers};
+    let model = RotorModel::reference();
+    let (nq, nf) = (Nh5::NQ, Nh5::NFULL);
+    for omega1 in [1065.0, 1100.0] {
+        let mut ws = ws64();
+        solve64(&model, &mut ws, omega1);
+        let x_cond = full_x(&mut ws);
+        // Exact linear steady state (independent nalgebra solve) as the guess.
+        let lin = linear_reference(&model, omega1);
+        let mut x = vec![0.0; nf];
+        for dof in 0..NDOF {
+            for (coef, v) in lin.coefs(Nh5::SET, dof).into_iter().enumerate() {
+                x[full_index(coef, dof)] = v;
+            }
+        }
+        let (mut g, mut dx, mut trial) = (vec![0.0; nf], vec![0.0; nf], vec![0.0; nf]);
+        let mut jac = vec![0.0; nf * nf];
+        let mut piv = vec![0usize; nf];
+        let (mut us, mut fs) = (vec![0.0; nq], vec![0.0; nq]);
+        let rep = {
+            let mut sys = ws.full_system(&model, &mut us, &mut fs);
+            let buf = NewtonBuffers {
+                g: &mut g,
+                dx: &mut dx,
+                trial: &mut trial,
+                jac: &mut jac,
+                piv: &mut piv,
+            };
+            newton::solve(
+                &mut sys,
+                &mut x,
+                buf,
+                &dualrub_core::NewtonOptions::default_for::<f64>(),
+            )
+            .unwrap_or_else(|e| panic!("full Newton at {omega1}: {e}"))
+        };
+        // Compare per DOF, relative to that DOF's largest coefficient (tilts
+        // are in rad, translations in m).
+        let mut worst = 0.0f64;
+        for dof in 0..NDOF {
+            let (mut d, mut s) = (0.0f64, 0.0f64);
+            for coef in 0..Nh5::NX {
+                let i = full_index(coef, dof);
+                d = d.max((x[i] - x_cond[i]).abs());
+                s = s.max(x_cond[i].abs());
+            }
+            worst = worst.max(d / s);
+        }
+        println!(
+            "ω1 {omega1}: full Newton {} iterations, ‖g‖ {:.1e} N; max per-DOF rel diff to condensed {worst:.2e}",
+            rep.iterations, rep.residual_norm
+        );
+        // Both converge to ‖ΔX‖ ≤ 1e-11‖X‖ on the same root (the condensation
+        // is exact): the difference is set by the two stopping tests.
+        assert!(worst <= 1e-9, "ω1 {omega1}: full vs condensed {worst:.3e}");
+    }
+}
