@@ -14,7 +14,6 @@ use crate::layout::{
 use crate::model::RotorModel;
 use crate::scalar::Cplx;
 use core::marker::PhantomData;
-use nalgebra::SMatrix;
 
 /// Highest LP speed accepted by the solver [rad/s].
 pub const OMEGA_MAX: f64 = 1.0e5;
@@ -122,13 +121,6 @@ impl<D: Dims> Receptance<D> {
             .zip(self.harmonics.as_mut().iter_mut())
             .enumerate()
         {
-            let w = h.frequency(omega1, lambda);
-            let mut z = SMatrix::<C64, NDOF, NDOF>::zeros();
-            for r in 0..NDOF {
-                for c in 0..NDOF {
-                    z[(r, c)] = C64::new(kt[(r, c)] - w * w * model.m[(r, c)], w * ct[(r, c)]);
-                }
-            }
             let mut force = [C64::new(0.0, 0.0); NDOF];
             if j == 0 {
                 for (d, f) in force.iter_mut().enumerate() {
@@ -144,94 +136,187 @@ impl<D: Dims> Receptance<D> {
                 force[XH] = C64::new(hp, 0.0);
                 force[YH] = C64::new(0.0, -hp);
             }
-            let mut rhs = SMatrix::<C64, NDOF, 3>::zeros();
-            rhs[(XH, 0)] = C64::new(1.0, 0.0);
-            rhs[(YH, 1)] = C64::new(1.0, 0.0);
-            for d in 0..NDOF {
-                rhs[(d, 2)] = force[d];
-            }
-            let singular = Error::SingularReceptance { harmonic: j as u16 };
-            let lu = z.lu();
-            let sol = lu.solve(&rhs).ok_or(singular)?;
-            if sol.iter().any(|v| !(v.re.is_finite() && v.im.is_finite())) {
-                return Err(singular);
-            }
-            let mut transfer = [[C64::new(0.0, 0.0); NCOND]; NDOF];
-            let mut forced = [C64::new(0.0, 0.0); NDOF];
-            for d in 0..NDOF {
-                transfer[d] = [sol[(d, 0)], sol[(d, 1)]];
-                forced[d] = sol[(d, 2)];
-            }
-            let r = [transfer[COND_DOFS[0]], transfer[COND_DOFS[1]]];
-            let dyn_stiffness = inverse2(r).ok_or(singular)?;
-            // Speed derivatives: Z' = −2ΩΩ'M + iΩ'C̃ + iΩC̃', Ω' = k1 + λk2,
-            // C̃' = G1 + λG2, F' = 2F/ω1 for the unbalances (∝ ω1²), 0 for gravity.
-            // R' = −P Z⁻¹ Z' T, D' = −D R' D, (Z⁻¹F)' = Z⁻¹ (F' − Z' Z⁻¹ F).
-            let wp = h.k1 as f64 + h.k2 as f64 * lambda;
-            let mut zp = SMatrix::<C64, NDOF, NDOF>::zeros();
-            for r_ in 0..NDOF {
-                for c in 0..NDOF {
-                    let dc = model.g1[(r_, c)] + lambda * model.g2[(r_, c)];
-                    zp[(r_, c)] =
-                        C64::new(-2.0 * w * wp * model.m[(r_, c)], wp * ct[(r_, c)] + w * dc);
-                }
-            }
-            let mut rhs2 = SMatrix::<C64, NDOF, 3>::zeros();
-            let zt = zp * sol;
-            for d in 0..NDOF {
-                rhs2[(d, 0)] = zt[(d, 0)];
-                rhs2[(d, 1)] = zt[(d, 1)];
-                let fp = if j == 0 || omega1 == 0.0 {
-                    C64::new(0.0, 0.0)
-                } else {
-                    force[d] * (2.0 / omega1)
-                };
-                rhs2[(d, 2)] = fp - zt[(d, 2)];
-            }
-            let sol2 = lu.solve(&rhs2).ok_or(singular)?;
-            let mut rp = [[C64::new(0.0, 0.0); NCOND]; NCOND];
-            for a in 0..NCOND {
-                for b in 0..NCOND {
-                    rp[a][b] = -sol2[(COND_DOFS[a], b)];
-                }
-            }
-            let mut dyn_stiffness_dw = [[C64::new(0.0, 0.0); NCOND]; NCOND];
-            for a in 0..NCOND {
-                for b in 0..NCOND {
-                    let mut acc = C64::new(0.0, 0.0);
-                    for p in 0..NCOND {
-                        for q in 0..NCOND {
-                            acc -= dyn_stiffness[a][p] * rp[p][q] * dyn_stiffness[q][b];
-                        }
-                    }
-                    dyn_stiffness_dw[a][b] = acc;
-                }
-            }
-            let mut forced_dw = [C64::new(0.0, 0.0); NDOF];
-            for d in 0..NDOF {
-                forced_dw[d] = sol2[(d, 2)];
-            }
-            if forced_dw
-                .iter()
-                .chain(dyn_stiffness_dw.iter().flatten())
-                .any(|v| !(v.re.is_finite() && v.im.is_finite()))
-            {
-                return Err(singular);
-            }
-            *out = HarmonicLinear {
-                omega: w,
-                dyn_stiffness,
-                transfer,
-                forced,
-                force,
-                dyn_stiffness_dw,
-                forced_dw,
+            let harmonic = HarmonicInput {
+                k1: h.k1 as f64,
+                k2: h.k2 as f64,
+                omega1,
+                lambda,
+                constant: j == 0,
             };
+            harmonic_linear(model, &kt, &ct, &harmonic, &force, out)
+                .map_err(|()| Error::SingularReceptance { harmonic: j as u16 })?;
         }
         self.omega1 = omega1;
         self.lambda = lambda;
         Ok(())
     }
+}
+
+/// One harmonic's frequency data.
+struct HarmonicInput {
+    k1: f64,
+    k2: f64,
+    omega1: f64,
+    lambda: f64,
+    constant: bool,
+}
+
+/// 8 × 8 complex matrix, row-major arrays (small stack footprint).
+type CMat8 = [[C64; NDOF]; NDOF];
+
+/// In-place LU with partial pivoting of an 8 × 8 complex matrix.
+fn clu(a: &mut CMat8, piv: &mut [usize; NDOF]) -> Result<(), ()> {
+    for k in 0..NDOF {
+        let mut p = k;
+        let mut best = a[k][k].norm_sqr();
+        for (i, row) in a.iter().enumerate().skip(k + 1) {
+            let v = row[k].norm_sqr();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if best == 0.0 || !best.is_finite() {
+            return Err(());
+        }
+        piv[k] = p;
+        a.swap(k, p);
+        let inv = C64::new(1.0, 0.0) / a[k][k];
+        let pivot_row = a[k];
+        for row in a.iter_mut().skip(k + 1) {
+            let l = row[k] * inv;
+            row[k] = l;
+            for c in k + 1..NDOF {
+                row[c] -= l * pivot_row[c];
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Solves with the factors of [`clu`] for `K` right-hand sides in place.
+fn csolve<const K: usize>(a: &CMat8, piv: &[usize; NDOF], b: &mut [[C64; K]; NDOF]) {
+    for k in 0..NDOF {
+        b.swap(k, piv[k]);
+    }
+    for i in 1..NDOF {
+        for j in 0..i {
+            let l = a[i][j];
+            for r in 0..K {
+                let v = b[j][r];
+                b[i][r] -= l * v;
+            }
+        }
+    }
+    for i in (0..NDOF).rev() {
+        for j in i + 1..NDOF {
+            let u = a[i][j];
+            for r in 0..K {
+                let v = b[j][r];
+                b[i][r] -= u * v;
+            }
+        }
+        let inv = C64::new(1.0, 0.0) / a[i][i];
+        for r in 0..K {
+            b[i][r] *= inv;
+        }
+    }
+}
+
+fn finite(v: &C64) -> bool {
+    v.re.is_finite() && v.im.is_finite()
+}
+
+/// The linear data of one harmonic (kept out of line: its temporaries must
+/// not stack up with the caller's frame on the firmware target).
+#[inline(never)]
+fn harmonic_linear(
+    model: &RotorModel,
+    kt: &crate::model::Mat8,
+    ct: &crate::model::Mat8,
+    h: &HarmonicInput,
+    force: &[C64; NDOF],
+    out: &mut HarmonicLinear,
+) -> Result<(), ()> {
+    let w = (h.k1 + h.k2 * h.lambda) * h.omega1;
+    let mut z: CMat8 = [[C64::new(0.0, 0.0); NDOF]; NDOF];
+    for r in 0..NDOF {
+        for c in 0..NDOF {
+            z[r][c] = C64::new(kt[(r, c)] - w * w * model.m[(r, c)], w * ct[(r, c)]);
+        }
+    }
+    let mut piv = [0usize; NDOF];
+    clu(&mut z, &mut piv)?;
+    // Columns: unit force on x_h, unit force on y_h, external force.
+    let mut sol = [[C64::new(0.0, 0.0); 3]; NDOF];
+    sol[XH][0] = C64::new(1.0, 0.0);
+    sol[YH][1] = C64::new(1.0, 0.0);
+    for d in 0..NDOF {
+        sol[d][2] = force[d];
+    }
+    csolve(&z, &piv, &mut sol);
+    if !sol.iter().flatten().all(finite) {
+        return Err(());
+    }
+    out.omega = w;
+    out.force = *force;
+    for d in 0..NDOF {
+        out.transfer[d] = [sol[d][0], sol[d][1]];
+        out.forced[d] = sol[d][2];
+    }
+    let r = [out.transfer[COND_DOFS[0]], out.transfer[COND_DOFS[1]]];
+    out.dyn_stiffness = inverse2(r).ok_or(())?;
+    // Speed derivatives: Z' = −2ΩΩ'M + iΩ'C̃ + iΩC̃', Ω' = k1 + λk2,
+    // C̃' = G1 + λG2, F' = 2F/ω1 for the unbalances (∝ ω1²), 0 for gravity.
+    // R' = −P Z⁻¹ Z' T, D' = −D R' D, (Z⁻¹F)' = Z⁻¹ (F' − Z' Z⁻¹ F).
+    let wp = h.k1 + h.k2 * h.lambda;
+    let mut rhs = [[C64::new(0.0, 0.0); 3]; NDOF];
+    for r in 0..NDOF {
+        for c in 0..NDOF {
+            let dc = model.g1[(r, c)] + h.lambda * model.g2[(r, c)];
+            let zp = C64::new(-2.0 * w * wp * model.m[(r, c)], wp * ct[(r, c)] + w * dc);
+            for q in 0..3 {
+                rhs[r][q] += zp * sol[c][q];
+            }
+        }
+        let fp = if h.constant || h.omega1 == 0.0 {
+            C64::new(0.0, 0.0)
+        } else {
+            force[r] * (2.0 / h.omega1)
+        };
+        rhs[r][2] = fp - rhs[r][2];
+    }
+    csolve(&z, &piv, &mut rhs);
+    let mut rp = [[C64::new(0.0, 0.0); NCOND]; NCOND];
+    for a in 0..NCOND {
+        for b in 0..NCOND {
+            rp[a][b] = -rhs[COND_DOFS[a]][b];
+        }
+    }
+    let dk = out.dyn_stiffness;
+    for a in 0..NCOND {
+        for b in 0..NCOND {
+            let mut acc = C64::new(0.0, 0.0);
+            for p in 0..NCOND {
+                for q in 0..NCOND {
+                    acc -= dk[a][p] * rp[p][q] * dk[q][b];
+                }
+            }
+            out.dyn_stiffness_dw[a][b] = acc;
+        }
+    }
+    for d in 0..NDOF {
+        out.forced_dw[d] = rhs[d][2];
+    }
+    if !out
+        .forced_dw
+        .iter()
+        .chain(out.dyn_stiffness_dw.iter().flatten())
+        .all(finite)
+    {
+        return Err(());
+    }
+    Ok(())
 }
 
 /// Inverse of a 2 × 2 complex matrix; `None` if singular or non-finite.

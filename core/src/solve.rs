@@ -197,7 +197,9 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Workspace<E, D, N> {
     }
 
     /// Amplitudes (r_l, r_h) of the current iterate on a `grid × grid` scan
-    /// with local refinement (see [`crate::amplitude`]).
+    /// with local refinement (see [`crate::amplitude`]). Kept out of line so
+    /// its coefficient buffers do not add to the Newton solve's stack peak.
+    #[inline(never)]
     pub fn amplitudes(&mut self, grid: usize) -> (Peak, Peak) {
         let mut xl = <D::Coefs<f64> as Buf<f64>>::ZEROED;
         let mut yl = <D::Coefs<f64> as Buf<f64>>::ZEROED;
