@@ -31,6 +31,8 @@ pub struct Cli {
 pub enum Command {
     /// Solve the steady state at one LP speed, starting from the linear solution.
     Solve(cmd::solve::Args),
+    /// Sweep the LP speed by arc-length continuation; write CSV, JSON and plots.
+    Sweep(cmd::sweep::Args),
 }
 
 impl Cli {
@@ -39,6 +41,7 @@ impl Cli {
     pub fn run(&self, out: &mut dyn Write) -> Result<(), HostError> {
         match &self.command {
             Command::Solve(args) => cmd::solve::run(args, out),
+            Command::Sweep(args) => cmd::sweep::run(args, out),
         }
     }
 }

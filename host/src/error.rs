@@ -86,12 +86,37 @@ pub enum HostError {
         /// The core's error.
         error: dualrub_core::Error,
     },
+    /// A sweep ended before its end speed (points so far were written).
+    #[error("sweep incomplete: {message}")]
+    Sweep {
+        /// The termination reason.
+        message: String,
+    },
     /// Writing to standard output failed.
     #[error("cannot write output: {0}")]
     Output(std::io::Error),
     /// JSON serialisation failed.
     #[error("cannot serialise JSON: {0}")]
     Json(serde_json::Error),
+    /// An option value outside its valid range (library or CLI).
+    #[error("invalid {option}: {message}")]
+    InvalidOption {
+        /// The option (e.g. `--to`).
+        option: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// The eigenvalue problem of the Campbell diagram failed at one speed.
+    #[error("eigenvalue problem at omega1 = {omega1} rad/s: {message}")]
+    Eigen {
+        /// LP speed [rad/s].
+        omega1: f64,
+        /// What went wrong.
+        message: String,
+    },
+    /// Drawing a plot failed.
+    #[error("cannot draw plot: {0}")]
+    Plot(String),
 }
 
 impl HostError {

@@ -81,6 +81,90 @@ fn sync_dir(dir: &Path) {
     let _ = dir;
 }
 
+/// A set of output files in one directory, written all-or-nothing: every
+/// file is first staged as a temporary file next to its target; only
+/// [`OutputSet::commit`] renames them into place. Dropping an uncommitted
+/// set removes the staged files, so a failed run leaves nothing behind.
+pub struct OutputSet {
+    dir: PathBuf,
+    staged: Vec<(PathBuf, PathBuf)>,
+}
+
+impl OutputSet {
+    /// Creates `dir` if needed and checks that it is writable (by staging
+    /// and removing a probe file), before any expensive work is done.
+    pub fn new(dir: &Path) -> Result<Self, HostError> {
+        let fail = |error: io::Error| HostError::Write {
+            path: dir.to_path_buf(),
+            error,
+        };
+        fs::create_dir_all(dir).map_err(fail)?;
+        let (probe, file) = create_temp(dir, std::ffi::OsStr::new("probe")).map_err(fail)?;
+        drop(file);
+        let _ = fs::remove_file(&probe);
+        Ok(OutputSet {
+            dir: dir.to_path_buf(),
+            staged: Vec::new(),
+        })
+    }
+
+    /// The directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The final path of file `name` in the set's directory.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+
+    /// Stages `bytes` as file `name` (not visible until `commit`).
+    pub fn stage(&mut self, name: &str, bytes: &[u8]) -> Result<(), HostError> {
+        let target = self.dir.join(name);
+        let fail = |error: io::Error| HostError::Write {
+            path: target.clone(),
+            error,
+        };
+        let (tmp, mut file) = create_temp(&self.dir, std::ffi::OsStr::new(name)).map_err(fail)?;
+        // Register first so that a failed write is still cleaned up.
+        self.staged.push((tmp, target.clone()));
+        file.write_all(bytes)
+            .and_then(|()| file.sync_all())
+            .map_err(fail)?;
+        Ok(())
+    }
+
+    /// Renames every staged file into place (each rename is atomic).
+    pub fn commit(mut self) -> Result<Vec<PathBuf>, HostError> {
+        let staged = std::mem::take(&mut self.staged);
+        let mut done = Vec::new();
+        let mut rest = staged.into_iter();
+        for (tmp, target) in rest.by_ref() {
+            if let Err(error) = fs::rename(&tmp, &target) {
+                let _ = fs::remove_file(&tmp);
+                for (t, _) in rest {
+                    let _ = fs::remove_file(&t);
+                }
+                return Err(HostError::Write {
+                    path: target,
+                    error,
+                });
+            }
+            done.push(target);
+        }
+        sync_dir(&self.dir);
+        Ok(done)
+    }
+}
+
+impl Drop for OutputSet {
+    fn drop(&mut self) {
+        for (tmp, _) in self.staged.drain(..) {
+            let _ = fs::remove_file(&tmp);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,3 +3,5 @@
 //! its results to a `&mut dyn Write`.
 
 pub mod solve;
+pub mod sweep;
+pub mod sweep_plot;

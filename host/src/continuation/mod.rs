@@ -226,7 +226,13 @@ struct Corrected {
 }
 
 fn inf_norm(v: &[f64]) -> f64 {
-    v.iter().fold(0.0f64, |m, x| if x.abs() > m || x.is_nan() { x.abs() } else { m })
+    v.iter().fold(0.0f64, |m, x| {
+        if x.abs() > m || x.is_nan() {
+            x.abs()
+        } else {
+            m
+        }
+    })
 }
 
 fn normalise(v: &mut [f64]) {
@@ -287,7 +293,12 @@ impl<'m> Engine<'m> {
     }
 
     /// Amplitudes and contact count at (u, ω).
-    fn amplitudes(&mut self, u: &[f64], omega: f64, grid: usize) -> Result<(f64, f64, u32), CoreError> {
+    fn amplitudes(
+        &mut self,
+        u: &[f64],
+        omega: f64,
+        grid: usize,
+    ) -> Result<(f64, f64, u32), CoreError> {
         self.prepare(omega)?;
         self.ws.condensed_mut().copy_from_slice(u);
         let mut g = vec![0.0; NQ];
@@ -417,7 +428,14 @@ impl<'m> Engine<'m> {
         None
     }
 
-    fn point(&mut self, y: &[f64], tangent: &[f64], arc: f64, iterations: u32, grid: usize) -> Result<BranchPoint, CoreError> {
+    fn point(
+        &mut self,
+        y: &[f64],
+        tangent: &[f64],
+        arc: f64,
+        iterations: u32,
+        grid: usize,
+    ) -> Result<BranchPoint, CoreError> {
         let (u, omega) = self.unscale(y);
         let (r_l, r_h, contact_points) = self.amplitudes(&u, omega, grid)?;
         Ok(BranchPoint {
@@ -542,7 +560,13 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
             _ => {
                 // Rubbing at the very first speed: Newton from the linear guess.
                 let opts = dualrub_core::NewtonOptions::default_for::<f64>();
-                match dualrub_core::solve(model, &mut eng.ws, omega, dualrub_core::Guess::Linear, &opts) {
+                match dualrub_core::solve(
+                    model,
+                    &mut eng.ws,
+                    omega,
+                    dualrub_core::Guess::Linear,
+                    &opts,
+                ) {
                     Ok(sol) => {
                         eng.prepared = omega;
                         stats.newton_iterations += sol.newton.iterations as u64;
@@ -584,7 +608,8 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
             // Predictor, clipped so that a forward path lands on `to`.
             let mut h = ds;
             let w_now = y[NQ] * settings.omega_scale;
-            let reach_end = tau[NQ] > 0.0 && w_now + h * tau[NQ] * settings.omega_scale >= settings.to;
+            let reach_end =
+                tau[NQ] > 0.0 && w_now + h * tau[NQ] * settings.omega_scale >= settings.to;
             if reach_end {
                 h = ((settings.to - w_now) / (tau[NQ] * settings.omega_scale)).max(0.0);
             }
@@ -644,7 +669,8 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
             };
             // Fold between the previous point and this one?
             if tau[NQ] * t_new[NQ] < 0.0 {
-                if let Some(f) = locate_fold(&mut eng, &y, &tau, h, &t_new, arc - h, settings, grid) {
+                if let Some(f) = locate_fold(&mut eng, &y, &tau, h, &t_new, arc - h, settings, grid)
+                {
                     observer.on_fold(&f);
                     folds.push(f);
                 }
@@ -794,7 +820,10 @@ pub fn rub_bands(points: &[BranchPoint]) -> Vec<RubBand> {
             omega_enter: run[0].omega1,
             omega_exit: run[run.len() - 1].omega1,
             omega_min: run.iter().map(|p| p.omega1).fold(f64::INFINITY, f64::min),
-            omega_max: run.iter().map(|p| p.omega1).fold(f64::NEG_INFINITY, f64::max),
+            omega_max: run
+                .iter()
+                .map(|p| p.omega1)
+                .fold(f64::NEG_INFINITY, f64::max),
             r_h_max: run.iter().map(|p| p.r_h).fold(0.0, f64::max),
             first_point: first,
             last_point: i,

@@ -33,7 +33,12 @@ pub struct SweepSettings {
     pub(crate) amplitude_grid: usize,
 }
 
-fn check(name: &'static str, value: f64, ok: bool, requirement: &'static str) -> Result<(), SettingError> {
+fn check(
+    name: &'static str,
+    value: f64,
+    ok: bool,
+    requirement: &'static str,
+) -> Result<(), SettingError> {
     if ok && value.is_finite() {
         Ok(())
     } else {
@@ -49,8 +54,18 @@ impl SweepSettings {
     /// A sweep of the LP speed from `from` to `to` [rad/s]:
     /// 0 ≤ from < to ≤ 1e5 (`OMEGA_MAX`). Defaults otherwise.
     pub fn new(from: f64, to: f64) -> Result<Self, SettingError> {
-        check("from", from, (0.0..=OMEGA_MAX).contains(&from), "must be in [0, 1e5] rad/s")?;
-        check("to", to, (0.0..=OMEGA_MAX).contains(&to), "must be in [0, 1e5] rad/s")?;
+        check(
+            "from",
+            from,
+            (0.0..=OMEGA_MAX).contains(&from),
+            "must be in [0, 1e5] rad/s",
+        )?;
+        check(
+            "to",
+            to,
+            (0.0..=OMEGA_MAX).contains(&to),
+            "must be in [0, 1e5] rad/s",
+        )?;
         check("to", to, to > from, "must be greater than `from`")?;
         Ok(SweepSettings {
             from,
@@ -77,7 +92,12 @@ impl SweepSettings {
     /// Largest speed step of the linear (no-contact) march [rad/s],
     /// (0, 100]; default 20. Steps shrink automatically near resonances.
     pub fn with_linear_step(mut self, v: f64) -> Result<Self, SettingError> {
-        check("linear_step", v, v > 0.0 && v <= 100.0, "must be in (0, 100] rad/s")?;
+        check(
+            "linear_step",
+            v,
+            v > 0.0 && v <= 100.0,
+            "must be in (0, 100] rad/s",
+        )?;
         self.linear_step = v;
         Ok(self)
     }
@@ -87,8 +107,18 @@ impl SweepSettings {
     /// 0 < min ≤ initial ≤ max ≤ 10; defaults 0.05, 1e-6, 0.3.
     pub fn with_steps(mut self, initial: f64, min: f64, max: f64) -> Result<Self, SettingError> {
         check("min_step", min, min > 0.0, "must be > 0")?;
-        check("max_step", max, max >= min && max <= 10.0, "must be in [min_step, 10]")?;
-        check("initial_step", initial, initial >= min && initial <= max, "must be in [min_step, max_step]")?;
+        check(
+            "max_step",
+            max,
+            max >= min && max <= 10.0,
+            "must be in [min_step, 10]",
+        )?;
+        check(
+            "initial_step",
+            initial,
+            initial >= min && initial <= max,
+            "must be in [min_step, max_step]",
+        )?;
         self.initial_step = initial;
         self.min_step = min;
         self.max_step = max;
@@ -98,21 +128,36 @@ impl SweepSettings {
     /// Speed scale of the arc-length metric [rad/s per unit], (0, 1e4];
     /// default 100. The HP coefficients are scaled by the clearance δ.
     pub fn with_omega_scale(mut self, v: f64) -> Result<Self, SettingError> {
-        check("omega_scale", v, v > 0.0 && v <= 1e4, "must be in (0, 1e4] rad/s")?;
+        check(
+            "omega_scale",
+            v,
+            v > 0.0 && v <= 1e4,
+            "must be in (0, 1e4] rad/s",
+        )?;
         self.omega_scale = v;
         Ok(self)
     }
 
     /// Cap on accepted points, [10, 1e6]; default 20000.
     pub fn with_max_points(mut self, v: usize) -> Result<Self, SettingError> {
-        check("max_points", v as f64, (10..=1_000_000).contains(&v), "must be in [10, 1e6]")?;
+        check(
+            "max_points",
+            v as f64,
+            (10..=1_000_000).contains(&v),
+            "must be in [10, 1e6]",
+        )?;
         self.max_points = v;
         Ok(self)
     }
 
     /// Corrector iteration cap per step, [2, 100]; default 12.
     pub fn with_corrector_iterations(mut self, v: u16) -> Result<Self, SettingError> {
-        check("corrector_iterations", v as f64, (2..=100).contains(&v), "must be in [2, 100]")?;
+        check(
+            "corrector_iterations",
+            v as f64,
+            (2..=100).contains(&v),
+            "must be in [2, 100]",
+        )?;
         self.corrector_iterations = v;
         Ok(self)
     }
@@ -127,7 +172,12 @@ impl SweepSettings {
     /// Largest accepted turn of the tangent between steps [rad], (0, π/2];
     /// default 0.5. Larger turns make the step shrink and retry.
     pub fn with_max_turn(mut self, v: f64) -> Result<Self, SettingError> {
-        check("max_turn", v, v > 0.0 && v <= core::f64::consts::FRAC_PI_2, "must be in (0, pi/2]")?;
+        check(
+            "max_turn",
+            v,
+            v > 0.0 && v <= core::f64::consts::FRAC_PI_2,
+            "must be in (0, pi/2]",
+        )?;
         self.max_turn = v;
         Ok(self)
     }

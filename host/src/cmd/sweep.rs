@@ -1,0 +1,214 @@
+//! `dualrub sweep [--from 0] [--to 1500] [--out DIR] [--params FILE]`:
+//! the steady-state response curve over the LP speed by continuation.
+//!
+//! Writes, all-or-nothing, into DIR (default `out`):
+//! * `sweep.csv` — one row per path point, in path order, columns
+//!   `omega1,omega2,r_l,r_h,arc_length,newton_iterations,in_contact,contact_points,d_omega_ds`;
+//! * `sweep.json` — folds, rub bands, counts, timings, termination, the
+//!   parameters and settings used;
+//! * `sweep.svg`, `sweep.png` — r_h and r_l vs ω1, clearance line, folds.
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+
+use dualrub_core::{Field, RotorModel};
+use serde::Serialize;
+
+use crate::cli::ModelArgs;
+use crate::continuation::{
+    sweep, Branch, BranchPoint, Fold, Observer, RubBand, SweepSettings, SweepStats,
+};
+use crate::error::HostError;
+use crate::output::OutputSet;
+
+/// Arguments of `dualrub sweep`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Start LP speed [rad/s], 0 ≤ from < to.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub from: f64,
+    /// End LP speed [rad/s], ≤ 1e5.
+    #[arg(long, default_value_t = 1500.0, allow_negative_numbers = true)]
+    pub to: f64,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out: PathBuf,
+    /// The rotor.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Skip the SVG/PNG plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// The CSV text of a branch: header row, then the points in path order.
+/// The column names are a public interface (add, never rename).
+pub fn csv(points: &[BranchPoint]) -> String {
+    let mut s = String::from(
+        "omega1,omega2,r_l,r_h,arc_length,newton_iterations,in_contact,contact_points,d_omega_ds\n",
+    );
+    for p in points {
+        s.push_str(&format!(
+            "{:e},{:e},{:e},{:e},{:e},{},{},{},{:e}\n",
+            p.omega1,
+            p.omega2,
+            p.r_l,
+            p.r_h,
+            p.arc_length,
+            p.newton_iterations,
+            p.in_contact,
+            p.contact_points,
+            p.d_omega_ds
+        ));
+    }
+    s
+}
+
+/// The `sweep.json` document.
+#[derive(Debug, Serialize)]
+pub struct Summary<'a> {
+    /// Why the sweep stopped ("end speed reached" on success).
+    pub termination: String,
+    /// `true` when the end speed was reached.
+    pub complete: bool,
+    /// Number of path points.
+    pub points: usize,
+    /// Folds in path order.
+    pub folds: &'a [Fold],
+    /// Rub bands in path order.
+    pub rub_bands: &'a [RubBand],
+    /// Counters and wall time.
+    pub stats: &'a SweepStats,
+    /// Sweep range [rad/s].
+    pub from: f64,
+    /// Sweep range [rad/s].
+    pub to: f64,
+    /// Rotor parameters used, keyed as in the `[rotor]` table.
+    pub parameters: std::collections::BTreeMap<&'static str, f64>,
+    /// Harmonic order and AFT grid.
+    pub harmonics: usize,
+    /// AFT grid N (N × N torus).
+    pub aft_grid: usize,
+}
+
+/// Parameters keyed by their `[rotor]` names.
+pub fn parameter_map(model: &RotorModel) -> std::collections::BTreeMap<&'static str, f64> {
+    Field::ALL
+        .iter()
+        .map(|&f| (f.name(), model.params().get(f)))
+        .collect()
+}
+
+/// Progress on stderr, only when stderr is a terminal.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Observer for Progress {
+    fn on_point(&mut self, p: &BranchPoint, s: &SweepSettings) {
+        if let Some(bar) = &self.bar {
+            let frac = ((p.omega1 - s.from()) / (s.to() - s.from())).clamp(0.0, 1.0);
+            bar.set_position((frac * 1000.0) as u64);
+            bar.set_message(format!(
+                "omega1 = {:.1} rad/s, r_h = {:.3e} m",
+                p.omega1, p.r_h
+            ));
+        }
+    }
+}
+
+/// Runs the sweep and writes the outputs.
+pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
+    let invalid = |e: crate::continuation::SettingError| HostError::InvalidOption {
+        option: if e.name == "from" { "--from" } else { "--to" },
+        message: e.to_string(),
+    };
+    let settings = SweepSettings::new(args.from, args.to).map_err(invalid)?;
+    let model = args.model.load()?;
+    let mut files = OutputSet::new(&args.out)?;
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = indicatif::ProgressBar::new(1000);
+        if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {msg}") {
+            b.set_style(style);
+        }
+        b
+    });
+    let mut progress = Progress { bar };
+    let branch = sweep(&model, &settings, &mut progress);
+    if let Some(b) = &progress.bar {
+        b.finish_and_clear();
+    }
+    write_outputs(&mut files, &model, &settings, &branch, !args.no_plots)?;
+    let written = files.commit()?;
+    writeln!(out, "{}", report(&model, &branch)).map_err(HostError::Output)?;
+    for p in &written {
+        writeln!(out, "wrote {}", p.display()).map_err(HostError::Output)?;
+    }
+    if !branch.termination.is_success() {
+        return Err(HostError::Sweep {
+            message: branch.termination.to_string(),
+        });
+    }
+    Ok(())
+}
+
+/// Stages `sweep.csv`, `sweep.json` and (optionally) the plots.
+pub fn write_outputs(
+    files: &mut OutputSet,
+    model: &RotorModel,
+    settings: &SweepSettings,
+    branch: &Branch,
+    plots: bool,
+) -> Result<(), HostError> {
+    files.stage("sweep.csv", csv(&branch.points).as_bytes())?;
+    let summary = Summary {
+        termination: branch.termination.to_string(),
+        complete: branch.termination.is_success(),
+        points: branch.points.len(),
+        folds: &branch.folds,
+        rub_bands: &branch.rub_bands,
+        stats: &branch.stats,
+        from: settings.from(),
+        to: settings.to(),
+        parameters: parameter_map(model),
+        harmonics: 5,
+        aft_grid: 32,
+    };
+    let json = serde_json::to_string_pretty(&summary).map_err(HostError::Json)?;
+    files.stage("sweep.json", json.as_bytes())?;
+    if plots {
+        crate::cmd::sweep_plot::stage_plots(files, model, branch)?;
+    }
+    Ok(())
+}
+
+/// A short human-readable summary.
+pub fn report(model: &RotorModel, b: &Branch) -> String {
+    let mut s = format!(
+        "sweep: {} ({} points: {} linear, {} continuation; {} Newton iterations, {} factorisations; {:.3} s)\n",
+        b.termination,
+        b.points.len(),
+        b.stats.linear_points,
+        b.stats.continuation_points,
+        b.stats.newton_iterations,
+        b.stats.factorisations,
+        b.stats.elapsed_s
+    );
+    s.push_str(&format!(
+        "clearance delta = {:.4e} m\n",
+        model.params().delta
+    ));
+    for band in &b.rub_bands {
+        s.push_str(&format!(
+            "rub band: omega1 {:.2} .. {:.2} rad/s (enter {:.2}, exit {:.2}), max r_h = {:.4e} m\n",
+            band.omega_min, band.omega_max, band.omega_enter, band.omega_exit, band.r_h_max
+        ));
+    }
+    for f in &b.folds {
+        s.push_str(&format!(
+            "fold ({:?}): omega1 = {:.3} rad/s, r_h = {:.4e} m, r_l = {:.4e} m\n",
+            f.kind, f.omega1, f.r_h, f.r_l
+        ));
+    }
+    s.trim_end().to_string()
+}
