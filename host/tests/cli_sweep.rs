@@ -1,0 +1,132 @@
+//! `dualrub sweep` from the command line: outputs and bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn dualrub() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dualrub"))
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dualrub-cli-sweep-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn files_in(d: &Path) -> Vec<String> {
+    match std::fs::read_dir(d) {
+        Ok(rd) => rd
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect(),
+        Err(_) => Vec::new(),
+    }
+}
+
+#[test]
+fn sweep_writes_csv_and_json_with_the_public_columns() {
+    let d = tmpdir("ok");
+    let out = dualrub()
+        .args([
+            "sweep",
+            "--from",
+            "800",
+            "--to",
+            "1000",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(d.join("sweep.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.starts_with("omega1,omega2,r_l,r_h,arc_length,newton_iterations,in_contact"));
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert!(rows.len() > 10);
+    let first: f64 = rows[0][0].parse().unwrap();
+    let last: f64 = rows[rows.len() - 1][0].parse().unwrap();
+    assert_eq!((first, last), (800.0, 1000.0));
+    // The first rub band (≈871–909 rad/s) is inside this range.
+    assert!(rows.iter().any(|r| r[6] == "true"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(json["complete"], true);
+    assert_eq!(json["rub_bands"].as_array().unwrap().len(), 1);
+    assert_eq!(json["parameters"]["delta"], 2.8e-4);
+    assert!(json["stats"]["elapsed_s"].as_f64().unwrap() > 0.0);
+    // No temporary files are left.
+    assert!(
+        files_in(&d).iter().all(|f| !f.ends_with(".tmp")),
+        "{:?}",
+        files_in(&d)
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn bad_input_fails_cleanly_without_partial_files() {
+    let d = tmpdir("bad");
+    let params =
+        std::env::temp_dir().join(format!("dualrub-cli-sweep-bad-{}.toml", std::process::id()));
+    std::fs::write(&params, "[rotor]\nml = 1.0\n").unwrap();
+    let blocker =
+        std::env::temp_dir().join(format!("dualrub-cli-sweep-file-{}", std::process::id()));
+    std::fs::write(&blocker, "not a directory").unwrap();
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec!["--from".into(), "1000".into(), "--to".into(), "900".into()],
+            "--to",
+        ),
+        (
+            vec!["--from".into(), "500".into(), "--to".into(), "500".into()],
+            "--to",
+        ),
+        (vec!["--from".into(), "-5".into()], "--from"),
+        (vec!["--to".into(), "-1".into()], "--to"),
+        (vec!["--to".into(), "nan".into()], "--to"),
+        (
+            vec!["--params".into(), "/nonexistent/rotor.toml".into()],
+            "/nonexistent/rotor.toml",
+        ),
+        (
+            vec!["--params".into(), params.to_string_lossy().into_owned()],
+            "missing",
+        ),
+    ];
+    for (args, needle) in cases {
+        let out = dualrub()
+            .arg("sweep")
+            .args(&args)
+            .arg("--out")
+            .arg(&d)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert!(err.contains(needle), "{args:?}: stderr {err}");
+        assert!(files_in(&d).is_empty(), "{args:?} left {:?}", files_in(&d));
+    }
+    // Output directory below a regular file: cannot be created.
+    let bad_out = blocker.join("sub");
+    let out = dualrub()
+        .args(["sweep", "--to", "100", "--out"])
+        .arg(&bad_out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains(&*bad_out.to_string_lossy()), "{err}");
+    let _ = std::fs::remove_file(&params);
+    let _ = std::fs::remove_file(&blocker);
+    let _ = std::fs::remove_dir_all(&d);
+}
