@@ -33,6 +33,9 @@ pub enum Command {
     Solve(cmd::solve::Args),
     /// Sweep the LP speed by arc-length continuation; write CSV, JSON and plots.
     Sweep(cmd::sweep::Args),
+    /// Campbell diagram: damped natural frequencies vs LP speed, forward and
+    /// backward whirl, forward-whirl critical speeds (LP- and HP-excited).
+    Campbell(cmd::campbell::Args),
 }
 
 impl Cli {
@@ -42,6 +45,7 @@ impl Cli {
         match &self.command {
             Command::Solve(args) => cmd::solve::run(args, out),
             Command::Sweep(args) => cmd::sweep::run(args, out),
+            Command::Campbell(args) => cmd::campbell::run(args, out),
         }
     }
 }

@@ -32,12 +32,14 @@
 
 pub use dualrub_core as core;
 
+pub mod campbell;
 pub mod cli;
 pub mod cmd;
 pub mod continuation;
 pub mod error;
 pub mod output;
 pub mod params_file;
+pub mod plot;
 
 pub use error::HostError;
 pub use output::write_atomic;

@@ -2,6 +2,7 @@
 //! Each has an `Args` struct (clap derive) and a `run` function that writes
 //! its results to a `&mut dyn Write`.
 
+pub mod campbell;
 pub mod solve;
 pub mod sweep;
 pub mod sweep_plot;

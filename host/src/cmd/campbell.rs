@@ -1,0 +1,221 @@
+//! `dualrub campbell [--to <rad/s>] [--json] [--out DIR] [--params FILE.toml]`:
+//! the Campbell diagram (damped natural frequencies vs LP speed, forward and
+//! backward whirl) and the forward-whirl critical speeds (see
+//! [`crate::campbell`]).
+//!
+//! * stdout: a table, or with `--json` one JSON object whose key
+//!   `critical_speeds` holds `{"lp_excited": [ω1, …], "hp_excited": [ω1, …]}`
+//!   (ascending LP speeds in rad/s; a public interface), beside `lambda`,
+//!   `omega_max`, `critical_details` (per critical speed: `omega1`,
+//!   `omega2`, `frequency`, `mode`, `damping_ratio`, `whirl_ratio`) and
+//!   `modes` (per track: `mode`, `whirl`, frequency and damping ratio at
+//!   ω1 = 0 and at `--to`).
+//! * `--out DIR` (created if needed): `campbell.json` (the same object plus
+//!   every track point), `campbell.svg`, `campbell.png`. All three are
+//!   rendered before anything is written and appear together or not at all.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use dualrub_core::{RotorModel, OMEGA_MAX};
+use serde_json::{json, Value};
+
+use crate::campbell::{campbell, plot, Campbell, CampbellOptions, CriticalSpeed, Track};
+use crate::cli::ModelArgs;
+use crate::error::HostError;
+use crate::output::OutputSet;
+
+/// Arguments of `dualrub campbell`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Upper LP speed of the diagram [rad/s] (finite, in (0, 1e5]); the range
+    /// starts at 0.
+    #[arg(long, value_name = "RAD_PER_S", default_value_t = 3500.0,
+          allow_negative_numbers = true, value_parser = parse_to)]
+    pub to: f64,
+    /// The rotor.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write campbell.json, campbell.svg and campbell.png into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// Parses `--to`: a finite LP speed in `(0, OMEGA_MAX]` rad/s.
+pub fn parse_to(s: &str) -> Result<f64, String> {
+    let w: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("the upper LP speed must be a number in rad/s, got `{s}`"))?;
+    check_to(w)
+}
+
+/// Checks an upper LP speed: finite and in `(0, OMEGA_MAX]` rad/s.
+pub fn check_to(w: f64) -> Result<f64, String> {
+    if !(w.is_finite() && w > 0.0 && w <= OMEGA_MAX) {
+        return Err(format!(
+            "the upper LP speed must be finite and in (0, {OMEGA_MAX}] rad/s, got {w}"
+        ));
+    }
+    Ok(w)
+}
+
+fn critical_record(c: &CriticalSpeed, d: &Campbell) -> Value {
+    json!({
+        "omega1": c.omega1,
+        "omega2": c.omega2,
+        "frequency": c.frequency,
+        "mode": d.tracks[c.track].label,
+        "damping_ratio": c.damping_ratio,
+        "whirl_ratio": c.whirl_ratio,
+    })
+}
+
+fn mode_summary(t: &Track) -> Value {
+    let first = t.points.first();
+    let last = t.points.last();
+    let zeta = |p: &crate::campbell::TrackPoint| -p.decay_rate / p.decay_rate.hypot(p.frequency);
+    json!({
+        "mode": t.label,
+        "whirl": t.whirl,
+        "omega1_start": first.map(|p| p.omega1),
+        "frequency_start": first.map(|p| p.frequency),
+        "damping_ratio_start": first.map(zeta),
+        "omega1_end": last.map(|p| p.omega1),
+        "frequency_end": last.map(|p| p.frequency),
+        "damping_ratio_end": last.map(zeta),
+    })
+}
+
+/// The JSON summary printed by `--json` (see the module documentation).
+pub fn summary_json(d: &Campbell) -> Value {
+    let speeds = |v: &[CriticalSpeed]| v.iter().map(|c| c.omega1).collect::<Vec<_>>();
+    let details = |v: &[CriticalSpeed]| v.iter().map(|c| critical_record(c, d)).collect::<Vec<_>>();
+    json!({
+        "critical_speeds": {
+            "lp_excited": speeds(&d.critical_lp),
+            "hp_excited": speeds(&d.critical_hp),
+        },
+        "lambda": d.lambda,
+        "omega_max": d.omega_max,
+        "critical_details": {
+            "lp_excited": details(&d.critical_lp),
+            "hp_excited": details(&d.critical_hp),
+        },
+        "modes": d.tracks.iter().map(mode_summary).collect::<Vec<_>>(),
+    })
+}
+
+/// The contents of `campbell.json`: [`summary_json`] plus `tracks` (per
+/// track: `id`, `whirl`, `label`, `points` with `omega1`, `frequency`,
+/// `decay_rate`, `whirl_ratio`).
+pub fn full_json(d: &Campbell) -> Result<Value, HostError> {
+    let mut v = summary_json(d);
+    v["tracks"] = serde_json::to_value(&d.tracks).map_err(HostError::Json)?;
+    Ok(v)
+}
+
+/// Runs `dualrub campbell`.
+pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
+    // Re-check (the library API can be called without clap).
+    check_to(args.to).map_err(|message| HostError::InvalidOption {
+        option: "--to",
+        message,
+    })?;
+    let model = args.model.load()?;
+    // Fail on an unusable output directory before the work.
+    let files = args.out.as_deref().map(OutputSet::new).transpose()?;
+    let diagram = campbell(&model, &CampbellOptions::up_to(args.to))?;
+
+    if let Some(mut files) = files {
+        let text = serde_json::to_string(&full_json(&diagram)?).map_err(HostError::Json)?;
+        let figure = plot(&diagram);
+        let svg = figure.svg_string()?;
+        let png = figure.png_bytes()?;
+        files.stage("campbell.json", format!("{text}\n").as_bytes())?;
+        files.stage("campbell.svg", svg.as_bytes())?;
+        files.stage("campbell.png", &png)?;
+        files.commit()?;
+    }
+
+    if args.json {
+        let text = serde_json::to_string(&summary_json(&diagram)).map_err(HostError::Json)?;
+        writeln!(out, "{text}").map_err(HostError::Output)?;
+    } else {
+        write_table(&model, &diagram, args.out.as_ref(), out).map_err(HostError::Output)?;
+    }
+    Ok(())
+}
+
+/// The human-readable report.
+fn write_table(
+    model: &RotorModel,
+    d: &Campbell,
+    dir: Option<&PathBuf>,
+    out: &mut dyn Write,
+) -> std::io::Result<()> {
+    let lam = model.lambda();
+    writeln!(
+        out,
+        "Campbell diagram: omega1 = 0 .. {} rad/s, omega2 = {lam} omega1",
+        d.omega_max
+    )?;
+    writeln!(out)?;
+    writeln!(out, "forward-whirl critical speeds:")?;
+    writeln!(
+        out,
+        "  {:<27} {:>14} {:>14} {:>17} {:>5} {:>9}",
+        "excitation", "omega1 [rad/s]", "omega2 [rad/s]", "frequency [rad/s]", "mode", "damping"
+    )?;
+    let mut all: Vec<&CriticalSpeed> = d.critical_lp.iter().chain(&d.critical_hp).collect();
+    all.sort_by(|a, b| a.omega1.total_cmp(&b.omega1));
+    if all.is_empty() {
+        writeln!(out, "  (none up to {} rad/s)", d.omega_max)?;
+    }
+    for c in all {
+        let exc = match c.excitation {
+            crate::campbell::Excitation::Lp => "LP unbalance (w = w1)".to_string(),
+            crate::campbell::Excitation::Hp => format!("HP unbalance (w = {lam} w1)"),
+        };
+        writeln!(
+            out,
+            "  {:<27} {:>14.3} {:>14.3} {:>17.3} {:>5} {:>8.2}%",
+            exc,
+            c.omega1,
+            c.omega2,
+            c.frequency,
+            d.tracks[c.track].label,
+            100.0 * c.damping_ratio
+        )?;
+    }
+    writeln!(out)?;
+    writeln!(
+        out,
+        "modes (damped natural frequency [rad/s] at omega1 = 0 and {}):",
+        d.omega_max
+    )?;
+    for t in &d.tracks {
+        if let (Some(a), Some(b)) = (t.points.first(), t.points.last()) {
+            writeln!(
+                out,
+                "  {:<4} {:<9} {:>12.3} -> {:>12.3}",
+                t.label,
+                t.whirl.name(),
+                a.frequency,
+                b.frequency
+            )?;
+        }
+    }
+    if let Some(dir) = dir {
+        writeln!(out)?;
+        writeln!(
+            out,
+            "wrote campbell.json, campbell.svg, campbell.png in {}",
+            dir.display()
+        )?;
+    }
+    Ok(())
+}
