@@ -75,16 +75,29 @@ pub fn factor<S: Scalar>(a: &mut [S], n: usize, piv: &mut [usize]) -> Result<(),
                     }
                 }
             }
-            // 3. A22 −= L21 U12 (rank-NB update).
+            // 3. A22 −= L21 U12 (rank-NB update), each trailing row read and
+            // written once per panel; full panels use a fused 8-term kernel.
             let (top, bottom) = a.split_at_mut(kend * n);
             let u12 = &top[kb * n..kend * n];
             for row in bottom.chunks_exact_mut(n) {
                 let (left, right) = row.split_at_mut(kend);
-                for (k, urow) in (kb..kend).zip(u12.chunks_exact(n)) {
-                    let l = left[k];
-                    if l != S::ZERO {
-                        for (x, &u) in right.iter_mut().zip(&urow[kend..]) {
-                            *x -= l * u;
+                if kend - kb == NB {
+                    let l: [S; NB] = core::array::from_fn(|q| left[kb + q]);
+                    let u: [&[S]; NB] = core::array::from_fn(|q| &u12[q * n + kend..(q + 1) * n]);
+                    for (j, x) in right.iter_mut().enumerate() {
+                        let mut acc = *x;
+                        for q in 0..NB {
+                            acc -= l[q] * u[q][j];
+                        }
+                        *x = acc;
+                    }
+                } else {
+                    for (k, urow) in (kb..kend).zip(u12.chunks_exact(n)) {
+                        let l = left[k];
+                        if l != S::ZERO {
+                            for (x, &u) in right.iter_mut().zip(&urow[kend..]) {
+                                *x -= l * u;
+                            }
                         }
                     }
                 }

@@ -59,6 +59,7 @@ pub struct Receptance<D: Dims> {
     omega1: f64,
     lambda: f64,
     harmonics: D::PerHarmonic<HarmonicLinear>,
+    derivatives: bool,
     _d: PhantomData<D>,
 }
 
@@ -75,6 +76,7 @@ impl<D: Dims> Receptance<D> {
             omega1: 0.0,
             lambda: 0.0,
             harmonics: <D::PerHarmonic<HarmonicLinear> as Buf<HarmonicLinear>>::ZEROED,
+            derivatives: false,
             _d: PhantomData,
         }
     }
@@ -107,8 +109,27 @@ impl<D: Dims> Receptance<D> {
         Ok(())
     }
 
-    /// Computes every harmonic's linear data at LP speed `omega1`.
+    /// Computes every harmonic's linear data at LP speed `omega1`, including
+    /// the speed derivatives (`dyn_stiffness_dw`, `forced_dw`).
     pub fn prepare(&mut self, model: &RotorModel, omega1: f64) -> Result<(), Error> {
+        self.prepare_with(model, omega1, true)
+    }
+
+    /// `true` when the last `prepare` computed the speed derivatives.
+    pub fn has_derivatives(&self) -> bool {
+        self.derivatives
+    }
+
+    /// As [`Receptance::prepare`]; with `derivatives = false` the speed
+    /// derivatives are skipped (about half the cost) and set to NaN, so a
+    /// caller that needs them and forgot cannot get silently wrong numbers.
+    pub fn prepare_with(
+        &mut self,
+        model: &RotorModel,
+        omega1: f64,
+        derivatives: bool,
+    ) -> Result<(), Error> {
+        self.derivatives = false;
         Self::check_speed(model, omega1)?;
         let lambda = model.lambda();
         let kt = model.k_total();
@@ -142,12 +163,14 @@ impl<D: Dims> Receptance<D> {
                 omega1,
                 lambda,
                 constant: j == 0,
+                derivatives,
             };
             harmonic_linear(model, &kt, &ct, &harmonic, &force, out)
                 .map_err(|()| Error::SingularReceptance { harmonic: j as u16 })?;
         }
         self.omega1 = omega1;
         self.lambda = lambda;
+        self.derivatives = derivatives;
         Ok(())
     }
 }
@@ -159,6 +182,7 @@ struct HarmonicInput {
     omega1: f64,
     lambda: f64,
     constant: bool,
+    derivatives: bool,
 }
 
 /// 8 × 8 complex matrix, row-major arrays (small stack footprint).
@@ -266,6 +290,12 @@ fn harmonic_linear(
     }
     let r = [out.transfer[COND_DOFS[0]], out.transfer[COND_DOFS[1]]];
     out.dyn_stiffness = inverse2(r).ok_or(())?;
+    if !h.derivatives {
+        let nan = C64::new(f64::NAN, f64::NAN);
+        out.dyn_stiffness_dw = [[nan; NCOND]; NCOND];
+        out.forced_dw = [nan; NDOF];
+        return Ok(());
+    }
     // Speed derivatives: Z' = −2ΩΩ'M + iΩ'C̃ + iΩC̃', Ω' = k1 + λk2,
     // C̃' = G1 + λG2, F' = 2F/ω1 for the unbalances (∝ ω1²), 0 for gravity.
     // R' = −P Z⁻¹ Z' T, D' = −D R' D, (Z⁻¹F)' = Z⁻¹ (F' − Z' Z⁻¹ F).

@@ -19,6 +19,28 @@ use crate::scalar::{Cplx, Scalar};
 /// harmonic order `D`, AFT grid `N × N`, row transform `E` (which fixes the
 /// scalar). Build it with the `const fn` [`Workspace::new`] (it can live in
 /// a `static`: all-zero, so it goes to `.bss`).
+///
+/// A wrong configuration is a compile error, e.g. an AFT grid that does not
+/// exceed 4 Nh (N = 16 for Nh = 5 would alias the 2 Nh Jacobian kernel):
+///
+/// ```compile_fail
+/// use dualrub_core::{dft::SparseDft, Nh5, Workspace};
+/// let ws = Workspace::<SparseDft<f64>, Nh5, 16>::new();
+/// ```
+///
+/// or a grid that is not a power of two:
+///
+/// ```compile_fail
+/// use dualrub_core::{dft::SparseDft, Nh5, Workspace};
+/// let ws = Workspace::<SparseDft<f64>, Nh5, 48>::new();
+/// ```
+///
+/// while N = 32 compiles:
+///
+/// ```
+/// use dualrub_core::{dft::SparseDft, Nh5, Workspace};
+/// let ws = Box::new(Workspace::<SparseDft<f64>, Nh5, 32>::new());
+/// ```
 pub struct Workspace<E: RowTransform<N>, D: Dims, const N: usize> {
     rec: Receptance<D>,
     aft: Aft<E, D, N>,
@@ -84,10 +106,23 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Workspace<E, D, N> {
         }
     }
 
-    /// Prepares the linear part at `omega1` and the contact constants.
+    /// Prepares the linear part at `omega1` (with its speed derivatives) and
+    /// the contact constants.
     pub fn prepare(&mut self, model: &RotorModel, omega1: f64) -> Result<(), Error> {
+        self.prepare_with(model, omega1, true)
+    }
+
+    /// As [`Workspace::prepare`]; `derivatives = false` skips the speed
+    /// derivatives needed only by `CondensedSystem::omega_derivative`
+    /// (which then yields NaN).
+    pub fn prepare_with(
+        &mut self,
+        model: &RotorModel,
+        omega1: f64,
+        derivatives: bool,
+    ) -> Result<(), Error> {
         self.prepared = false;
-        self.rec.prepare(model, omega1)?;
+        self.rec.prepare_with(model, omega1, derivatives)?;
         self.aft.set_contact(model);
         self.prepared = true;
         Ok(())
@@ -229,7 +264,7 @@ pub fn solve<E: RowTransform<N>, D: Dims, const N: usize>(
     guess: Guess,
     opts: &NewtonOptions,
 ) -> Result<Solution, Error> {
-    ws.prepare(model, omega1)?;
+    ws.prepare_with(model, omega1, false)?;
     if guess == Guess::Linear {
         ws.set_linear_guess();
     }

@@ -35,6 +35,10 @@ use dualrub_core::{Error as CoreError, RotorModel, Workspace64};
 const NQ: usize = <Nh5 as dualrub_core::Dims>::NQ;
 /// Bordered system size.
 const NB: usize = NQ + 1;
+/// Amplitude grid of the linear march: a linear response has only the
+/// frequencies 0, ω1, ω2, so a 32² scan finds the right basin and the
+/// Newton refinement the maximum (tested against a zoomed scan).
+const LINEAR_GRID: usize = 32;
 
 /// One point of the response path.
 #[derive(Debug, Clone, PartialEq)]
@@ -261,10 +265,13 @@ impl<'m> Engine<'m> {
         }
     }
 
-    fn prepare(&mut self, omega: f64) -> Result<(), CoreError> {
-        if omega != self.prepared {
+    /// Prepares the receptance at `omega` (with speed derivatives if
+    /// `derivatives`), reusing the current one when possible.
+    fn prepare(&mut self, omega: f64, derivatives: bool) -> Result<(), CoreError> {
+        let have = self.ws.receptance().has_derivatives();
+        if omega != self.prepared || (derivatives && !have) {
             self.prepared = f64::NAN;
-            self.ws.prepare(self.model, omega)?;
+            self.ws.prepare_with(self.model, omega, derivatives)?;
             self.prepared = omega;
         }
         Ok(())
@@ -286,7 +293,7 @@ impl<'m> Engine<'m> {
 
     /// The exact linear (no-contact) solution at `omega` and its amplitudes.
     fn linear(&mut self, omega: f64, grid: usize) -> Result<(Vec<f64>, f64, f64), CoreError> {
-        self.prepare(omega)?;
+        self.prepare(omega, false)?;
         self.ws.set_linear_guess();
         let (pl, ph) = self.ws.amplitudes(grid);
         Ok((self.ws.condensed().to_vec(), pl.radius, ph.radius))
@@ -299,7 +306,7 @@ impl<'m> Engine<'m> {
         omega: f64,
         grid: usize,
     ) -> Result<(f64, f64, u32), CoreError> {
-        self.prepare(omega)?;
+        self.prepare(omega, false)?;
         self.ws.condensed_mut().copy_from_slice(u);
         let mut g = vec![0.0; NQ];
         let mut sys = self.ws.condensed_system();
@@ -317,7 +324,7 @@ impl<'m> Engine<'m> {
         if !(omega.is_finite() && (0.0..=dualrub_core::OMEGA_MAX).contains(&omega)) {
             return Err(CoreError::SpeedOutOfRange { omega1: omega });
         }
-        self.prepare(omega)?;
+        self.prepare(omega, true)?;
         let mut sys = self.ws.condensed_system();
         sys.residual_jacobian(&u, &mut self.g, &mut self.jac);
         sys.omega_derivative(&u, &mut self.gw);
@@ -353,7 +360,7 @@ impl<'m> Engine<'m> {
         if !(omega.is_finite() && (0.0..=dualrub_core::OMEGA_MAX).contains(&omega)) {
             return Err(CoreError::SpeedOutOfRange { omega1: omega });
         }
-        self.prepare(omega)?;
+        self.prepare(omega, false)?;
         self.ws.condensed_system().residual(&u, &mut self.g);
         Ok(())
     }
@@ -399,7 +406,7 @@ impl<'m> Engine<'m> {
                 return None;
             }
             // Chord while the corrections contract well; refactor otherwise.
-            refactor = step > 0.5 * last;
+            refactor = step > 0.3 * last;
             for (yi, d) in y.iter_mut().zip(&self.rhs) {
                 *yi += d;
             }
@@ -474,7 +481,7 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
 
     let termination = 'outer: loop {
         // ---- Linear march -------------------------------------------------
-        let (u, r_l, r_h) = match eng.linear(omega, grid) {
+        let (u, r_l, r_h) = match eng.linear(omega, LINEAR_GRID) {
             Ok(v) => v,
             Err(e) => break fail(omega, e),
         };
@@ -523,11 +530,11 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
                 let (mut lo, mut hi) = (p.omega1, omega);
                 let mut best = (p.u.clone(), p.omega1, p.r_l, p.r_h);
                 for _ in 0..40 {
-                    if hi - lo <= 1e-9 * hi.max(1.0) {
+                    if hi - lo <= 1e-7 * hi.max(1.0) {
                         break;
                     }
                     let mid = 0.5 * (lo + hi);
-                    match eng.linear(mid, grid) {
+                    match eng.linear(mid, LINEAR_GRID) {
                         Ok((u, rl, rh)) if rh < delta => {
                             lo = mid;
                             best = (u, mid, rl, rh);
@@ -641,7 +648,7 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
             }
             // Near a fold (small or sign-changing dω/ds) use the exact
             // tangent at the new point, so fold detection is reliable.
-            if t_new[NQ] * tau[NQ] < 0.0 || t_new[NQ].abs() < 0.3 {
+            if t_new[NQ] * tau[NQ] < 0.0 || t_new[NQ].abs() < 0.1 {
                 match eng.tangent(&c.y, &tau) {
                     Ok(mut t) => {
                         if t.iter().zip(&tau).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
@@ -756,7 +763,10 @@ fn locate_fold(
     }
     let mut best: Option<(Vec<f64>, Vec<f64>, f64)> = None;
     let mut side = 0i8;
-    for _ in 0..30 {
+    // The discrete AFT system is only piecewise smooth (grid points enter
+    // contact), so |dω/ds| may not vanish exactly at a kink: stop after 10
+    // iterations or when the bracket is 1e-6 of the step.
+    for _ in 0..10 {
         let s = if (fb - fa).abs() > 0.0 {
             sa - fa * (sb - sa) / (fb - fa)
         } else {
@@ -769,7 +779,7 @@ fn locate_fold(
             t.iter_mut().for_each(|v| *v = -*v);
         }
         let f = t[NQ];
-        let done = f.abs() < 1e-9 || (sb - sa).abs() < 1e-12;
+        let done = f.abs() < 1e-9 || (sb - sa).abs() < 1e-6 * h;
         best = Some((c.y, t, s));
         if done {
             break;

@@ -77,7 +77,7 @@ impl SweepSettings {
             omega_scale: 100.0,
             max_points: 20_000,
             corrector_iterations: 12,
-            tolerance: 1e-10,
+            tolerance: 1e-9,
             max_turn: 0.5,
             amplitude_grid: dualrub_core::amplitude::DEFAULT_GRID,
         })
@@ -162,7 +162,7 @@ impl SweepSettings {
         Ok(self)
     }
 
-    /// Corrector tolerance on the scaled step ‖Δy‖∞, (0, 1e-3]; default 1e-10.
+    /// Corrector tolerance on the scaled step ‖Δy‖∞ (relative to 1 + ‖y‖∞), (0, 1e-3]; default 1e-9.
     pub fn with_tolerance(mut self, v: f64) -> Result<Self, SettingError> {
         check("tolerance", v, v > 0.0 && v <= 1e-3, "must be in (0, 1e-3]")?;
         self.tolerance = v;
