@@ -1,0 +1,44 @@
+//! Sweep benchmark (issue: continuation): the full default sweep
+//! 0–1500 rad/s of the reference rotor, single thread.
+//!
+//! Run: `cargo bench -p dualrub-benches --bench sweep`
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dualrub::continuation::{sweep, Silent, SweepSettings};
+use dualrub_core::RotorModel;
+
+fn full_sweep(c: &mut Criterion) {
+    let model = RotorModel::reference();
+    let settings = SweepSettings::paper();
+    let b = sweep(&model, &settings, &mut Silent);
+    let n = b.points.len();
+    eprintln!(
+        "paper sweep: {n} points ({} linear, {} continuation), {} Newton iterations, {} factorisations, {} folds",
+        b.stats.linear_points,
+        b.stats.continuation_points,
+        b.stats.newton_iterations,
+        b.stats.factorisations,
+        b.folds.len()
+    );
+    c.bench_function("sweep_paper_0_1500", |bch| {
+        bch.iter(|| sweep(&model, &settings, &mut Silent))
+    });
+    // Time per accepted continuation point: the rub band of the second
+    // peak alone (1000–1150 rad/s is nearly all continuation).
+    let band = SweepSettings::new(1000.0, 1150.0).expect("valid range");
+    let b = sweep(&model, &band, &mut Silent);
+    eprintln!(
+        "band sweep 1000-1150: {} continuation points, {} linear points",
+        b.stats.continuation_points, b.stats.linear_points
+    );
+    c.bench_function("sweep_band_1000_1150", |bch| {
+        bch.iter(|| sweep(&model, &band, &mut Silent))
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20).measurement_time(std::time::Duration::from_secs(4));
+    targets = full_sweep
+}
+criterion_main!(benches);
