@@ -242,8 +242,7 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Aft<E, D, N> {
             }
             // Row spectra of the force, projected on the harmonic set.
             let [b0, b1, b2, b3] = &mut self.bins;
-            E::forward(tw, rf0, &mut b0.as_mut()[..=nh]);
-            E::forward(tw, rf1, &mut b1.as_mut()[..=nh]);
+            E::forward_many(tw, [&*rf0, &*rf1], [b0.as_mut(), b1.as_mut()], nh + 1);
             let (bx, by) = (b0.as_ref(), b1.as_ref());
             let [ax, ay] = &mut self.force_acc;
             for (j, h) in D::SET.iter().enumerate() {
@@ -258,10 +257,12 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Aft<E, D, N> {
             }
             if jacobian {
                 // Row spectra of the four kernel fields, m2 = 0..=2 Nh.
-                E::forward(tw, rd0, &mut b0.as_mut()[..=p]);
-                E::forward(tw, rd1, &mut b1.as_mut()[..=p]);
-                E::forward(tw, rd2, &mut b2.as_mut()[..=p]);
-                E::forward(tw, rd3, &mut b3.as_mut()[..=p]);
+                E::forward_many(
+                    tw,
+                    [&*rd0, &*rd1, &*rd2, &*rd3],
+                    [b0.as_mut(), b1.as_mut(), b2.as_mut(), b3.as_mut()],
+                    p + 1,
+                );
                 let bs = [b0.as_ref(), b1.as_ref(), b2.as_ref(), b3.as_ref()];
                 for m2 in 0..=p {
                     let lo = if m2 == 0 { 0 } else { -((p - m2) as i32) };

@@ -28,6 +28,18 @@ pub trait RowTransform<const N: usize>: 'static {
         v: &[Cplx<Self::Scalar>],
         row: &mut [Self::Scalar; N],
     );
+    /// [`RowTransform::forward`] of `K` rows into the first `bins` entries
+    /// of each output (an implementation may share twiddle loads).
+    fn forward_many<const K: usize>(
+        tw: &[Cplx<Self::Scalar>; N],
+        rows: [&[Self::Scalar; N]; K],
+        out: [&mut [Cplx<Self::Scalar>]; K],
+        bins: usize,
+    ) {
+        for (r, o) in rows.into_iter().zip(out) {
+            Self::forward(tw, r, &mut o[..bins]);
+        }
+    }
 }
 
 /// Fills `t` with e^{−2πi j/N}, computed in f64 and rounded to `S`.
@@ -54,6 +66,30 @@ impl<S: Scalar, const N: usize> RowTransform<N> for SparseDft<S> {
                 im += v * t.im;
             }
             *o = Cplx::new(re, im);
+        }
+    }
+    fn forward_many<const K: usize>(
+        tw: &[Cplx<S>; N],
+        rows: [&[S; N]; K],
+        out: [&mut [Cplx<S>]; K],
+        bins: usize,
+    ) {
+        for m in 0..bins {
+            let mut re = [S::ZERO; K];
+            let mut im = [S::ZERO; K];
+            let mut idx = 0usize;
+            for n in 0..N {
+                let t = tw[idx];
+                idx = (idx + m) & (N - 1);
+                for q in 0..K {
+                    let v = rows[q][n];
+                    re[q] += v * t.re;
+                    im[q] += v * t.im;
+                }
+            }
+            for q in 0..K {
+                out[q][m] = Cplx::new(re[q], im[q]);
+            }
         }
     }
     fn inverse_real(tw: &[Cplx<S>; N], v: &[Cplx<S>], row: &mut [S; N]) {
