@@ -64,6 +64,11 @@ fn sweep_writes_csv_and_json_with_the_public_columns() {
     assert_eq!(json["rub_bands"].as_array().unwrap().len(), 1);
     assert_eq!(json["parameters"]["delta"], 2.8e-4);
     assert!(json["stats"]["elapsed_s"].as_f64().unwrap() > 0.0);
+    // Plots: a PNG (signature) and an SVG document, both non-trivial.
+    let png = std::fs::read(d.join("sweep.png")).unwrap();
+    assert!(png.len() > 10_000 && png.starts_with(b"\x89PNG"));
+    let svg = std::fs::read_to_string(d.join("sweep.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("clearance"));
     // No temporary files are left.
     assert!(
         files_in(&d).iter().all(|f| !f.ends_with(".tmp")),
