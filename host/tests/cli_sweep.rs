@@ -27,15 +27,7 @@ fn files_in(d: &Path) -> Vec<String> {
 fn sweep_writes_csv_and_json_with_the_public_columns() {
     let d = tmpdir("ok");
     let out = dualrub()
-        .args([
-            "sweep",
-            "--from",
-            "800",
-            "--to",
-            "1000",
-            "--no-plots",
-            "--out",
-        ])
+        .args(["sweep", "--from", "800", "--to", "1000", "--out"])
         .arg(&d)
         .output()
         .unwrap();
