@@ -48,6 +48,7 @@ extern crate std;
 pub mod aft;
 pub mod amplitude;
 pub mod dft;
+pub mod envelope;
 pub mod error;
 pub mod layout;
 pub mod lu;
