@@ -36,6 +36,9 @@ pub enum Command {
     /// Campbell diagram: damped natural frequencies vs LP speed, forward and
     /// backward whirl, forward-whirl critical speeds (LP- and HP-excited).
     Campbell(cmd::campbell::Args),
+    /// Time-integrate the full 8-DOF equation of motion at one LP speed
+    /// (adaptive Dormand-Prince 5(4)) and report the steady-state amplitudes.
+    Simulate(cmd::simulate::Args),
 }
 
 impl Cli {
@@ -46,6 +49,7 @@ impl Cli {
             Command::Solve(args) => cmd::solve::run(args, out),
             Command::Sweep(args) => cmd::sweep::run(args, out),
             Command::Campbell(args) => cmd::campbell::run(args, out),
+            Command::Simulate(args) => cmd::simulate::run(args, out),
         }
     }
 }

@@ -114,6 +114,9 @@ pub enum HostError {
         /// What went wrong.
         message: String,
     },
+    /// A time integration failed (`dualrub simulate`).
+    #[error("{0}")]
+    Simulate(#[from] crate::simulate::SimulateError),
     /// Drawing a plot failed.
     #[error("cannot draw plot: {0}")]
     Plot(String),

@@ -40,6 +40,7 @@ pub mod error;
 pub mod output;
 pub mod params_file;
 pub mod plot;
+pub mod simulate;
 
 pub use error::HostError;
 pub use output::write_atomic;

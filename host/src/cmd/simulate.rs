@@ -1,0 +1,303 @@
+//! `dualrub simulate --omega <rad/s> [--t-end S] [--transient S] [--json]
+//! [--params FILE.toml]`: steady-state amplitudes at one LP speed by time
+//! integration of the full 8-DOF equation of motion (see
+//! [`crate::simulate`]), as a check of `dualrub solve`.
+
+use std::io::Write;
+
+use serde::{Deserialize, Serialize};
+
+use crate::cli::{parse_omega, ModelArgs};
+use crate::error::HostError;
+use crate::simulate::{
+    default_window, simulate, SimulateError, SimulateOptions, SimulationResult, DEFAULT_ATOL,
+    DEFAULT_RTOL, DEFAULT_TRANSIENT, MAX_HP_PHASES,
+};
+
+/// Arguments of `dualrub simulate`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// LP speed omega1 [rad/s], finite, in [0, 1e5].
+    #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true, value_parser = parse_omega)]
+    pub omega: f64,
+    /// End of the integration [s] (> --transient, ≤ 1e4); default: transient +
+    /// max(0.5 s, 50 LP revolutions).
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = parse_seconds)]
+    pub t_end: Option<f64>,
+    /// Transient discarded before the amplitudes are measured [s] (≥ 0).
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_TRANSIENT,
+          allow_negative_numbers = true, value_parser = parse_seconds)]
+    pub transient: f64,
+    /// Relative tolerance of the adaptive step control, in [1e-13, 1e-2].
+    #[arg(long, default_value_t = DEFAULT_RTOL, allow_negative_numbers = true)]
+    pub rtol: f64,
+    /// Absolute tolerance (m, rad, m/s, rad/s), in (0, 1e-3].
+    #[arg(long, default_value_t = DEFAULT_ATOL, allow_negative_numbers = true)]
+    pub atol: f64,
+    /// Number of HP unbalance phases of the phase envelope (1..=64): with
+    /// n > 1 the amplitudes are the largest over n integrations with HP
+    /// phases spread over the torus (comparable with the harmonic-balance
+    /// torus maximum); 1 = the physical response (both phases 0 at t = 0).
+    #[arg(long, value_name = "N", default_value_t = 1,
+          value_parser = clap::value_parser!(u32).range(1..=MAX_HP_PHASES as i64))]
+    pub hp_phases: u32,
+    /// The rotor.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Print one JSON object (keys: omega1, omega2, r_l, r_h, t_end,
+    /// transient, steps) instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parses a time [s]: a finite number ≥ 0.
+pub fn parse_seconds(s: &str) -> Result<f64, String> {
+    let t: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("expected a time in seconds, got `{s}`"))?;
+    if !(t.is_finite() && t >= 0.0) {
+        return Err(format!("time must be finite and >= 0 s, got {t}"));
+    }
+    Ok(t)
+}
+
+/// The JSON record of `dualrub simulate --json`. The field names are a
+/// public interface: exactly `omega1, omega2, r_l, r_h, t_end, transient,
+/// steps`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateRecord {
+    /// LP speed ω1 [rad/s].
+    pub omega1: f64,
+    /// HP speed ω2 = λ ω1 [rad/s].
+    pub omega2: f64,
+    /// LP amplitude r_l \[m\].
+    pub r_l: f64,
+    /// HP amplitude r_h \[m\].
+    pub r_h: f64,
+    /// End of the integration \[s\].
+    pub t_end: f64,
+    /// Transient before the measurement window \[s\].
+    pub transient: f64,
+    /// Accepted integration steps (all HP phases).
+    pub steps: u64,
+}
+
+impl From<&SimulationResult> for SimulateRecord {
+    fn from(r: &SimulationResult) -> Self {
+        SimulateRecord {
+            omega1: r.omega1,
+            omega2: r.omega2,
+            r_l: r.r_l,
+            r_h: r.r_h,
+            t_end: r.t_end,
+            transient: r.transient,
+            steps: r.steps,
+        }
+    }
+}
+
+/// The library options of `args` (validated), with CLI flag names in the
+/// error messages.
+pub fn options(args: &Args) -> Result<SimulateOptions, HostError> {
+    let opts = SimulateOptions {
+        t_end: args.t_end,
+        transient: args.transient,
+        rtol: args.rtol,
+        atol: args.atol,
+        hp_phases: args.hp_phases,
+        ..SimulateOptions::default()
+    };
+    opts.validate(args.omega).map_err(|e| match e {
+        SimulateError::InvalidOption {
+            name,
+            value,
+            requirement,
+        } => HostError::InvalidOption {
+            option: flag(name),
+            message: format!("{value}: {requirement}"),
+        },
+        other => HostError::Simulate(other),
+    })?;
+    Ok(opts)
+}
+
+fn flag(name: &'static str) -> &'static str {
+    match name {
+        "t_end" => "--t-end",
+        "transient" => "--transient",
+        "rtol" => "--rtol",
+        "atol" => "--atol",
+        "hp_phases" => "--hp-phases",
+        other => other,
+    }
+}
+
+/// Runs `dualrub simulate`.
+pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
+    let model = args.model.load()?;
+    let opts = options(args)?;
+    let res = simulate(&model, args.omega, &opts)?;
+    if args.json {
+        let text = serde_json::to_string(&SimulateRecord::from(&res)).map_err(HostError::Json)?;
+        writeln!(out, "{text}").map_err(HostError::Output)?;
+    } else {
+        write_text(model.params().delta, &opts, &res, out).map_err(HostError::Output)?;
+    }
+    Ok(())
+}
+
+/// The human-readable report.
+fn write_text(
+    delta: f64,
+    opts: &SimulateOptions,
+    r: &SimulationResult,
+    out: &mut dyn Write,
+) -> std::io::Result<()> {
+    let state = if r.r_h > delta {
+        "rubbing"
+    } else {
+        "no contact"
+    };
+    writeln!(
+        out,
+        "time integration at omega1 = {} rad/s (omega2 = {} rad/s), DOPRI5 rtol {:e} atol {:e}",
+        r.omega1, r.omega2, opts.rtol, opts.atol
+    )?;
+    writeln!(
+        out,
+        "  window     = [{}, {}] s (transient {} s; default window {} s)",
+        r.transient,
+        r.t_end,
+        r.transient,
+        default_window(r.omega1)
+    )?;
+    if r.phases.len() > 1 {
+        writeln!(
+            out,
+            "  envelope   = max over {} HP unbalance phases",
+            r.phases.len()
+        )?;
+    }
+    writeln!(out, "  r_l        = {:.6e} m", r.r_l)?;
+    writeln!(
+        out,
+        "  r_h        = {:.6e} m   (clearance delta = {delta:e} m: {state})",
+        r.r_h
+    )?;
+    writeln!(
+        out,
+        "  steps      = {} accepted, {} rejected, {} evaluations",
+        r.steps, r.rejected, r.evaluations
+    )?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cli::Cli;
+    use clap::Parser;
+
+    fn run_cli(argv: &[&str]) -> (Result<(), HostError>, String) {
+        let cli = Cli::try_parse_from(argv).unwrap();
+        let mut out = Vec::new();
+        let r = cli.run(&mut out);
+        (r, String::from_utf8(out).unwrap())
+    }
+
+    #[test]
+    fn json_has_exactly_the_documented_keys() {
+        let (r, out) = run_cli(&[
+            "dualrub",
+            "simulate",
+            "--omega",
+            "600",
+            "--transient",
+            "0.2",
+            "--t-end",
+            "0.3",
+            "--json",
+        ]);
+        r.unwrap();
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+        keys.sort_unstable();
+        assert_eq!(
+            keys,
+            [
+                "omega1",
+                "omega2",
+                "r_h",
+                "r_l",
+                "steps",
+                "t_end",
+                "transient"
+            ]
+        );
+        let rec: SimulateRecord = serde_json::from_str(&out).unwrap();
+        assert_eq!((rec.omega1, rec.t_end, rec.transient), (600.0, 0.3, 0.2));
+        assert!(rec.steps > 0 && rec.r_h > 0.0 && rec.r_l > 0.0);
+    }
+
+    #[test]
+    fn text_report() {
+        let (r, out) = run_cli(&[
+            "dualrub",
+            "simulate",
+            "--omega",
+            "1100",
+            "--transient",
+            "0.1",
+            "--t-end",
+            "0.15",
+        ]);
+        r.unwrap();
+        for key in ["r_l", "r_h", "steps", "window", "omega2"] {
+            assert!(out.contains(key), "{key}: {out}");
+        }
+    }
+
+    #[test]
+    fn t_end_not_after_transient_is_rejected() {
+        for (te, tr) in [("1", "1"), ("0.5", "1"), ("0", "0")] {
+            let (r, out) = run_cli(&[
+                "dualrub",
+                "simulate",
+                "--omega",
+                "600",
+                "--t-end",
+                te,
+                "--transient",
+                tr,
+            ]);
+            let e = r.unwrap_err();
+            assert!(e.to_string().contains("--t-end"), "{e}");
+            assert!(out.is_empty());
+        }
+    }
+
+    #[test]
+    fn bad_values_are_usage_errors() {
+        for argv in [
+            &["dualrub", "simulate", "--omega", "-5"][..],
+            &["dualrub", "simulate", "--omega", "nan"],
+            &["dualrub", "simulate", "--omega", "600", "--t-end", "-1"],
+            &[
+                "dualrub",
+                "simulate",
+                "--omega",
+                "600",
+                "--transient",
+                "inf",
+            ],
+            &["dualrub", "simulate", "--omega", "600", "--hp-phases", "0"],
+            &["dualrub", "simulate"],
+        ] {
+            assert!(Cli::try_parse_from(argv).is_err(), "{argv:?}");
+        }
+        let (r, _) = run_cli(&["dualrub", "simulate", "--omega", "600", "--rtol", "0"]);
+        assert!(r.unwrap_err().to_string().contains("--rtol"));
+    }
+}
