@@ -120,6 +120,64 @@ pub enum HostError {
     /// Drawing a plot failed.
     #[error("cannot draw plot: {0}")]
     Plot(String),
+    /// Polar angle interpolation: a malformed curve or layout.
+    #[error("polar angle interpolation: {message}")]
+    Pai {
+        /// What is wrong.
+        message: String,
+    },
+    /// Polar angle interpolation: a curve whose sectors do not match the
+    /// origins (crossing count, side of r0, origin outside its sector).
+    #[error("polar angle interpolation of the {rotor} curve: {message}")]
+    PaiSectors {
+        /// `r_h` or `r_l`.
+        rotor: &'static str,
+        /// What is wrong, naming the sector.
+        message: String,
+    },
+    /// Polar angle interpolation: a sector of a curve that is not
+    /// single-valued in the polar angle.
+    #[error("the {rotor} curve is not single-valued in the polar angle in sector {sector} (origin omega0 = {omega0} rad/s, r0 = {r0:e} m): the angle turns back near omega1 = {omega1:.3} rad/s, r = {r:e} m; choose other origins")]
+    NotSingleValued {
+        /// `r_h` or `r_l`.
+        rotor: &'static str,
+        /// Sector (part) index, 0-based in path order.
+        sector: usize,
+        /// The sector's origin speed [rad/s].
+        omega0: f64,
+        /// The origin ordinate [m].
+        r0: f64,
+        /// Where the angle turns back: speed [rad/s].
+        omega1: f64,
+        /// Where the angle turns back: amplitude [m].
+        r: f64,
+    },
+    /// An uncertain-parameter specification that cannot be used.
+    #[error("uncertain parameter `{spec}`: {message}")]
+    Uncertain {
+        /// The specification as given (e.g. `e1=10%`).
+        spec: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// One parameter sample of a UQ or ISM run failed (the run fails).
+    #[error("sample at gamma = [{}] ({params}) failed: {error}", gamma.iter().map(|g| format!("{g:.6}")).collect::<Vec<_>>().join(", "))]
+    UqSample {
+        /// The standard variables of the sample.
+        gamma: Vec<f64>,
+        /// The physical parameter values, e.g. `e1 = 4.4e-5`.
+        params: String,
+        /// Why it failed.
+        error: Box<HostError>,
+    },
+    /// A checkpoint file of a resumable run is unusable.
+    #[error("checkpoint `{}`: {message}", path.display())]
+    Checkpoint {
+        /// The checkpoint file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
 }
 
 impl HostError {

@@ -38,8 +38,10 @@ pub mod cmd;
 pub mod continuation;
 pub mod error;
 pub mod output;
+pub mod pai;
 pub mod params_file;
 pub mod plot;
+pub mod uq;
 pub mod simulate;
 
 pub use error::HostError;

@@ -1,0 +1,1 @@
+//! Interval uncertainty quantification (model.md §5).
