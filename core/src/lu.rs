@@ -83,6 +83,9 @@ pub fn factor<S: Scalar>(a: &mut [S], n: usize, piv: &mut [usize]) -> Result<(),
                 let (left, right) = row.split_at_mut(kend);
                 if kend - kb == NB {
                     let l: [S; NB] = core::array::from_fn(|q| left[kb + q]);
+                    if l.iter().all(|&v| v == S::ZERO) {
+                        continue; // structurally zero block (sparse Jacobians)
+                    }
                     let u: [&[S]; NB] = core::array::from_fn(|q| &u12[q * n + kend..(q + 1) * n]);
                     for (j, x) in right.iter_mut().enumerate() {
                         let mut acc = *x;
