@@ -39,6 +39,10 @@ pub enum Command {
     /// Time-integrate the full 8-DOF equation of motion at one LP speed
     /// (adaptive Dormand-Prince 5(4)) and report the steady-state amplitudes.
     Simulate(cmd::simulate::Args),
+    /// Response envelopes for condition monitoring: export a band file
+    /// (from a deterministic sweep ± a margin, or a UQ case), check a
+    /// measured (speed, amplitude) against it, list its contents.
+    Envelope(cmd::envelope::Args),
 }
 
 impl Cli {
@@ -50,6 +54,7 @@ impl Cli {
             Command::Sweep(args) => cmd::sweep::run(args, out),
             Command::Campbell(args) => cmd::campbell::run(args, out),
             Command::Simulate(args) => cmd::simulate::run(args, out),
+            Command::Envelope(args) => cmd::envelope::run(args, out),
         }
     }
 }

@@ -120,6 +120,20 @@ pub enum HostError {
     /// Drawing a plot failed.
     #[error("cannot draw plot: {0}")]
     Plot(String),
+    /// An envelope file (or band) the core's format rejects.
+    #[error("envelope{}: {error}", path.as_ref().map(|p| format!(" file `{}`", p.display())).unwrap_or_default())]
+    Envelope {
+        /// The file, when the bytes came from one.
+        path: Option<PathBuf>,
+        /// The core's reason.
+        error: dualrub_core::envelope::FormatError,
+    },
+    /// An envelope cannot be built from the given curves or options.
+    #[error("cannot build the envelope: {message}")]
+    EnvelopeBuild {
+        /// What is wrong (names the band and sector).
+        message: String,
+    },
     /// Polar angle interpolation: a malformed curve or layout.
     #[error("polar angle interpolation: {message}")]
     Pai {

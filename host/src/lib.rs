@@ -36,6 +36,7 @@ pub mod campbell;
 pub mod cli;
 pub mod cmd;
 pub mod continuation;
+pub mod envelope;
 pub mod error;
 pub mod output;
 pub mod pai;

@@ -820,6 +820,21 @@ impl Verdict {
         }
     }
 
+    /// The two distances of any verdict, (`above`, `below`) [m]: how far r is
+    /// above the nearest admissible amplitude below it, and below the
+    /// nearest admissible amplitude above it; 0 where there is none
+    /// (`Above { margin }` → (margin, 0), `Below { margin }` → (0, margin),
+    /// `Between { above, below }` → (above, below), others → (0, 0)). The
+    /// firmware prints these, so they are what the host compares.
+    pub fn distances(&self) -> (f64, f64) {
+        match *self {
+            Verdict::Above { margin } => (margin, 0.0),
+            Verdict::Below { margin } => (0.0, margin),
+            Verdict::Between { above, below } => (above, below),
+            _ => (0.0, 0.0),
+        }
+    }
+
     /// `true` for [`Verdict::Inside`].
     pub const fn is_inside(&self) -> bool {
         matches!(self, Verdict::Inside)

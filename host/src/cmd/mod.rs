@@ -3,6 +3,7 @@
 //! its results to a `&mut dyn Write`.
 
 pub mod campbell;
+pub mod envelope;
 pub mod simulate;
 pub mod solve;
 pub mod sweep;

@@ -1,0 +1,386 @@
+//! `dualrub envelope …`: response envelopes for condition monitoring.
+//!
+//! * `dualrub envelope export (--from-sweep [--margin 5%] | --case N) -o env.bin
+//!   [--samples 256] [--precision f64|f32] [--a-scale 5e5] [--rotor both|hp|lp]
+//!   [--from 0] [--to 1500] [--params FILE.toml]` — writes an envelope file
+//!   (format: [`dualrub_core::envelope::format`]) with, per rotor, the rub
+//!   envelope and the healthy (no-rub) band.
+//! * `dualrub envelope check env.bin --omega W --amp R [--rotor hp|lp] [--json]`
+//!   — the verdicts of a measured point against both bands of one rotor and
+//!   the combined condition.
+//! * `dualrub envelope info env.bin [--json]` — what a file holds.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use dualrub_core::envelope::{self as env, BandSource, Precision, Rotor, SectorSource};
+use serde::Serialize;
+
+use crate::cli::ModelArgs;
+use crate::envelope::{from_sweep, EnvelopeSet, SweepEnvelopeOptions, DEFAULT_A_SCALE};
+use crate::error::HostError;
+
+/// Arguments of `dualrub envelope`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// What to do.
+    #[command(subcommand)]
+    pub action: Action,
+}
+
+/// The `envelope` subcommands.
+#[derive(Debug, Clone, clap::Subcommand)]
+pub enum Action {
+    /// Write an envelope file (rub envelope and healthy band per rotor).
+    Export(ExportArgs),
+    /// Check a measured (omega1, amplitude) against an envelope file.
+    Check(CheckArgs),
+    /// List the bands and sectors of an envelope file.
+    Info(InfoArgs),
+}
+
+/// Rotor selection of `export`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RotorChoice {
+    /// Both rotors.
+    Both,
+    /// HP rotor (r_h).
+    Hp,
+    /// LP rotor (r_l).
+    Lp,
+}
+
+/// One rotor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RotorArg {
+    /// HP rotor (r_h).
+    Hp,
+    /// LP rotor (r_l).
+    Lp,
+}
+
+impl From<RotorArg> for Rotor {
+    fn from(r: RotorArg) -> Rotor {
+        match r {
+            RotorArg::Hp => Rotor::Hp,
+            RotorArg::Lp => Rotor::Lp,
+        }
+    }
+}
+
+/// Value width of the file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PrecisionArg {
+    /// 4-byte floats (half the size; ~7 digits).
+    F32,
+    /// 8-byte floats.
+    F64,
+}
+
+impl From<PrecisionArg> for Precision {
+    fn from(p: PrecisionArg) -> Precision {
+        match p {
+            PrecisionArg::F32 => Precision::F32,
+            PrecisionArg::F64 => Precision::F64,
+        }
+    }
+}
+
+/// Arguments of `dualrub envelope export`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ExportArgs {
+    /// Build the bands from the deterministic sweep (rub model and no-rub
+    /// linear model) ± `--margin`.
+    #[arg(long, conflicts_with = "case", required_unless_present = "case")]
+    pub from_sweep: bool,
+    /// Build the bands from the UQ case N (1..=9) of the paper.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=9))]
+    pub case: Option<u8>,
+    /// Relative half-width of the band with --from-sweep: `5%` or `0.05`.
+    #[arg(long, default_value = "5%", value_parser = parse_fraction)]
+    pub margin: f64,
+    /// Angle samples per sector (4..=65536).
+    #[arg(long, default_value_t = 256,
+          value_parser = clap::value_parser!(u32).range(4..=65536))]
+    pub samples: u32,
+    /// Value width in the file.
+    #[arg(long, value_enum, default_value_t = PrecisionArg::F64)]
+    pub precision: PrecisionArg,
+    /// Amplitude factor A of the polar plane [rad/s per m].
+    #[arg(long, default_value_t = DEFAULT_A_SCALE, value_parser = parse_positive)]
+    pub a_scale: f64,
+    /// Which rotors.
+    #[arg(long, value_enum, default_value_t = RotorChoice::Both)]
+    pub rotor: RotorChoice,
+    /// Sweep start speed [rad/s].
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub from: f64,
+    /// Sweep end speed [rad/s].
+    #[arg(long, default_value_t = 1500.0, allow_negative_numbers = true)]
+    pub to: f64,
+    /// Output file.
+    #[arg(short = 'o', long = "out", value_name = "FILE")]
+    pub out: PathBuf,
+    /// The rotor model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+/// Arguments of `dualrub envelope check`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct CheckArgs {
+    /// The envelope file.
+    pub file: PathBuf,
+    /// Measured LP speed omega1 [rad/s].
+    #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true, value_parser = parse_finite)]
+    pub omega: f64,
+    /// Measured amplitude [m] of the chosen rotor.
+    #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = parse_finite)]
+    pub amp: f64,
+    /// Whose amplitude.
+    #[arg(long, value_enum, default_value_t = RotorArg::Hp)]
+    pub rotor: RotorArg,
+    /// Print one JSON object (keys: omega1, amplitude, rotor, rub, healthy,
+    /// condition, condition_text; rub/healthy: verdict, above, below,
+    /// sector, alpha).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `dualrub envelope info`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct InfoArgs {
+    /// The envelope file.
+    pub file: PathBuf,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parses `5%` or `0.05` into 0.05; must be in (0, 1).
+pub fn parse_fraction(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let (num, scale) = match t.strip_suffix('%') {
+        Some(n) => (n.trim(), 0.01),
+        None => (t, 1.0),
+    };
+    let v: f64 = num
+        .parse()
+        .map_err(|_| format!("expected a fraction like `5%` or `0.05`, got `{s}`"))?;
+    let v = v * scale;
+    if !(v.is_finite() && v > 0.0 && v < 1.0) {
+        return Err(format!("must be in (0, 100%), got `{s}`"));
+    }
+    Ok(v)
+}
+
+/// Parses a finite number.
+pub fn parse_finite(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("expected a number, got `{s}`"))?;
+    if !v.is_finite() {
+        return Err(format!("must be finite, got `{s}`"));
+    }
+    Ok(v)
+}
+
+fn parse_positive(s: &str) -> Result<f64, String> {
+    let v = parse_finite(s)?;
+    if v <= 0.0 {
+        return Err(format!("must be > 0, got `{s}`"));
+    }
+    Ok(v)
+}
+
+/// Runs `dualrub envelope …`.
+pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
+    match &args.action {
+        Action::Export(a) => export(a, out),
+        Action::Check(a) => check(a, out),
+        Action::Info(a) => info(a, out),
+    }
+}
+
+fn export(args: &ExportArgs, out: &mut dyn Write) -> Result<(), HostError> {
+    if let Some(case) = args.case {
+        return Err(HostError::InvalidOption {
+            option: "--case",
+            message: format!(
+                "UQ envelopes (case {case}) are not wired up yet: the UQ/PAI module (issue 4) \
+                 does not provide bounds in a stable form yet; use --from-sweep --margin 5% \
+                 for a deterministic band"
+            ),
+        });
+    }
+    let set = {
+        let model = args.model.load()?;
+        let rotors = match args.rotor {
+            RotorChoice::Both => vec![Rotor::Hp, Rotor::Lp],
+            RotorChoice::Hp => vec![Rotor::Hp],
+            RotorChoice::Lp => vec![Rotor::Lp],
+        };
+        let opts = SweepEnvelopeOptions {
+            margin: args.margin,
+            samples: args.samples as usize,
+            a_scale: args.a_scale,
+            precision: args.precision.into(),
+            rotors,
+            from: args.from,
+            to: args.to,
+        };
+        from_sweep(&model, &opts)?
+    };
+    let bytes = set.write(&args.out)?;
+    let crc = u32::from_le_bytes(bytes[bytes.len() - 4..].try_into().unwrap_or([0; 4]));
+    writeln!(
+        out,
+        "wrote {} ({} bytes, {}, {} bands, {} sectors, {} samples, CRC-32 {crc:#010x})",
+        args.out.display(),
+        bytes.len(),
+        set.precision.name(),
+        set.bands.len(),
+        set.bands.iter().map(|b| b.sectors.len()).sum::<usize>(),
+        set.bands.iter().map(|b| b.sample_count()).sum::<usize>(),
+    )
+    .map_err(HostError::Output)
+}
+
+fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
+    let set = EnvelopeSet::read(&args.file)?;
+    let report = set.check(args.rotor.into(), args.omega, args.amp);
+    if args.json {
+        let text = serde_json::to_string(&report).map_err(HostError::Json)?;
+        writeln!(out, "{text}").map_err(HostError::Output)?;
+        return Ok(());
+    }
+    let rotor: Rotor = args.rotor.into();
+    let w = |out: &mut dyn Write, s: String| writeln!(out, "{s}").map_err(HostError::Output);
+    w(
+        out,
+        format!(
+            "envelope `{}`: rotor {}, omega1 = {} rad/s, amplitude = {:e} m",
+            args.file.display(),
+            rotor.name(),
+            args.omega,
+            args.amp
+        ),
+    )?;
+    for (name, kind) in [
+        ("rub envelope", env::Kind::Rub),
+        ("healthy band", env::Kind::Healthy),
+    ] {
+        let line = match set.band(env::BandId { rotor, kind }) {
+            None => "(not in the file)".to_string(),
+            Some(b) => {
+                let v = b.check(args.omega, args.amp);
+                match env::locate(b, args.omega, args.amp) {
+                    Some(l) => format!(
+                        "{v} (sector {}, alpha = {:.6} rad, rho = {:.4} in [{:.4}, {:.4}])",
+                        l.sector, l.alpha, l.rho, l.rho_lo, l.rho_hi
+                    ),
+                    None => v.to_string(),
+                }
+            }
+        };
+        w(out, format!("  {name}: {line}"))?;
+    }
+    w(out, format!("  condition: {}", report.condition_text))
+}
+
+#[derive(Serialize)]
+struct SectorInfo {
+    omega0: f64,
+    r0: f64,
+    a_scale: f64,
+    samples: usize,
+    alpha_first: f64,
+    alpha_last: f64,
+}
+
+#[derive(Serialize)]
+struct BandInfo {
+    id: String,
+    sectors: Vec<SectorInfo>,
+    samples: usize,
+    omega_min: Option<f64>,
+    omega_max: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct FileInfo {
+    bytes: usize,
+    version: u16,
+    precision: &'static str,
+    crc32: String,
+    bands: Vec<BandInfo>,
+}
+
+fn info(args: &InfoArgs, out: &mut dyn Write) -> Result<(), HostError> {
+    let bytes = std::fs::read(&args.file).map_err(|error| HostError::Read {
+        path: args.file.clone(),
+        error,
+    })?;
+    let set = EnvelopeSet::read(&args.file)?;
+    let crc = u32::from_le_bytes(bytes[bytes.len() - 4..].try_into().unwrap_or([0; 4]));
+    let info = FileInfo {
+        bytes: bytes.len(),
+        version: env::format::VERSION,
+        precision: set.precision.name(),
+        crc32: format!("{crc:#010x}"),
+        bands: set
+            .bands
+            .iter()
+            .map(|b| {
+                let range = env::omega_range(b);
+                BandInfo {
+                    id: b.id.to_string(),
+                    sectors: (0..b.sector_count())
+                        .filter_map(|k| b.sector(k))
+                        .map(|s| SectorInfo {
+                            omega0: s.omega0,
+                            r0: s.r0,
+                            a_scale: s.a_scale,
+                            samples: s.len(),
+                            alpha_first: s.alpha.first().copied().unwrap_or(f64::NAN),
+                            alpha_last: s.alpha.last().copied().unwrap_or(f64::NAN),
+                        })
+                        .collect(),
+                    samples: b.sample_count(),
+                    omega_min: range.map(|r| r.0),
+                    omega_max: range.map(|r| r.1),
+                }
+            })
+            .collect(),
+    };
+    if args.json {
+        let text = serde_json::to_string_pretty(&info).map_err(HostError::Json)?;
+        return writeln!(out, "{text}").map_err(HostError::Output);
+    }
+    let mut s = format!(
+        "envelope `{}`: {} bytes, format v{}, {}, CRC-32 {}\n",
+        args.file.display(),
+        info.bytes,
+        info.version,
+        info.precision,
+        info.crc32
+    );
+    for b in &info.bands {
+        s += &format!(
+            "band {}: {} sectors, {} samples, omega1 {:.3} .. {:.3} rad/s\n",
+            b.id,
+            b.sectors.len(),
+            b.samples,
+            b.omega_min.unwrap_or(f64::NAN),
+            b.omega_max.unwrap_or(f64::NAN)
+        );
+        for (k, sec) in b.sectors.iter().enumerate() {
+            s += &format!(
+                "  sector {k}: origin ({} rad/s, {:e} m), A = {:e}, {} samples, alpha {:.6} .. {:.6} rad\n",
+                sec.omega0, sec.r0, sec.a_scale, sec.samples, sec.alpha_first, sec.alpha_last
+            );
+        }
+    }
+    write!(out, "{s}").map_err(HostError::Output)
+}
