@@ -86,13 +86,14 @@ pub fn factor<S: Scalar>(a: &mut [S], n: usize, piv: &mut [usize]) -> Result<(),
                     if l.iter().all(|&v| v == S::ZERO) {
                         continue; // structurally zero block (sparse Jacobians)
                     }
-                    let u: [&[S]; NB] = core::array::from_fn(|q| &u12[q * n + kend..(q + 1) * n]);
-                    for (j, x) in right.iter_mut().enumerate() {
-                        let mut acc = *x;
-                        for q in 0..NB {
-                            acc -= l[q] * u[q][j];
-                        }
-                        *x = acc;
+                    let len = right.len();
+                    let u = |q: usize| &u12[q * n + kend..q * n + kend + len];
+                    let (u0, u1, u2, u3) = (u(0), u(1), u(2), u(3));
+                    let (u4, u5, u6, u7) = (u(4), u(5), u(6), u(7));
+                    for j in 0..len {
+                        let s0 = l[0] * u0[j] + l[1] * u1[j] + l[2] * u2[j] + l[3] * u3[j];
+                        let s1 = l[4] * u4[j] + l[5] * u5[j] + l[6] * u6[j] + l[7] * u7[j];
+                        right[j] -= s0 + s1;
                     }
                 } else {
                     for (k, urow) in (kb..kend).zip(u12.chunks_exact(n)) {
