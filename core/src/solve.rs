@@ -133,6 +133,12 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Workspace<E, D, N> {
         &self.rec
     }
 
+    /// AFT grid points in contact at the last AFT evaluation (a residual,
+    /// a Newton iteration, `recover_dofs` or `amplitudes`).
+    pub fn contact_points(&self) -> u32 {
+        self.aft.contact_points()
+    }
+
     /// The condensed coefficients (x_h, y_h) of the current iterate.
     pub fn condensed(&self) -> &[E::Scalar] {
         self.u.as_ref()

@@ -308,11 +308,9 @@ impl<'m> Engine<'m> {
     ) -> Result<(f64, f64, u32), CoreError> {
         self.prepare(omega, false)?;
         self.ws.condensed_mut().copy_from_slice(u);
-        let mut g = vec![0.0; NQ];
-        let mut sys = self.ws.condensed_system();
-        sys.residual(u, &mut g);
-        let contact = sys.contact_points();
+        // `amplitudes` evaluates the AFT at u (LP recovery): contact count.
         let (pl, ph) = self.ws.amplitudes(grid);
+        let contact = self.ws.contact_points();
         Ok((pl.radius, ph.radius, contact))
     }
 
