@@ -654,3 +654,178 @@ pub fn clip_polyline(points: &[(f64, f64)], rect: Rect) -> Vec<Vec<(f64, f64)>> 
     flush(&mut cur, &mut runs);
     runs
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn decode(png_data: &[u8]) -> (u32, u32, Vec<u8>) {
+        let dec = png::Decoder::new(std::io::Cursor::new(png_data));
+        let mut reader = dec.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!(info.color_type, png::ColorType::Rgb);
+        buf.truncate(info.buffer_size());
+        (info.width, info.height, buf)
+    }
+
+    /// Non-white pixels in rows y0..y1.
+    fn ink(rgb: &[u8], w: u32, y0: u32, y1: u32) -> usize {
+        let row = 3 * w as usize;
+        rgb[y0 as usize * row..y1 as usize * row]
+            .chunks(3)
+            .filter(|p| p != &[255, 255, 255])
+            .count()
+    }
+
+    fn sample() -> LinePlot {
+        let mut p = LinePlot::new("Sweep: HP amplitude", "ω₁ [rad/s]", "r [m]");
+        let rh: Vec<(f64, f64)> = (0..=200)
+            .map(|i| {
+                let w = 700.0 + 3.0 * i as f64;
+                (w, 3e-4 / (1.0 + ((w - 1000.0) / 60.0).powi(2)) + 2e-5)
+            })
+            .collect();
+        p.series.push(Series::line("r_h", rh, Color::palette(0)));
+        p.series.push(Series::dashed(
+            "r_l",
+            vec![
+                (700.0, 1e-5),
+                (1000.0, 1.5e-4),
+                (f64::NAN, 0.0),
+                (1300.0, 2e-5),
+            ],
+            Color::palette(1),
+        ));
+        p.series
+            .push(Series::markers("folds", vec![(990.0, 2.9e-4)], Color::RED));
+        p.hlines
+            .push(RefLine::new(2.8e-4, "clearance δ", Color::GREY));
+        p.vlines.push(RefLine::new(885.8, "886", Color::palette(2)));
+        p.annotations
+            .push(Annotation::new(990.0, 2.9e-4, "fold", Color::RED));
+        p.legend = LegendPosition::UpperRight;
+        p
+    }
+
+    #[test]
+    fn png_has_the_size_and_readable_text() {
+        let p = sample();
+        let (w, h, rgb) = decode(&p.png_bytes().unwrap());
+        assert_eq!((w, h), (1000, 700));
+        // The caption band (top 45 px) holds only the title text: glyphs
+        // must have been rasterised from the bundled font.
+        let with_title = ink(&rgb, w, 0, 45);
+        let mut q = p.clone();
+        q.title.clear();
+        let (_, _, rgb2) = decode(&q.png_bytes().unwrap());
+        let without = ink(&rgb2, w, 0, 45);
+        assert!(with_title > 500 + without, "{with_title} vs {without}");
+        if std::env::var_os("DUALRUB_PLOT_DEMO").is_some() {
+            p.render_png(Path::new("/tmp/dualrub-plot-demo.png"))
+                .unwrap();
+            p.render_svg(Path::new("/tmp/dualrub-plot-demo.svg"))
+                .unwrap();
+        }
+    }
+
+    #[test]
+    fn svg_has_the_text_elements() {
+        let svg = sample().svg_string().unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        for t in [
+            "Sweep: HP amplitude",
+            "ω₁ [rad/s]",
+            "clearance δ",
+            "r_h",
+            "folds",
+        ] {
+            assert!(svg.contains(t), "{t}");
+        }
+        assert!(svg.contains("<text") && svg.contains("sans-serif"));
+    }
+
+    #[test]
+    fn files_are_written_atomically_or_not_at_all() {
+        let dir = std::env::temp_dir().join(format!("dualrub-plot-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = sample();
+        p.render_svg(&dir.join("a.svg")).unwrap();
+        p.render_png(&dir.join("a.png")).unwrap();
+        assert!(std::fs::metadata(dir.join("a.svg")).unwrap().len() > 1000);
+        assert!(std::fs::metadata(dir.join("a.png")).unwrap().len() > 1000);
+        // An invalid plot fails before writing.
+        let mut bad = p.clone();
+        bad.x_range = Some((1.0, 1.0));
+        assert!(matches!(
+            bad.render_png(&dir.join("b.png")),
+            Err(HostError::Plot(_))
+        ));
+        assert!(bad.render_svg(&dir.join("b.svg")).is_err());
+        bad.x_range = None;
+        bad.size = (0, 10);
+        assert!(bad.png_bytes().is_err());
+        let mut names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["a.png", "a.svg"]);
+        assert!(p.render_png(&dir.join("missing").join("c.png")).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn empty_plot_renders() {
+        let p = LinePlot::new("", "", "");
+        assert_eq!(p.ranges().unwrap(), ((0.0, 1.0), (0.0, 1.0)));
+        assert!(p.png_bytes().is_ok() && p.svg_string().is_ok());
+    }
+
+    #[test]
+    fn ranges() {
+        assert_eq!(auto_range([1.0, 3.0].into_iter(), 0.5), (0.0, 4.0));
+        assert_eq!(auto_range([f64::NAN, 2.0].into_iter(), 0.1), (1.8, 2.2));
+        assert_eq!(auto_range([0.0].into_iter(), 0.1), (-1.0, 1.0));
+        assert_eq!(auto_range(std::iter::empty(), 0.1), (0.0, 1.0));
+    }
+
+    #[test]
+    fn clipping() {
+        let r = ((0.0, 10.0), (0.0, 10.0));
+        // Leaves and re-enters: two runs with the crossing points.
+        let runs = clip_polyline(&[(1.0, 1.0), (1.0, 20.0), (5.0, 20.0), (5.0, 5.0)], r);
+        assert_eq!(
+            runs,
+            vec![vec![(1.0, 1.0), (1.0, 10.0)], vec![(5.0, 10.0), (5.0, 5.0)]]
+        );
+        // A segment crossing the whole rectangle.
+        let runs = clip_polyline(&[(-5.0, 5.0), (15.0, 5.0)], r);
+        assert_eq!(runs, vec![vec![(0.0, 5.0), (10.0, 5.0)]]);
+        // NaN breaks a line; outside segments vanish.
+        let runs = clip_polyline(
+            &[
+                (1.0, 1.0),
+                (2.0, 2.0),
+                (f64::NAN, 0.0),
+                (3.0, 3.0),
+                (4.0, 4.0),
+            ],
+            r,
+        );
+        assert_eq!(runs.len(), 2);
+        assert!(clip_polyline(&[(20.0, 20.0), (30.0, 20.0)], r).is_empty());
+        assert_eq!(clip_polyline(&[(2.0, 2.0)], r), vec![vec![(2.0, 2.0)]]);
+    }
+
+    #[test]
+    fn tick_labels() {
+        assert_eq!(tick_label(1500.0, 3500.0), "1500");
+        assert_eq!(tick_label(0.5, 3.0), "0.5");
+        assert_eq!(tick_label(0.25, 0.9), "0.25");
+        assert_eq!(tick_label(2.5e-4, 3e-4), "2.5e-4");
+        assert_eq!(tick_label(1e-20, 3e-4), "0");
+        assert_eq!(tick_label(2e6, 5e6), "2.0e6");
+    }
+}

@@ -31,7 +31,7 @@ pub struct Args {
     /// Upper LP speed of the diagram [rad/s] (finite, in (0, 1e5]); the range
     /// starts at 0.
     #[arg(long, value_name = "RAD_PER_S", default_value_t = 3500.0,
-          allow_negative_numbers = true, value_parser = parse_to)]
+          allow_hyphen_values = true, value_parser = parse_to)]
     pub to: f64,
     /// The rotor.
     #[command(flatten)]
@@ -218,4 +218,45 @@ fn write_table(
         )?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cli::Cli;
+    use clap::Parser;
+
+    #[test]
+    fn to_parser() {
+        assert_eq!(parse_to("3500"), Ok(3500.0));
+        assert_eq!(parse_to(" 1e5 "), Ok(OMEGA_MAX));
+        for bad in ["0", "-1", "nan", "inf", "1e6", "x", ""] {
+            let e = parse_to(bad).unwrap_err();
+            assert!(e.contains("upper LP speed"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn defaults() {
+        let cli = Cli::try_parse_from(["dualrub", "campbell"]).unwrap();
+        let crate::cli::Command::Campbell(a) = cli.command else {
+            panic!("not campbell")
+        };
+        assert_eq!(a.to, 3500.0);
+        assert!(!a.json && a.out.is_none() && a.model.params.is_none());
+    }
+
+    #[test]
+    fn library_call_with_a_bad_range_is_an_error() {
+        let args = Args {
+            to: f64::NAN,
+            model: ModelArgs { params: None },
+            json: true,
+            out: None,
+        };
+        let mut out = Vec::new();
+        let e = run(&args, &mut out).unwrap_err();
+        assert!(e.to_string().contains("--to"), "{e}");
+        assert!(out.is_empty());
+    }
 }
