@@ -917,9 +917,29 @@ struct Verts {
     yh: f64,
 }
 
+/// Below this, a sine or cosine of a stored angle is taken as exactly 0:
+/// the stored ±π/2 and ±π are the doubles nearest to them, whose cosine
+/// (sine) is ~6e-17 (1.2e-16), not 0. Snapping makes a band edge on the ray
+/// α = ±π/2 exactly vertical at ω0 (e.g. a band that starts at 0 rad/s
+/// answers at 0 rad/s) and one on α = 0, ±π exactly on r = r0; the vertex
+/// moves by < 1e-15·ρ.
+const SNAP: f64 = 1e-15;
+
+#[inline]
+fn sincos_snapped(alpha: f64) -> (f64, f64) {
+    let (mut s, mut c) = libm::sincos(alpha);
+    if libm::fabs(s) < SNAP {
+        s = 0.0;
+    }
+    if libm::fabs(c) < SNAP {
+        c = 0.0;
+    }
+    (s, c)
+}
+
 #[inline]
 fn verts(q: &SamplePoint) -> Verts {
-    let (s, c) = libm::sincos(q.alpha);
+    let (s, c) = sincos_snapped(q.alpha);
     Verts {
         xl: q.rho_lo * c,
         yl: q.rho_lo * s,
@@ -928,17 +948,14 @@ fn verts(q: &SamplePoint) -> Verts {
     }
 }
 
-#[inline]
-fn sort2(a: &mut f64, b: &mut f64) {
-    if *b < *a {
-        core::mem::swap(a, b);
-    }
-}
-
 /// Intersects the vertical line x = `x` with the quadrilateral between
-/// samples with vertices `v0`, `v1` and feeds the amplitude intervals to
-/// `acc`. Crossing rule: an edge counts if x ∈ [min(xa, xb), max(xa, xb))
-/// (half-open), so the count is even and shared vertices are counted once.
+/// samples with vertices `v0`, `v1` and feeds the amplitude interval to
+/// `acc`. The quadrilateral is convex (two of its sides lie on rays from the
+/// origin less than π apart, and each of the other two vertices lies on the
+/// inner side of the opposite ray's line), so the line meets it in one
+/// closed interval: from the lowest to the highest point where it meets an
+/// edge (edges counted closed; a vertical edge on the line contributes both
+/// ends).
 #[inline]
 fn quad(v0: &Verts, v1: &Verts, x: f64, p: &SectorParams, acc: &mut Acc) {
     let pts = [
@@ -947,37 +964,30 @@ fn quad(v0: &Verts, v1: &Verts, x: f64, p: &SectorParams, acc: &mut Acc) {
         (v1.xh, v1.yh),
         (v0.xh, v0.yh),
     ];
-    let mut ys = [0.0f64; 4];
-    let mut c = 0usize;
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    let mut take = |y: f64| {
+        if y < lo {
+            lo = y;
+        }
+        if y > hi {
+            hi = y;
+        }
+    };
     for e in 0..4 {
         let (xa, ya) = pts[e];
         let (xb, yb) = pts[(e + 1) & 3];
-        if (xa <= x && x < xb) || (xb <= x && x < xa) {
-            let y = ya + (x - xa) * (yb - ya) / (xb - xa);
-            if let Some(slot) = ys.get_mut(c) {
-                *slot = y;
+        if xa == xb {
+            if xa == x {
+                take(ya);
+                take(yb);
             }
-            c += 1;
+        } else if (xa <= x && x <= xb) || (xb <= x && x <= xa) {
+            take(ya + (x - xa) * (yb - ya) / (xb - xa));
         }
     }
-    let [mut y0, mut y1, mut y2, mut y3] = ys;
-    let to_r = |y: f64| p.r0 + y / p.a_scale;
-    match c {
-        2 => {
-            sort2(&mut y0, &mut y1);
-            acc.add(to_r(y0), to_r(y1));
-        }
-        4 => {
-            // Sorting network for 4.
-            sort2(&mut y0, &mut y1);
-            sort2(&mut y2, &mut y3);
-            sort2(&mut y0, &mut y2);
-            sort2(&mut y1, &mut y3);
-            sort2(&mut y1, &mut y2);
-            acc.add(to_r(y0), to_r(y1));
-            acc.add(to_r(y2), to_r(y3));
-        }
-        _ => {}
+    if lo <= hi {
+        acc.add(p.r0 + lo / p.a_scale, p.r0 + hi / p.a_scale);
     }
 }
 

@@ -1,0 +1,469 @@
+//! Envelope round trip host → bytes → core, fidelity of the sweep-based
+//! bands, rub-vs-healthy conditions, and the `dualrub envelope` CLI.
+
+use std::sync::OnceLock;
+
+use clap::Parser;
+use dualrub::cli::Cli;
+use dualrub::envelope::{
+    from_sweep, polar_sectors, split_at_level, sweep_curves, CheckReport, EnvelopeSet, SweepCurves,
+    SweepEnvelopeOptions,
+};
+use dualrub::HostError;
+use dualrub_core::envelope::{
+    check, locate, Band, BandId, Condition, EnvelopeFile, Kind, Precision, Rotor, Verdict,
+};
+use dualrub_core::RotorModel;
+
+fn curves() -> &'static SweepCurves {
+    static C: OnceLock<SweepCurves> = OnceLock::new();
+    C.get_or_init(|| sweep_curves(&RotorModel::reference(), 0.0, 1500.0).unwrap())
+}
+
+fn set(precision: Precision) -> &'static EnvelopeSet {
+    static S64: OnceLock<EnvelopeSet> = OnceLock::new();
+    static S32: OnceLock<EnvelopeSet> = OnceLock::new();
+    let cell = if precision == Precision::F64 {
+        &S64
+    } else {
+        &S32
+    };
+    cell.get_or_init(|| {
+        let opts = SweepEnvelopeOptions {
+            precision,
+            ..SweepEnvelopeOptions::default()
+        };
+        from_sweep(&RotorModel::reference(), &opts).unwrap()
+    })
+}
+
+/// xorshift64*.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.next()
+    }
+}
+
+/// 1000 points over the whole plane and 1000 in the hysteresis band.
+fn random_points(seed: u64) -> Vec<(f64, f64)> {
+    let mut rng = Rng(seed);
+    let mut pts = Vec::new();
+    for _ in 0..1000 {
+        pts.push((rng.range(-50.0, 1600.0), rng.range(0.0, 5e-4)));
+    }
+    for _ in 0..1000 {
+        pts.push((rng.range(1105.0, 1117.0), rng.range(2.4e-4, 3.7e-4)));
+    }
+    pts
+}
+
+type Storage = Band<f64, 16, 8192>;
+
+#[test]
+fn round_trip_host_bytes_core_gives_identical_verdicts() {
+    for precision in [Precision::F64, Precision::F32] {
+        let host = set(precision);
+        let bytes = host.to_bytes().unwrap();
+        // The host reads back exactly what it wrote.
+        assert_eq!(&EnvelopeSet::from_bytes(&bytes).unwrap(), host);
+        let file = EnvelopeFile::parse(&bytes).unwrap();
+        assert_eq!(file.precision(), precision);
+        assert_eq!(file.band_count(), 4);
+        let mut compared = 0;
+        let mut hysteresis_kinds = std::collections::BTreeSet::new();
+        let mut kinds = std::collections::BTreeSet::new();
+        for band in &host.bands {
+            let mut core: Box<Storage> = Box::new(Band::new(band.id));
+            core.load(&file, band.id).unwrap();
+            let in_place = file.find(band.id).unwrap();
+            let mut f32_storage: Option<Box<Band<f32, 16, 8192>>> = None;
+            if precision == Precision::F32 {
+                let mut b = Box::new(Band::new(band.id));
+                b.load(&file, band.id).unwrap();
+                f32_storage = Some(b);
+            }
+            for (i, &(w, r)) in random_points(0xD0A1 + band.id.rotor as u64)
+                .iter()
+                .enumerate()
+            {
+                let host_v = band.check(w, r);
+                assert_eq!(core.check(w, r), host_v, "{} at ({w}, {r:e})", band.id);
+                assert_eq!(check(&in_place, w, r), host_v, "{} in place", band.id);
+                if let Some(b) = &f32_storage {
+                    assert_eq!(b.check(w, r), host_v, "{} f32 storage", band.id);
+                }
+                assert_eq!(locate(&*core, w, r), locate(band, w, r));
+                compared += 1;
+                kinds.insert(host_v.code());
+                if i >= 1000 && band.id == BandId::new(Rotor::Hp, Kind::Rub) {
+                    hysteresis_kinds.insert(host_v.code());
+                }
+            }
+        }
+        assert_eq!(compared, 8000);
+        for k in ["inside", "above", "below", "out_of_range"] {
+            assert!(
+                kinds.contains(k),
+                "{precision:?}: no {k} verdict: {kinds:?}"
+            );
+        }
+        // The hysteresis band is multi-valued: points between its branches.
+        for k in ["inside", "above", "below", "between"] {
+            assert!(
+                hysteresis_kinds.contains(k),
+                "{precision:?}: no {k} in the hysteresis band: {hysteresis_kinds:?}"
+            );
+        }
+    }
+}
+
+/// Every point of the deterministic path (folds and the unstable middle
+/// branch included) is inside its band, up to the chord discretisation:
+/// where ρ_hi(α) switches from one edge curve to another (a corner of the
+/// band's boundary, e.g. where the upper edge's middle branch crosses the
+/// response's upper branch in the hysteresis band) and at the sharp fold
+/// tips of the path polyline, the chord between two angle samples cuts the
+/// corner by up to about one arc step ρ·Δα in the scaled plane (~1 rad/s
+/// for ρ ≈ 80 and 256 samples over π). So: each point is inside, or a point
+/// within ρ·Δα of it (scaled plane) is; nearly all are inside outright.
+#[test]
+fn the_deterministic_response_is_inside_its_band_including_the_folds() {
+    let c = curves();
+    let s = set(Precision::F64);
+    let mut total = 0;
+    let mut near = 0;
+    for (kind, pts) in [(Kind::Rub, &c.rub), (Kind::Healthy, &c.linear)] {
+        for rotor in [Rotor::Hp, Rotor::Lp] {
+            let band = s.band(BandId::new(rotor, kind)).unwrap();
+            for &(w, rl, rh) in pts.iter() {
+                let r = if rotor == Rotor::Hp { rh } else { rl };
+                total += 1;
+                let v = band.check(w, r);
+                if v == Verdict::Inside {
+                    continue;
+                }
+                near += 1;
+                // The arc step of the sector(s) around the point.
+                let step = band
+                    .sectors
+                    .iter()
+                    .map(|sec| {
+                        let (_, rho) = sec.params().to_polar(w, r);
+                        rho * (sec.alpha[1] - sec.alpha[0])
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                let a = 5e5;
+                let ok = (0..32).any(|k| {
+                    let phi = k as f64 * std::f64::consts::TAU / 32.0;
+                    band.check(w + step * phi.cos(), r + step * phi.sin() / a)
+                        .is_inside()
+                });
+                assert!(ok, "{} at ({w}, {r:e}): {v:?}, step {step}", band.id);
+            }
+        }
+    }
+    eprintln!(
+        "deterministic path points: {total}, inside {}, within one arc step of the band {near}",
+        total - near
+    );
+    assert!(near * 50 < total, "{near} of {total}");
+}
+
+/// Largest relative deviation of the band's edges (vertical cross-section)
+/// from r(1 ± m), over the sweep points where the response is single-valued
+/// in ω1 (outside the hysteresis band), for an HP rub band with `samples`
+/// angle samples per sector; and the speed where it occurs.
+fn edge_deviation(samples: usize) -> (f64, f64) {
+    let c = curves();
+    let m = 0.05;
+    let det: Vec<(f64, f64)> = c.rub.iter().map(|p| (p.0, p.2)).collect();
+    let lo: Vec<(f64, f64)> = det.iter().map(|&(w, r)| (w, r * (1.0 - m))).collect();
+    let hi: Vec<(f64, f64)> = det.iter().map(|&(w, r)| (w, r * (1.0 + m))).collect();
+    let sectors = polar_sectors(
+        &[("r", &det), ("lo", &lo), ("hi", &hi)],
+        2.8e-4,
+        5e5,
+        samples,
+    )
+    .unwrap();
+    let band = dualrub::envelope::BandData {
+        id: BandId::new(Rotor::Hp, Kind::Rub),
+        sectors,
+    };
+    let mut worst = (0.0f64, 0.0);
+    for &(w0, r) in &det {
+        if (1100.0..1120.0).contains(&w0) {
+            continue;
+        }
+        let top = match band.check(w0, 1e-2) {
+            Verdict::Above { margin } => 1e-2 - margin,
+            v => panic!("{v:?}"),
+        };
+        let bottom = match band.check(w0, -1e-2) {
+            Verdict::Below { margin } => margin - 1e-2,
+            v => panic!("{v:?}"),
+        };
+        let e = ((top - r * (1.0 + m)).abs() / r).max((bottom - r * (1.0 - m)).abs() / r);
+        if e > worst.0 {
+            worst = (e, w0);
+        }
+    }
+    worst
+}
+
+/// Where the response is single-valued in ω1, the band's cross-section is
+/// [r(1−m), r(1+m)] up to the chords between angle samples: the deviation
+/// falls with the angle step.
+#[test]
+fn band_edges_follow_the_margin() {
+    let (e256, w256) = edge_deviation(256);
+    let (e1024, w1024) = edge_deviation(1024);
+    let (e4096, w4096) = edge_deviation(4096);
+    eprintln!(
+        "max relative deviation of the band edges from r(1±m): 256 samples {e256:.2e} \
+         (at {w256:.1} rad/s), 1024: {e1024:.2e} (at {w1024:.1}), 4096: {e4096:.2e} (at {w4096:.1})"
+    );
+    // Quadratic in the angle step on smooth stretches, only linear at the
+    // kinks of the path polyline (the grazing points, e.g. 870.95 rad/s).
+    assert!(e256 < 1e-2, "{e256}");
+    assert!(
+        e1024 < e256 / 2.0 && e4096 < e1024 / 2.0,
+        "{e256} {e1024} {e4096}"
+    );
+    assert!(e4096 < 5e-4, "{e4096}");
+}
+
+#[test]
+fn rub_and_healthy_conditions() {
+    let s = set(Precision::F64);
+    let c = curves();
+    let at = |pts: &[(f64, f64, f64)], w: f64| {
+        pts.iter()
+            .min_by(|a, b| (a.0 - w).abs().total_cmp(&(b.0 - w).abs()))
+            .map(|p| (p.0, p.2))
+            .unwrap()
+    };
+    let cond = |w: f64, r: f64| s.check(Rotor::Hp, w, r).condition;
+    // Below contact the rub and linear responses coincide.
+    let (w, r) = at(&c.rub, 500.0);
+    assert_eq!(cond(w, r), "both");
+    // In the second rub band, the rub response is not the linear one.
+    let (w, r) = at(&c.rub, 1065.0);
+    assert_eq!(cond(w, r), "rub");
+    let (w, r) = at(&c.linear, 1065.0);
+    assert_eq!(cond(w, r), "healthy");
+    let (w, r) = at(&c.rub, 500.0);
+    assert_eq!(cond(w, 3.0 * r), "anomalous");
+    assert_eq!(cond(1700.0, 1e-4), "out_of_range");
+    assert_eq!(cond(f64::NAN, 1e-4), "invalid_input");
+    let rep = s.check(Rotor::Hp, 500.0, 3.0 * r);
+    let rub = rep.rub.unwrap();
+    assert_eq!(rub.verdict, "above");
+    assert!(rub.above > 0.0 && rub.below == 0.0);
+    assert_eq!(
+        dualrub::envelope::parse_condition(&rep.condition),
+        Some(Condition::Anomalous)
+    );
+}
+
+#[test]
+fn polar_transform_errors_name_the_problem() {
+    // A curve that folds back as seen from its origin.
+    let curve = [
+        (0.0, 1e-4),
+        (10.0, 4e-4),
+        (20.0, 4e-4),
+        (5.0, 4.5e-4),
+        (30.0, 4e-4),
+        (40.0, 1e-4),
+    ];
+    let e = polar_sectors(&[("spiral", &curve)], 2.8e-4, 5e5, 16).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("sector 1") && msg.contains("single-valued"),
+        "{msg}"
+    );
+    // Edges that cross r0 differently from the response.
+    let resp = [(0.0, 1e-4), (10.0, 3e-4), (20.0, 1e-4)];
+    let low = [(0.0, 1e-4), (10.0, 2e-4), (20.0, 1e-4)];
+    let e = polar_sectors(&[("r", &resp), ("low", &low)], 2.8e-4, 5e5, 16).unwrap_err();
+    assert!(e.to_string().contains("`low` crosses r0"), "{e}");
+    assert!(polar_sectors(&[("r", &resp)], 2.8e-4, 5e5, 3).is_err());
+    assert_eq!(split_at_level(&resp, 2.8e-4).len(), 3);
+    let opts = SweepEnvelopeOptions {
+        margin: 1.5,
+        ..SweepEnvelopeOptions::default()
+    };
+    assert!(matches!(
+        from_sweep(&RotorModel::reference(), &opts),
+        Err(HostError::InvalidOption { .. })
+    ));
+}
+
+fn run_cli(argv: &[&str]) -> (Result<(), HostError>, String) {
+    let cli = Cli::try_parse_from(argv).unwrap_or_else(|e| panic!("{argv:?}: {e}"));
+    let mut out = Vec::new();
+    let r = cli.run(&mut out);
+    (r, String::from_utf8(out).unwrap())
+}
+
+#[test]
+fn cli_export_info_check() {
+    let dir = std::env::temp_dir().join(format!("dualrub-env-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("env.bin");
+    let p = path.to_str().unwrap();
+    let (r, out) = run_cli(&[
+        "dualrub",
+        "envelope",
+        "export",
+        "--from-sweep",
+        "--margin",
+        "5%",
+        "--samples",
+        "64",
+        "--precision",
+        "f32",
+        "-o",
+        p,
+    ]);
+    r.unwrap();
+    assert!(
+        out.contains("f32, 4 bands, 20 sectors, 1280 samples"),
+        "{out}"
+    );
+    let bytes = std::fs::read(&path).unwrap();
+    let file = EnvelopeFile::parse(&bytes).unwrap();
+    assert_eq!(file.precision(), Precision::F32);
+
+    let (r, out) = run_cli(&["dualrub", "envelope", "info", p]);
+    r.unwrap();
+    assert!(out.contains("band hp_rub: 5 sectors, 320 samples"), "{out}");
+    let (r, out) = run_cli(&["dualrub", "envelope", "info", p, "--json"]);
+    r.unwrap();
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["bands"].as_array().unwrap().len(), 4);
+
+    let (r, out) = run_cli(&[
+        "dualrub", "envelope", "check", p, "--omega", "500", "--amp", "1e-3", "--json",
+    ]);
+    r.unwrap();
+    let rep: CheckReport = serde_json::from_str(out.trim()).unwrap();
+    let set = EnvelopeSet::read(&path).unwrap();
+    assert_eq!(rep, set.check(Rotor::Hp, 500.0, 1e-3));
+    assert_eq!(rep.rub.as_ref().unwrap().verdict, "above");
+    assert_eq!(rep.condition, "anomalous");
+    let (r, out) = run_cli(&[
+        "dualrub", "envelope", "check", p, "--omega", "500", "--amp", "2e-5", "--rotor", "lp",
+    ]);
+    r.unwrap();
+    assert!(
+        out.contains("rotor lp") && out.contains("condition:"),
+        "{out}"
+    );
+
+    // A damaged file is rejected with its path and the reason.
+    let mut bad = bytes.clone();
+    bad[100] ^= 1;
+    let bad_path = dir.join("bad.bin");
+    std::fs::write(&bad_path, &bad).unwrap();
+    let (r, _) = run_cli(&[
+        "dualrub",
+        "envelope",
+        "check",
+        bad_path.to_str().unwrap(),
+        "--omega",
+        "500",
+        "--amp",
+        "1e-4",
+    ]);
+    let msg = r.unwrap_err().to_string();
+    assert!(msg.contains("bad.bin") && msg.contains("CRC"), "{msg}");
+    let (r, _) = run_cli(&["dualrub", "envelope", "info", "/nonexistent/env.bin"]);
+    assert!(matches!(r, Err(HostError::Read { .. })));
+
+    // --case is accepted by the parser but needs the UQ module.
+    let (r, _) = run_cli(&["dualrub", "envelope", "export", "--case", "2", "-o", p]);
+    let msg = r.unwrap_err().to_string();
+    assert!(
+        msg.contains("--case") && msg.contains("--from-sweep"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn cli_rejects_bad_arguments() {
+    for argv in [
+        &["dualrub", "envelope", "export", "-o", "x.bin"][..],
+        &[
+            "dualrub",
+            "envelope",
+            "export",
+            "--from-sweep",
+            "--case",
+            "2",
+            "-o",
+            "x",
+        ],
+        &["dualrub", "envelope", "export", "--case", "10", "-o", "x"],
+        &[
+            "dualrub",
+            "envelope",
+            "export",
+            "--from-sweep",
+            "--margin",
+            "0%",
+            "-o",
+            "x",
+        ],
+        &[
+            "dualrub",
+            "envelope",
+            "export",
+            "--from-sweep",
+            "--margin",
+            "150%",
+            "-o",
+            "x",
+        ],
+        &[
+            "dualrub",
+            "envelope",
+            "export",
+            "--from-sweep",
+            "--margin",
+            "lots",
+            "-o",
+            "x",
+        ],
+        &[
+            "dualrub",
+            "envelope",
+            "export",
+            "--from-sweep",
+            "--samples",
+            "2",
+            "-o",
+            "x",
+        ],
+        &[
+            "dualrub", "envelope", "check", "f", "--omega", "nan", "--amp", "1",
+        ],
+        &[
+            "dualrub", "envelope", "check", "f", "--omega", "1", "--amp", "inf",
+        ],
+        &["dualrub", "envelope", "check", "f", "--omega", "1"],
+    ] {
+        assert!(Cli::try_parse_from(argv).is_err(), "{argv:?}");
+    }
+    assert_eq!(dualrub::cmd::envelope::parse_fraction("5%"), Ok(0.05));
+    assert_eq!(dualrub::cmd::envelope::parse_fraction("0.1"), Ok(0.1));
+}
