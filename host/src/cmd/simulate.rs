@@ -17,14 +17,14 @@ use crate::simulate::{
 /// Arguments of `dualrub simulate`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// LP speed omega1 [rad/s], finite, in [0, 1e5].
+    /// LP speed omega1 in rad/s, finite, in [0, 1e5].
     #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true, value_parser = parse_omega)]
     pub omega: f64,
-    /// End of the integration [s] (> --transient, ≤ 1e4); default: transient +
+    /// End of the integration in s (> --transient, ≤ 1e4); default: transient +
     /// max(0.5 s, 50 LP revolutions).
     #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = parse_seconds)]
     pub t_end: Option<f64>,
-    /// Transient discarded before the amplitudes are measured [s] (≥ 0).
+    /// Transient discarded before the amplitudes are measured, in s (≥ 0).
     #[arg(long, value_name = "S", default_value_t = DEFAULT_TRANSIENT,
           allow_negative_numbers = true, value_parser = parse_seconds)]
     pub transient: f64,
@@ -50,7 +50,7 @@ pub struct Args {
     pub json: bool,
 }
 
-/// Parses a time [s]: a finite number ≥ 0.
+/// Parses a time \[s\]: a finite number ≥ 0.
 pub fn parse_seconds(s: &str) -> Result<f64, String> {
     let t: f64 = s
         .trim()
@@ -68,9 +68,9 @@ pub fn parse_seconds(s: &str) -> Result<f64, String> {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimulateRecord {
-    /// LP speed ω1 [rad/s].
+    /// LP speed ω1 \[rad/s\].
     pub omega1: f64,
-    /// HP speed ω2 = λ ω1 [rad/s].
+    /// HP speed ω2 = λ ω1 \[rad/s\].
     pub omega2: f64,
     /// LP amplitude r_l \[m\].
     pub r_l: f64,

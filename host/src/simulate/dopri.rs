@@ -34,17 +34,17 @@ pub enum StepError {
     /// stiff for an explicit method, or the tolerances are unreachable).
     #[error("step size {h:e} s fell below the minimum {h_min:e} s at t = {t} s")]
     StepTooSmall {
-        /// Time reached [s].
+        /// Time reached \[s\].
         t: f64,
-        /// The rejected step [s].
+        /// The rejected step \[s\].
         h: f64,
-        /// The minimum step [s].
+        /// The minimum step \[s\].
         h_min: f64,
     },
     /// The step budget was exhausted.
     #[error("step budget of {max_steps} steps exhausted at t = {t} s")]
     TooManySteps {
-        /// Time reached [s].
+        /// Time reached \[s\].
         t: f64,
         /// The budget.
         max_steps: u64,
@@ -52,7 +52,7 @@ pub enum StepError {
     /// The state or its derivative became NaN or infinite.
     #[error("the state became non-finite at t = {t} s")]
     NonFinite {
-        /// Time of the last finite state [s].
+        /// Time of the last finite state \[s\].
         t: f64,
     },
 }
@@ -72,13 +72,13 @@ pub struct Counters {
 /// One accepted step, passed to the observer of [`Dopri5::integrate`].
 #[derive(Debug, Clone, Copy)]
 pub struct Step<'a, const N: usize> {
-    /// Start time [s].
+    /// Start time \[s\].
     pub t0: f64,
     /// State at `t0`.
     pub y0: &'a [f64; N],
     /// Derivative at `t0`.
     pub f0: &'a [f64; N],
-    /// End time [s].
+    /// End time \[s\].
     pub t1: f64,
     /// State at `t1`.
     pub y1: &'a [f64; N],
@@ -147,9 +147,9 @@ pub struct Tolerances {
     pub rtol: f64,
     /// Absolute tolerance, in the units of every state component (> 0).
     pub atol: f64,
-    /// Largest step [s] (> 0; `f64::INFINITY` for none).
+    /// Largest step \[s\] (> 0; `f64::INFINITY` for none).
     pub h_max: f64,
-    /// Smallest step [s] before [`StepError::StepTooSmall`] (≥ 0).
+    /// Smallest step \[s\] before [`StepError::StepTooSmall`] (≥ 0).
     pub h_min: f64,
     /// Accepted-step budget per [`Dopri5::integrate`] call.
     pub max_steps: u64,
@@ -213,7 +213,7 @@ impl<const N: usize> Dopri5<N> {
         self.counters
     }
 
-    /// The step the controller proposes next [s] (0 before the first step).
+    /// The step the controller proposes next \[s\] (0 before the first step).
     pub fn proposed_step(&self) -> f64 {
         self.h
     }

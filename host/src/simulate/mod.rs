@@ -107,9 +107,9 @@ pub const NSTATE: usize = 2 * NDOF;
 /// then velocities.
 pub type State = [f64; NSTATE];
 
-/// Default transient [s] (see the module docs).
+/// Default transient \[s\] (see the module docs).
 pub const DEFAULT_TRANSIENT: f64 = 1.0;
-/// Minimum default measurement window [s].
+/// Minimum default measurement window \[s\].
 pub const DEFAULT_MIN_WINDOW: f64 = 0.5;
 /// LP revolutions in the default measurement window (if longer than
 /// [`DEFAULT_MIN_WINDOW`]).
@@ -121,7 +121,7 @@ pub const DEFAULT_ATOL: f64 = 1e-10;
 /// Largest accepted `hp_phases`.
 pub const MAX_HP_PHASES: u32 = 64;
 
-/// The default measurement window at LP speed `omega1` [s]:
+/// The default measurement window at LP speed `omega1` \[s\]:
 /// max(0.5 s, 50 · 2π/ω1).
 pub fn default_window(omega1: f64) -> f64 {
     if omega1 > 0.0 {
@@ -153,11 +153,11 @@ pub enum InitialState {
 /// Options of [`simulate`] and [`simulate_stepped`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulateOptions {
-    /// End of the integration [s], measured from the start of the final
+    /// End of the integration \[s\], measured from the start of the final
     /// speed; `None`: `transient` + [`default_window`]`(ω1)`. Must exceed
     /// `transient`.
     pub t_end: Option<f64>,
-    /// Transient discarded before the amplitudes are measured [s] (≥ 0).
+    /// Transient discarded before the amplitudes are measured \[s\] (≥ 0).
     pub transient: f64,
     /// Relative tolerance of the step control, in [1e-13, 1e-2].
     pub rtol: f64,
@@ -165,7 +165,7 @@ pub struct SimulateOptions {
     pub atol: f64,
     /// Initial state.
     pub initial: InitialState,
-    /// HP unbalance phase φ [rad]: the HP force is hp (cos(ω2 t + φ),
+    /// HP unbalance phase φ \[rad\]: the HP force is hp (cos(ω2 t + φ),
     /// sin(ω2 t + φ)). Finite.
     pub hp_phase: f64,
     /// Number of HP phases of the phase envelope (1..=64; see the module
@@ -191,7 +191,7 @@ impl Default for SimulateOptions {
 }
 
 impl SimulateOptions {
-    /// The end time that applies at LP speed `omega1` [s].
+    /// The end time that applies at LP speed `omega1` \[s\].
     pub fn t_end_at(&self, omega1: f64) -> f64 {
         self.t_end
             .unwrap_or(self.transient + default_window(omega1))
@@ -278,7 +278,7 @@ pub enum SimulateError {
     /// The integrator stopped.
     #[error("time integration at omega1 = {omega1} rad/s failed: {error}")]
     Integration {
-        /// LP speed of the failing stage [rad/s].
+        /// LP speed of the failing stage \[rad/s\].
         omega1: f64,
         /// The integrator's error.
         error: StepError,
@@ -287,7 +287,7 @@ pub enum SimulateError {
     /// speed or the model).
     #[error("HBM initial state at omega1 = {omega1} rad/s: {error}")]
     Hbm {
-        /// LP speed [rad/s].
+        /// LP speed \[rad/s\].
         omega1: f64,
         /// The core's error.
         error: dualrub_core::Error,
@@ -381,18 +381,18 @@ impl RotorSystem {
         self.acc_h = hp * self.inv_mh;
     }
 
-    /// Forcing phases (φ1, φ2) at time `t` [rad].
+    /// Forcing phases (φ1, φ2) at time `t` \[rad\].
     pub fn phases(&self, t: f64) -> (f64, f64) {
         let dt = t - self.t0;
         (self.phi1 + self.omega1 * dt, self.phi2 + self.omega2 * dt)
     }
 
-    /// LP speed ω1 [rad/s].
+    /// LP speed ω1 \[rad/s\].
     pub fn omega1(&self) -> f64 {
         self.omega1
     }
 
-    /// HP speed ω2 [rad/s].
+    /// HP speed ω2 \[rad/s\].
     pub fn omega2(&self) -> f64 {
         self.omega2
     }
@@ -427,9 +427,9 @@ impl System<NSTATE> for RotorSystem {
 /// Radial maxima of the LP and HP rotors over a measurement window.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Amplitudes {
-    /// max √(x_l² + y_l²) [m].
+    /// max √(x_l² + y_l²) \[m\].
     pub r_l: f64,
-    /// max √(x_h² + y_h²) [m].
+    /// max √(x_h² + y_h²) \[m\].
     pub r_h: f64,
 }
 
@@ -593,7 +593,7 @@ impl Simulator {
         res.map_err(|error| SimulateError::Integration { omega1, error })
     }
 
-    /// Current time [s] (from the start of the simulation).
+    /// Current time \[s\] (from the start of the simulation).
     pub fn time(&self) -> f64 {
         self.t
     }
@@ -603,12 +603,12 @@ impl Simulator {
         &self.y
     }
 
-    /// Current LP speed [rad/s].
+    /// Current LP speed \[rad/s\].
     pub fn omega1(&self) -> f64 {
         self.sys.omega1
     }
 
-    /// Forcing phases (φ1, φ2) now [rad].
+    /// Forcing phases (φ1, φ2) now \[rad\].
     pub fn phases(&self) -> (f64, f64) {
         self.sys.phases(self.t)
     }
@@ -718,28 +718,28 @@ pub fn rational_denominator(lambda: f64) -> u32 {
 /// The amplitudes of one integration of the phase envelope.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PhaseRun {
-    /// HP unbalance phase φ [rad].
+    /// HP unbalance phase φ \[rad\].
     pub hp_phase: f64,
-    /// LP amplitude over the window [m].
+    /// LP amplitude over the window \[m\].
     pub r_l: f64,
-    /// HP amplitude over the window [m].
+    /// HP amplitude over the window \[m\].
     pub r_h: f64,
 }
 
 /// The result of [`simulate`] / [`simulate_stepped`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulationResult {
-    /// (Final) LP speed ω1 [rad/s].
+    /// (Final) LP speed ω1 \[rad/s\].
     pub omega1: f64,
-    /// HP speed ω2 = λ ω1 [rad/s].
+    /// HP speed ω2 = λ ω1 \[rad/s\].
     pub omega2: f64,
-    /// LP amplitude: the largest over the HP phases [m].
+    /// LP amplitude: the largest over the HP phases \[m\].
     pub r_l: f64,
-    /// HP amplitude: the largest over the HP phases [m].
+    /// HP amplitude: the largest over the HP phases \[m\].
     pub r_h: f64,
-    /// End of the measurement window, from the start of the final speed [s].
+    /// End of the measurement window, from the start of the final speed \[s\].
     pub t_end: f64,
-    /// Transient before the window, at the final speed [s].
+    /// Transient before the window, at the final speed \[s\].
     pub transient: f64,
     /// Accepted steps, all stages and phases.
     pub steps: u64,
