@@ -12,7 +12,7 @@
 //! ## Integrator and step control
 //!
 //! [`dopri`]: the adaptive Dormand–Prince 5(4) pair with a PI step-size
-//! controller, implemented here (≈ 200 lines, tested on problems with
+//! controller, implemented here (≈ 430 lines with docs, tested on problems with
 //! exact solutions). Why adaptive and explicit:
 //!
 //! * The highest natural frequency of the reference rotor,
