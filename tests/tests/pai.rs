@@ -164,25 +164,38 @@ fn seg_dist(a: (f64, f64), b: (f64, f64), p: (f64, f64), s: f64) -> f64 {
 }
 
 #[test]
-fn automatic_origins_are_near_the_papers() {
+fn automatic_origins_and_r0() {
     let (model, _b, curve) = reference_curve();
     let delta = model.params().delta;
-    let s = PaiSettings {
-        origins: OriginChoice::Auto,
-        ..PaiSettings::default()
-    };
-    for rotor in Rotor::BOTH {
+    for (r0, rotor) in [
+        (Some(delta), Rotor::Hp),
+        (None, Rotor::Hp),
+        (None, Rotor::Lp),
+    ] {
+        let s = PaiSettings {
+            origins: OriginChoice::Auto,
+            r0_h: r0,
+            r0_l: r0,
+            ..PaiSettings::default()
+        };
         let l = PaiLayout::new(&curve, rotor, delta, &s).unwrap();
         let o: Vec<f64> = l.parts.iter().map(|p| p.omega0).collect();
-        eprintln!("{}: auto origins {o:?}", rotor.name());
+        eprintln!(
+            "{}: auto r0 = {:.4} delta, origins {o:?}",
+            rotor.name(),
+            l.r0 / delta
+        );
         assert_eq!(o.len(), 5);
         assert_eq!((o[0], o[4]), (0.0, 1500.0));
-        if rotor == Rotor::Hp {
-            for (a, b) in o.iter().zip(PAPER_ORIGINS) {
-                assert!((a - b).abs() < 10.0, "{o:?}");
-            }
+        // Each middle origin lies between its sector's crossings.
+        let c = dualrub::pai::crossings(&curve, rotor, l.r0);
+        for k in 1..4 {
+            assert!(o[k] > c[k - 1] && o[k] < c[k], "{o:?} {c:?}");
         }
         assert_eq!(l.len(), 8000);
+        if r0.is_none() {
+            assert!(l.r0 > 0.5 * delta && l.r0 < 1.5 * delta);
+        }
     }
 }
 

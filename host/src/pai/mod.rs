@@ -118,12 +118,14 @@ impl Rotor {
 pub enum OriginChoice {
     /// The paper's [`PAPER_ORIGINS`] (for both rotors).
     Paper,
-    /// From the deterministic curve: the sweep's start and end speeds and,
-    /// for every part between two crossings, the midpoint of the crossing
-    /// speeds (the paper's choice, evidently: its 887, 967, 1068 rad/s are
-    /// within 4 rad/s of those midpoints); if that part is not single-valued
-    /// from the midpoint, the nearest speed between the crossings (tried in
-    /// steps of 5 % of the gap) that makes it so.
+    /// From the deterministic curve (beyond the paper): r0, unless set
+    /// explicitly, from [`auto_r0`] (halfway between the lowest hump peak
+    /// and the highest dip floor, so that samples keep the crossings); the
+    /// first and last origins at the sweep's start and end speeds; for every
+    /// part between two crossings the speed, scanned over 10–90 % of the gap
+    /// between its crossings in 5 % steps, with the largest transversality
+    /// margin (the smallest sine of the angle between ray and curve over the
+    /// part's nodes) — the origin most robust to the parameter samples.
     Auto,
     /// Explicit speeds [rad/s], increasing, first = sweep start, last =
     /// sweep end (for both rotors).
@@ -217,8 +219,13 @@ impl LinearResponse {
 
     /// Evaluates the exact linear response of `model` at every speed of
     /// `omegas` (the grid shared by samples whose uncertain parameters leave
-    /// the linear system unchanged).
+    /// the linear system unchanged). The clearance is lifted to 1 m for
+    /// this (the linear solution's r_l recovery would otherwise include the
+    /// rub force of the linear iterate wherever its r_h exceeds δ).
     pub fn compute(model: &RotorModel, omegas: &[f64]) -> Result<Self, HostError> {
+        let mut free = *model.params();
+        free.delta = 1.0;
+        let model = &RotorModel::new(free).map_err(HostError::InvalidParams)?;
         let mut ws = Box::new(Workspace64::new());
         let mut pts = Vec::with_capacity(omegas.len());
         for &w in omegas {
@@ -429,6 +436,96 @@ impl Curve {
         })
     }
 
+    /// A flat encoding of the curve (for checkpoints): speeds, segments and,
+    /// unless `shared`, the linear response knots. [`Curve::decode`] inverts
+    /// it exactly.
+    pub fn encode(&self, shared: bool) -> Vec<f64> {
+        let mut v = vec![self.from, self.to, self.segments.len() as f64];
+        for seg in &self.segments {
+            match seg {
+                Segment::Linear { w_a, w_b } => v.extend([0.0, *w_a, *w_b]),
+                Segment::Contact { pts } => {
+                    v.extend([1.0, pts.len() as f64]);
+                    for p in pts {
+                        v.extend([p.0, p.1, p.2]);
+                    }
+                }
+            }
+        }
+        if shared {
+            v.push(-1.0);
+        } else {
+            let w = self.linear.knots();
+            let h = self.linear.splines[0].values();
+            let l = self.linear.splines[1].values();
+            v.push(w.len() as f64);
+            for i in 0..w.len() {
+                v.extend([w[i], h[i], l[i]]);
+            }
+        }
+        v
+    }
+
+    /// Inverse of [`Curve::encode`]; `shared` must be the shared linear
+    /// response when the curve was encoded with `shared = true`.
+    pub fn decode(v: &[f64], shared: Option<&Arc<LinearResponse>>) -> Result<Self, HostError> {
+        let bad = || HostError::Pai {
+            message: "malformed curve encoding".into(),
+        };
+        let mut it = v.iter().copied();
+        let mut next = || it.next().ok_or_else(bad);
+        let from = next()?;
+        let to = next()?;
+        let ns = next()? as usize;
+        let mut segments = Vec::with_capacity(ns);
+        for _ in 0..ns {
+            if next()? == 0.0 {
+                let (w_a, w_b) = (next()?, next()?);
+                segments.push(Segment::Linear { w_a, w_b });
+            } else {
+                let np = next()? as usize;
+                let mut pts = Vec::with_capacity(np);
+                for _ in 0..np {
+                    pts.push((next()?, next()?, next()?));
+                }
+                segments.push(Segment::Contact { pts });
+            }
+        }
+        let nl = next()?;
+        let linear = if nl < 0.0 {
+            Arc::clone(shared.ok_or_else(bad)?)
+        } else {
+            let mut pts = Vec::with_capacity(nl as usize);
+            for _ in 0..nl as usize {
+                pts.push((next()?, next()?, next()?));
+            }
+            Arc::new(LinearResponse::from_points(pts)?)
+        };
+        Ok(Curve {
+            segments,
+            linear,
+            from,
+            to,
+        })
+    }
+
+    /// The ω-ranges (min, max) of the contact segments, grazing point to
+    /// grazing point: the rub bands of this curve [rad/s].
+    pub fn contact_ranges(&self) -> Vec<(f64, f64)> {
+        self.segments
+            .iter()
+            .filter_map(|s| match s {
+                Segment::Contact { pts } => Some(
+                    pts.iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                            (a.min(p.0), b.max(p.0))
+                        }),
+                ),
+                Segment::Linear { .. } => None,
+            })
+            .collect()
+    }
+
     /// Start and end speed [rad/s].
     pub fn range(&self) -> (f64, f64) {
         (self.from, self.to)
@@ -631,7 +728,16 @@ fn split_parts(curve: &Curve, rotor: Rotor, r0: f64) -> Vec<PartGeom> {
                 for win in pts.windows(2) {
                     let (p, q) = (win[0], win[1]);
                     if above(q.1) != side {
-                        let f = (r0 - p.1) / (q.1 - p.1);
+                        // A node within 1e-7 r0 of r0 (a grazing point) is
+                        // the crossing itself.
+                        let near = |r: f64| (r - r0).abs() <= 1e-7 * r0;
+                        let f = if near(p.1) {
+                            0.0
+                        } else if near(q.1) {
+                            1.0
+                        } else {
+                            (r0 - p.1) / (q.1 - p.1)
+                        };
                         let c = (p.0 + f * (q.0 - p.0), r0);
                         if f <= 1e-12 {
                             acc.pop();
@@ -769,7 +875,7 @@ impl PaiLayout {
             message,
         };
         if origins.len() < 2
-            || origins.windows(2).any(|w| !(w[1] > w[0]))
+            || origins.windows(2).any(|w| w[1] <= w[0])
             || origins.iter().any(|w| !w.is_finite())
         {
             return Err(sectors(format!(
@@ -817,7 +923,7 @@ impl PaiLayout {
             let a_s = end_angle(first, !p.at_start);
             let a_e = end_angle(last, !p.at_end);
             let span = (a_e - a_s).abs();
-            if !(span > 1e-9) {
+            if span.is_nan() || span <= 1e-9 {
                 return Err(sectors(format!(
                     "sector {k} (origin omega0 = {w0} rad/s) spans no angle: place the origin between the sector's ends ({:.3} and {:.3} rad/s)",
                     first.0, last.0
@@ -912,10 +1018,12 @@ impl PaiLayout {
         let parts = split_parts(curve, rotor, self.r0);
         if parts.len() != self.parts.len() {
             return Err(sectors(format!(
-                "the curve crosses r0 = {:e} m {} times, the origins expect {} crossings{}",
+                "the curve crosses r0 = {:e} m {} times ({} sectors), the origins expect {} crossings ({} sectors){}",
                 self.r0,
                 parts.len() - 1,
+                parts.len(),
                 self.parts.len() - 1,
+                self.parts.len(),
                 crossing_list(&parts)
             )));
         }
@@ -978,7 +1086,7 @@ impl PaiLayout {
                         let t = t_of(w, r);
                         if i == 0 && !first && (t - prev_t).abs() <= 1e-12 {
                             // shared end point with the previous sub
-                        } else if !(t > prev_t) {
+                        } else if t.is_nan() || t <= prev_t {
                             return Err(turn_back(w, r));
                         }
                         prev_t = t;
@@ -1001,7 +1109,7 @@ impl PaiLayout {
                     for (i, &(w, t)) in knots.iter().enumerate() {
                         if i == 0 && (first || (t - prev_t).abs() <= 1e-12) {
                             // part start or shared end point
-                        } else if !(t > prev_t) {
+                        } else if t.is_nan() || t <= prev_t {
                             return Err(turn_back(w, lin.eval(self.rotor, w)));
                         }
                         prev_t = t;
@@ -1083,6 +1191,92 @@ pub fn crossings(curve: &Curve, rotor: Rotor, r0: f64) -> Vec<f64> {
         .collect()
 }
 
+/// The automatic r0 of a curve: starting from `r0`, the level halfway
+/// between the lowest hump peak and the highest dip floor of the parts
+/// between crossings (iterated while the part structure is unchanged): the
+/// level with the largest margin, so that parameter samples keep the same
+/// crossings.
+pub fn auto_r0(curve: &Curve, rotor: Rotor, mut r0: f64) -> f64 {
+    for _ in 0..4 {
+        let parts = split_parts(curve, rotor, r0);
+        let mut peak_min = f64::INFINITY;
+        let mut floor_max = f64::NEG_INFINITY;
+        for p in &parts {
+            if p.at_start || p.at_end {
+                continue;
+            }
+            let rs = part_values(curve, rotor, p);
+            if p.above {
+                peak_min = peak_min.min(rs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+            } else {
+                floor_max = floor_max.max(rs.iter().copied().fold(f64::INFINITY, f64::min));
+            }
+        }
+        if !(peak_min.is_finite() && floor_max.is_finite() && peak_min > floor_max) {
+            return r0;
+        }
+        let next = 0.5 * (peak_min + floor_max);
+        let same = split_parts(curve, rotor, next).len() == parts.len();
+        if !same || (next - r0).abs() <= 1e-6 * r0 {
+            return if same { next } else { r0 };
+        }
+        r0 = next;
+    }
+    r0
+}
+
+/// (ω, r) of a part's contact nodes and linear knots (with the ends).
+fn part_nodes(curve: &Curve, rotor: Rotor, p: &PartGeom) -> Vec<(f64, f64)> {
+    let mut v = Vec::new();
+    for s in &p.subs {
+        match s {
+            Sub::Contact { pts } => v.extend(pts.iter().copied()),
+            Sub::Linear { a, b } => {
+                v.push(*a);
+                for &w in curve.linear.knots() {
+                    if w > a.0 && w < b.0 {
+                        v.push((w, curve.linear.eval(rotor, w)));
+                    }
+                }
+                v.push(*b);
+            }
+        }
+    }
+    v
+}
+
+fn part_values(curve: &Curve, rotor: Rotor, p: &PartGeom) -> Vec<f64> {
+    part_nodes(curve, rotor, p)
+        .into_iter()
+        .map(|q| q.1)
+        .collect()
+}
+
+/// Transversality margin of a part seen from (ω0, r0): the smallest
+/// ρ̄ Δα / |ΔP| over consecutive nodes (the sine of the angle between ray
+/// and curve; ≤ 0 where the angle turns back).
+fn margin(nodes: &[(f64, f64)], w0: f64, r0: f64, a: f64, above: bool, decreasing: bool) -> f64 {
+    let mut m = f64::INFINITY;
+    for w in nodes.windows(2) {
+        let (p, q) = (w[0], w[1]);
+        let (ap, aq) = (
+            sided_angle(p.0 - w0, a * (p.1 - r0), above),
+            sided_angle(q.0 - w0, a * (q.1 - r0), above),
+        );
+        let (rp, rq) = (
+            (p.0 - w0).hypot(a * (p.1 - r0)),
+            (q.0 - w0).hypot(a * (q.1 - r0)),
+        );
+        let d = (q.0 - p.0).hypot(a * (q.1 - p.1));
+        if d <= 0.0 {
+            continue;
+        }
+        let da = if decreasing { ap - aq } else { aq - ap };
+        m = m.min(0.5 * (rp + rq) * da / d);
+    }
+    m
+}
+
 fn auto_layout(
     curve: &Curve,
     rotor: Rotor,
@@ -1090,58 +1284,37 @@ fn auto_layout(
     settings: &PaiSettings,
 ) -> Result<PaiLayout, HostError> {
     let (from, to) = curve.range();
-    let c = crossings(curve, rotor, r0);
+    let explicit = match rotor {
+        Rotor::Hp => settings.r0_h,
+        Rotor::Lp => settings.r0_l,
+    };
+    let r0 = match explicit {
+        Some(v) => v,
+        None => auto_r0(curve, rotor, r0),
+    };
+    let parts = split_parts(curve, rotor, r0);
     let mut origins = vec![from];
-    for w in c.windows(2) {
-        origins.push(0.5 * (w[0] + w[1]));
-    }
-    origins.push(to);
-    let try_layout = |o: &[f64]| -> Result<PaiLayout, HostError> {
-        let l = PaiLayout::with_origins(curve, rotor, r0, o, settings)?;
-        l.sample(curve)?;
-        Ok(l)
-    };
-    let mut last_err = match try_layout(&origins) {
-        Ok(l) => return Ok(l),
-        Err(e) => e,
-    };
-    // Repair the failing sectors one at a time.
-    for _ in 0..origins.len() {
-        let HostError::NotSingleValued { sector, .. } = last_err else {
-            return Err(last_err);
-        };
-        if sector == 0 || sector + 1 >= origins.len() {
-            return Err(last_err);
-        }
-        let (a, b) = (c[sector - 1], c[sector]);
-        let mut fixed = None;
-        'cand: for step in 1..=9 {
-            for sign in [-1.0, 1.0] {
-                let f = 0.5 + sign * 0.05 * step as f64;
-                let mut o = origins.clone();
-                o[sector] = a + f * (b - a);
-                match try_layout(&o) {
-                    Ok(l) => return Ok(l),
-                    Err(HostError::NotSingleValued { sector: s, .. }) if s != sector => {
-                        fixed = Some(o);
-                        break 'cand;
-                    }
-                    Err(_) => {}
-                }
+    for p in parts.iter().skip(1).take(parts.len().saturating_sub(2)) {
+        let (a, b) = (p.subs[0].first().0, p.subs[p.subs.len() - 1].last().0);
+        let nodes = part_nodes(curve, rotor, p);
+        // Humps are traversed clockwise (α from π to 0), dips anticlockwise.
+        let decreasing = p.above;
+        let mut best = (f64::NEG_INFINITY, 0.5 * (a + b));
+        for k in 2..=18 {
+            let w0 = a + (b - a) * k as f64 / 20.0;
+            let m = margin(&nodes, w0, r0, settings.a_scale, p.above, decreasing);
+            if m > best.0 {
+                best = (m, w0);
             }
         }
-        match fixed {
-            Some(o) => {
-                origins = o;
-                last_err = match try_layout(&origins) {
-                    Ok(l) => return Ok(l),
-                    Err(e) => e,
-                };
-            }
-            None => return Err(last_err),
-        }
+        origins.push(best.1);
     }
-    Err(last_err)
+    if parts.len() > 1 {
+        origins.push(to);
+    }
+    let l = PaiLayout::with_origins(curve, rotor, r0, &origins, settings)?;
+    l.sample(curve)?;
+    Ok(l)
 }
 
 #[cfg(test)]

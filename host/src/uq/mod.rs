@@ -1,1 +1,464 @@
-//! Interval uncertainty quantification (model.md §5).
+//! Interval uncertainty quantification of the response curves (paper
+//! Sections 5–6, model.md §5–§6).
+//!
+//! Pipeline ([`run_uq`]):
+//! 1. the nominal sweep and its [`Curve`]; one [`PaiLayout`] per rotor
+//!    (r_h, r_l) fixes the origins and the angle samples for everyone;
+//! 2. collocation points γ^(i) ∈ [−1, 1]^n ([`chebyshev::collocation_points`]);
+//! 3. per point (in parallel, rayon): the physical parameters, one
+//!    deterministic sweep, its curve, and ρ at every angle sample of both
+//!    rotors ([`sample_rho`]); a failed sweep or PAI is an error carrying
+//!    the sample's γ, and the run fails;
+//! 4. per angle sample a total-degree Chebyshev surrogate by least squares
+//!    ([`chebyshev::Surrogate`]) and its min/max over [−1, 1]^n;
+//! 5. back to (ω1, r) for the lower and upper curves.
+//!
+//! [`ism`] is the interval scanning method (tensor grid, envelope, error
+//! ratio η), with a resumable checkpoint for large grids.
+
+pub mod chebyshev;
+pub mod checkpoint;
+pub mod interval;
+pub mod ism;
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use dualrub_core::RotorModel;
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+
+use crate::continuation::{sweep, Branch, Silent, SweepSettings};
+use crate::error::HostError;
+use crate::pai::{Curve, LinearResponse, OriginChoice, PaiLayout, PaiSettings, Rotor};
+pub use chebyshev::{Basis, Surrogate};
+pub use interval::{case, IntervalModel, Uncertain};
+
+/// Default surrogate order q for n variables.
+///
+/// * n = 1: q = 4 (the paper's); 10 collocation sweeps.
+/// * n = 2: q = 4 — 15 terms, 30 sweeps; a 2-variable ISM 21×21 check
+///   (tests/tests/uq.rs) shows q = 4 keeps η well under 1 %.
+/// * n ≥ 3: q = 3 — 20 terms, 40 sweeps (q = 4 would need 70, beyond the
+///   5 s budget of case 8 on two cores); the responses are smooth in each
+///   parameter over the ±3…10 % intervals, and case 9 against the full
+///   21³ ISM measures the effect (BENCHMARKS.md).
+pub fn default_order(n: usize) -> usize {
+    match n {
+        0..=2 => 4,
+        _ => 3,
+    }
+}
+
+/// Settings of a UQ run.
+#[derive(Debug, Clone)]
+pub struct UqSettings {
+    /// Surrogate order q; `None`: [`default_order`].
+    pub order: Option<usize>,
+    /// Seed of the collocation point choice.
+    pub seed: u64,
+    /// The polar transform.
+    pub pai: PaiSettings,
+    /// The deterministic sweep of every sample.
+    pub sweep: SweepSettings,
+    /// When the configured origins fail for the nominal curve or a sample
+    /// (a sector error), rebuild the layouts with [`OriginChoice::Auto`]
+    /// and sample again (the sweeps are kept). Default `true`.
+    pub origin_fallback: bool,
+}
+
+impl Default for UqSettings {
+    fn default() -> Self {
+        UqSettings {
+            order: None,
+            seed: 0,
+            pai: PaiSettings::default(),
+            sweep: uq_sweep_settings(),
+            origin_fallback: true,
+        }
+    }
+}
+
+/// The sweep settings of UQ samples: the paper's 0–1500 rad/s with the
+/// arc-length step capped at 0.05 (default cap 0.3). The response has a
+/// knee right after every grazing point; with the default cap the first
+/// continuation point after it can be 7 rad/s away, and the spline through
+/// the knee then depends on where the nodes fall: ±1 % noise in ρ from
+/// sample to sample at the angles in the knee, which no smooth surrogate
+/// can follow. With the cap the knee is resolved and ρ(γ) is smooth.
+pub fn uq_sweep_settings() -> SweepSettings {
+    SweepSettings::paper()
+        .with_steps(0.05, 1e-6, 0.05)
+        .unwrap_or_else(|_| SweepSettings::paper())
+}
+
+/// The nominal (deterministic) response and the shared PAI layout.
+#[derive(Debug, Clone)]
+pub struct Nominal {
+    /// Nominal model.
+    pub model: RotorModel,
+    /// Its sweep.
+    pub branch: Branch,
+    /// Its curve.
+    pub curve: Curve,
+    /// Layouts, r_h then r_l.
+    pub layouts: [PaiLayout; 2],
+    /// Nominal ρ at every angle sample, r_h then r_l.
+    pub rho: [Vec<f64>; 2],
+    /// The linear response shared by every sample, when the uncertain
+    /// parameters cannot change it.
+    pub shared_linear: Option<Arc<LinearResponse>>,
+    /// Empty, or why the configured origins were replaced by automatic ones.
+    pub origins_note: String,
+}
+
+/// Computes the nominal sweep, curve and layouts.
+pub fn nominal(space: &IntervalModel, settings: &UqSettings) -> Result<Nominal, HostError> {
+    let model = RotorModel::new(space.nominal).map_err(HostError::InvalidParams)?;
+    let branch = sweep(&model, &settings.sweep, &mut Silent);
+    if !branch.termination.is_success() {
+        return Err(HostError::Sweep {
+            message: format!("nominal sweep: {}", branch.termination),
+        });
+    }
+    let shared_linear = if space.linear_invariant() {
+        Some(Arc::new(LinearResponse::compute(
+            &model,
+            &shared_grid(&branch),
+        )?))
+    } else {
+        None
+    };
+    let curve = Curve::from_branch(&model, &branch, shared_linear.as_ref())?;
+    let mut nom = Nominal {
+        layouts: layouts(&curve, model.params().delta, &settings.pai).or_else(
+            |e| match fallback(settings, &e) {
+                Some(p) => layouts(&curve, model.params().delta, &p),
+                None => Err(e),
+            },
+        )?,
+        rho: [Vec::new(), Vec::new()],
+        model,
+        branch,
+        curve,
+        shared_linear,
+        origins_note: String::new(),
+    };
+    nom.rho = [
+        nom.layouts[0].sample(&nom.curve)?,
+        nom.layouts[1].sample(&nom.curve)?,
+    ];
+    Ok(nom)
+}
+
+/// The layouts of both rotors.
+pub fn layouts(curve: &Curve, delta: f64, pai: &PaiSettings) -> Result<[PaiLayout; 2], HostError> {
+    Ok([
+        PaiLayout::new(curve, Rotor::Hp, delta, pai)?,
+        PaiLayout::new(curve, Rotor::Lp, delta, pai)?,
+    ])
+}
+
+/// The automatic-origin settings to fall back to after `e`, if allowed.
+fn fallback(settings: &UqSettings, e: &HostError) -> Option<PaiSettings> {
+    let sector_error = |e: &HostError| {
+        matches!(
+            e,
+            HostError::PaiSectors { .. } | HostError::NotSingleValued { .. }
+        )
+    };
+    let inner = match e {
+        HostError::UqSample { error, .. } => error.as_ref(),
+        other => other,
+    };
+    (settings.origin_fallback && settings.pai.origins != OriginChoice::Auto && sector_error(inner))
+        .then(|| PaiSettings {
+            origins: OriginChoice::Auto,
+            ..settings.pai.clone()
+        })
+}
+
+/// The fixed speed grid of a shared linear response: the nominal sweep's
+/// contact-free speeds, plus 1 rad/s steps across each rub band ± 15 rad/s
+/// (samples with a larger clearance are contact-free there).
+pub fn shared_grid(branch: &Branch) -> Vec<f64> {
+    let mut w: Vec<f64> = branch
+        .points
+        .iter()
+        .filter(|p| !p.in_contact)
+        .map(|p| p.omega1)
+        .collect();
+    let (from, to) = (
+        branch.points[0].omega1,
+        branch.points[branch.points.len() - 1].omega1,
+    );
+    for b in &branch.rub_bands {
+        let (a, e) = ((b.omega_min - 15.0).max(from), (b.omega_max + 15.0).min(to));
+        let mut x = a.ceil();
+        while x <= e {
+            w.push(x);
+            x += 1.0;
+        }
+    }
+    w.sort_by(f64::total_cmp);
+    w.dedup_by(|b, a| (*b - *a).abs() < 0.25);
+    w
+}
+
+/// One parameter sample's result.
+#[derive(Debug, Clone)]
+pub struct SampleResult {
+    /// ρ at every angle sample, r_h then r_l.
+    pub rho: [Vec<f64>; 2],
+    /// The sample's rub bands (ω_min, ω_max) [rad/s], grazing point to
+    /// grazing point.
+    pub rub_bands: Vec<(f64, f64)>,
+    /// The sample's curve.
+    pub curve: Curve,
+}
+
+/// One sample at `gamma`: model, sweep, curve, ρ for both rotors. Any
+/// failure is wrapped with the sample's γ and parameter values.
+pub fn sample_rho(
+    space: &IntervalModel,
+    nom: &Nominal,
+    sweep_settings: &SweepSettings,
+    gamma: &[f64],
+) -> Result<SampleResult, HostError> {
+    let s = sample_sweep(space, nom, sweep_settings, gamma)?;
+    sample_curve(nom, s.curve, s.rub_bands).map_err(|e| HostError::UqSample {
+        gamma: gamma.to_vec(),
+        params: space.describe_at(gamma),
+        error: Box::new(e),
+    })
+}
+
+/// The sample's sweep and curve only (ρ left empty).
+pub fn sample_sweep(
+    space: &IntervalModel,
+    nom: &Nominal,
+    sweep_settings: &SweepSettings,
+    gamma: &[f64],
+) -> Result<SampleResult, HostError> {
+    let wrap = |e: HostError| HostError::UqSample {
+        gamma: gamma.to_vec(),
+        params: space.describe_at(gamma),
+        error: Box::new(e),
+    };
+    let model = space.model(gamma).map_err(wrap)?;
+    let branch = sweep(&model, sweep_settings, &mut Silent);
+    if !branch.termination.is_success() {
+        return Err(wrap(HostError::Sweep {
+            message: branch.termination.to_string(),
+        }));
+    }
+    let curve = Curve::from_branch(&model, &branch, nom.shared_linear.as_ref()).map_err(wrap)?;
+    Ok(SampleResult {
+        rho: [Vec::new(), Vec::new()],
+        rub_bands: curve.contact_ranges(),
+        curve,
+    })
+}
+
+/// ρ of a sample's curve at every angle sample.
+pub fn sample_curve(
+    nom: &Nominal,
+    curve: Curve,
+    rub_bands: Vec<(f64, f64)>,
+) -> Result<SampleResult, HostError> {
+    let rh = nom.layouts[0].sample(&curve)?;
+    let rl = nom.layouts[1].sample(&curve)?;
+    Ok(SampleResult {
+        rho: [rh, rl],
+        rub_bands,
+        curve,
+    })
+}
+
+/// Runs samples in parallel; `progress(done)` is called after each. The
+/// first failure in sample order is returned.
+pub fn run_samples(
+    space: &IntervalModel,
+    nom: &Nominal,
+    sweep_settings: &SweepSettings,
+    points: &[Vec<f64>],
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Vec<SampleResult>, HostError> {
+    let done = AtomicUsize::new(0);
+    let results: Vec<Result<SampleResult, HostError>> = points
+        .par_iter()
+        .map(|g| {
+            let r = sample_rho(space, nom, sweep_settings, g);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+            r
+        })
+        .collect();
+    results.into_iter().collect()
+}
+
+/// Samples every kept curve again with `nom`'s layouts (after a change of
+/// origins); failures carry the sample's γ.
+pub fn resample(
+    space: &IntervalModel,
+    nom: &Nominal,
+    points: &[Vec<f64>],
+    samples: Vec<SampleResult>,
+) -> Result<Vec<SampleResult>, HostError> {
+    samples
+        .into_par_iter()
+        .zip(points.par_iter())
+        .map(|(s, g)| {
+            sample_curve(nom, s.curve, s.rub_bands).map_err(|e| HostError::UqSample {
+                gamma: g.clone(),
+                params: space.describe_at(g),
+                error: Box::new(e),
+            })
+        })
+        .collect()
+}
+
+/// Points (ω1, r) in order.
+pub type Polyline = Vec<(f64, f64)>;
+
+/// Lower and upper bound curves of one rotor.
+#[derive(Debug, Clone)]
+pub struct Bounds {
+    /// ρ lower bound per angle sample.
+    pub rho_lo: Vec<f64>,
+    /// ρ upper bound per angle sample.
+    pub rho_hi: Vec<f64>,
+}
+
+impl Bounds {
+    /// (ω, r) of the lower and upper bound at every sample.
+    pub fn cartesian(&self, layout: &PaiLayout) -> (Polyline, Polyline) {
+        (
+            layout.curve_points(&self.rho_lo),
+            layout.curve_points(&self.rho_hi),
+        )
+    }
+}
+
+/// Timings of a UQ run [s].
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct Timings {
+    /// Nominal sweep, curve and layouts.
+    pub nominal_s: f64,
+    /// All sample sweeps + PAI (wall time).
+    pub samples_s: f64,
+    /// Least squares.
+    pub fit_s: f64,
+    /// Bounds (scan + refinement).
+    pub bounds_s: f64,
+    /// Everything.
+    pub total_s: f64,
+}
+
+/// The result of [`run_uq`].
+#[derive(Debug, Clone)]
+pub struct UqResult {
+    /// The interval model.
+    pub space: IntervalModel,
+    /// Nominal response and layouts.
+    pub nominal: Nominal,
+    /// The basis order q.
+    pub order: usize,
+    /// The collocation points γ.
+    pub points: Vec<Vec<f64>>,
+    /// Per collocation point: ρ for both rotors.
+    pub samples: Vec<SampleResult>,
+    /// Surrogates, r_h then r_l.
+    pub surrogates: [Surrogate; 2],
+    /// Bounds, r_h then r_l.
+    pub bounds: [Bounds; 2],
+    /// Timings.
+    pub timings: Timings,
+}
+
+/// The full UQ pipeline (module docs). `progress(done, total)` reports
+/// finished samples.
+pub fn run_uq(
+    space: &IntervalModel,
+    settings: &UqSettings,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<UqResult, HostError> {
+    let t0 = Instant::now();
+    let mut nom = nominal(space, settings)?;
+    let t_nom = t0.elapsed().as_secs_f64();
+    let n = space.dim();
+    let q = settings.order.unwrap_or_else(|| default_order(n));
+    let basis = Basis::new(n, q)?;
+    let points = chebyshev::collocation_points(&basis, settings.seed);
+    let total = points.len();
+    let t1 = Instant::now();
+    let done = AtomicUsize::new(0);
+    let curves: Vec<SampleResult> = points
+        .par_iter()
+        .map(|g| {
+            let r = sample_sweep(space, &nom, &settings.sweep, g);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            r
+        })
+        .collect::<Result<_, _>>()?;
+    let samples = match resample(space, &nom, &points, curves.clone()) {
+        Ok(s) => s,
+        Err(e) => match fallback(settings, &e) {
+            Some(pai) => {
+                // The sweeps are kept; only the layouts and ρ change.
+                nom.layouts = layouts(&nom.curve, nom.model.params().delta, &pai)?;
+                nom.rho = [
+                    nom.layouts[0].sample(&nom.curve)?,
+                    nom.layouts[1].sample(&nom.curve)?,
+                ];
+                nom.origins_note =
+                    format!("the configured origins failed ({e}); automatic origins used");
+                resample(space, &nom, &points, curves)?
+            }
+            None => return Err(e),
+        },
+    };
+    let t_samples = t1.elapsed().as_secs_f64();
+    let t2 = Instant::now();
+    let surrogates = [0, 1].map(|r| fit_rotor(&basis, &points, &samples, r));
+    let [s0, s1] = surrogates;
+    let surrogates = [s0?, s1?];
+    let t_fit = t2.elapsed().as_secs_f64();
+    let t3 = Instant::now();
+    let bounds = [0, 1].map(|r| {
+        let (lo, hi) = surrogates[r].bounds();
+        Bounds {
+            rho_lo: lo,
+            rho_hi: hi,
+        }
+    });
+    let t_bounds = t3.elapsed().as_secs_f64();
+    Ok(UqResult {
+        space: space.clone(),
+        nominal: nom,
+        order: q,
+        points,
+        samples,
+        surrogates,
+        bounds,
+        timings: Timings {
+            nominal_s: t_nom,
+            samples_s: t_samples,
+            fit_s: t_fit,
+            bounds_s: t_bounds,
+            total_s: t0.elapsed().as_secs_f64(),
+        },
+    })
+}
+
+/// Least-squares surrogate of rotor `r` (0 = r_h, 1 = r_l) over the samples.
+pub fn fit_rotor(
+    basis: &Basis,
+    points: &[Vec<f64>],
+    samples: &[SampleResult],
+    r: usize,
+) -> Result<Surrogate, HostError> {
+    let m = samples.first().map(|s| s.rho[r].len()).unwrap_or(0);
+    let values = DMatrix::from_fn(samples.len(), m, |i, j| samples[i].rho[r][j]);
+    Surrogate::fit(basis, points, &values)
+}

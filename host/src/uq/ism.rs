@@ -1,0 +1,393 @@
+//! The interval scanning method (ISM): m evenly spaced samples per
+//! variable (γ = −1 + 2k/(m−1)), the tensor grid for n > 1, and the envelope
+//! (min/max of ρ over the samples) at every angle sample; the error ratio η
+//! of surrogate bounds against it (paper Eq. 53).
+//!
+//! Large grids run with a [`Checkpoint`]: every finished sample is appended
+//! (its curve, not its 16 000 radii: ~6 KB) and made durable before it
+//! counts; a rerun reads the file back, recomputes ρ of the stored curves
+//! (cheap) and computes only the samples that have no record.
+
+use std::collections::HashSet;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::checkpoint::{Checkpoint, Record};
+use super::{sample_curve, sample_rho, Bounds, IntervalModel, Nominal, SampleResult};
+use crate::continuation::SweepSettings;
+use crate::error::HostError;
+use crate::pai::Curve;
+
+/// Default samples per variable (the paper's 21).
+pub const DEFAULT_SAMPLES: usize = 21;
+
+/// γ of grid sample `index` (first variable fastest).
+pub fn gamma_of(mut index: usize, n: usize, m: usize) -> Vec<f64> {
+    let mut g = vec![0.0; n];
+    for v in g.iter_mut() {
+        let k = index % m;
+        index /= m;
+        *v = if m == 1 {
+            0.0
+        } else {
+            -1.0 + 2.0 * k as f64 / (m - 1) as f64
+        };
+    }
+    g
+}
+
+/// Running min/max of ρ over samples, both rotors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Envelope {
+    /// Minimum ρ per angle sample, r_h then r_l.
+    pub lo: [Vec<f64>; 2],
+    /// Maximum ρ per angle sample, r_h then r_l.
+    pub hi: [Vec<f64>; 2],
+    /// Samples added.
+    pub count: usize,
+}
+
+impl Envelope {
+    /// Empty envelope for layouts of `len_h` and `len_l` samples.
+    pub fn new(len_h: usize, len_l: usize) -> Self {
+        Envelope {
+            lo: [vec![f64::INFINITY; len_h], vec![f64::INFINITY; len_l]],
+            hi: [
+                vec![f64::NEG_INFINITY; len_h],
+                vec![f64::NEG_INFINITY; len_l],
+            ],
+            count: 0,
+        }
+    }
+
+    /// Adds one sample's radii.
+    pub fn add(&mut self, rho: &[Vec<f64>; 2]) {
+        for r in 0..2 {
+            for (j, &v) in rho[r].iter().enumerate() {
+                self.lo[r][j] = self.lo[r][j].min(v);
+                self.hi[r][j] = self.hi[r][j].max(v);
+            }
+        }
+        self.count += 1;
+    }
+
+    /// As [`Bounds`] of rotor `r`.
+    pub fn bounds(&self, r: usize) -> Bounds {
+        Bounds {
+            rho_lo: self.lo[r].clone(),
+            rho_hi: self.hi[r].clone(),
+        }
+    }
+}
+
+/// Settings of an ISM run.
+#[derive(Debug, Clone)]
+pub struct IsmSettings {
+    /// Samples per variable m ≥ 2.
+    pub samples: usize,
+    /// Checkpoint file (resumable run); `None`: in memory only.
+    pub checkpoint: Option<PathBuf>,
+    /// Stop after computing this many new samples (a staged run; the
+    /// result is then incomplete). `None`: run to the end.
+    pub max_new: Option<usize>,
+}
+
+impl Default for IsmSettings {
+    fn default() -> Self {
+        IsmSettings {
+            samples: DEFAULT_SAMPLES,
+            checkpoint: None,
+            max_new: None,
+        }
+    }
+}
+
+/// A kept sample (for overlay plots).
+#[derive(Debug, Clone)]
+pub struct KeptSample {
+    /// Its γ.
+    pub gamma: Vec<f64>,
+    /// Its radii, r_h then r_l.
+    pub rho: [Vec<f64>; 2],
+}
+
+/// The result of [`run_ism`].
+#[derive(Debug, Clone)]
+pub struct IsmResult {
+    /// Samples per variable.
+    pub samples: usize,
+    /// Grid size m^n.
+    pub total: usize,
+    /// Envelope over the samples done (all of them when `complete`).
+    pub envelope: Envelope,
+    /// Samples computed by this run.
+    pub computed: usize,
+    /// Samples read back from the checkpoint.
+    pub resumed: usize,
+    /// Every grid sample is in the envelope.
+    pub complete: bool,
+    /// The samples whose every γ_i is −1, 0 or 1 (all of them for n = 1).
+    pub kept: Vec<KeptSample>,
+    /// Union of the samples' rub bands (ω_min, ω_max), merged.
+    pub rub_bands: Vec<(f64, f64)>,
+    /// Wall time [s].
+    pub elapsed_s: f64,
+}
+
+/// The checkpoint key of a run: everything that determines its samples.
+pub fn run_key(space: &IntervalModel, nom: &Nominal, sweep: &SweepSettings, m: usize) -> String {
+    let vars: Vec<(String, f64)> = space
+        .vars
+        .iter()
+        .map(|u| (u.field.name().to_string(), u.beta))
+        .collect();
+    let params: Vec<(String, f64)> = dualrub_core::Field::ALL
+        .iter()
+        .map(|&f| (f.name().to_string(), space.nominal.get(f)))
+        .collect();
+    let origins: Vec<Vec<f64>> = nom
+        .layouts
+        .iter()
+        .map(|l| l.parts.iter().map(|p| p.omega0).collect())
+        .collect();
+    let lay: Vec<(f64, f64, usize)> = nom
+        .layouts
+        .iter()
+        .map(|l| (l.a_scale, l.r0, l.len()))
+        .collect();
+    serde_json::json!({
+        "kind": "ism",
+        "samples_per_variable": m,
+        "variables": vars,
+        "nominal": params,
+        "origins": origins,
+        "layouts": lay,
+        "sweep": format!("{sweep:?}"),
+        "shared_linear": nom.shared_linear.is_some(),
+    })
+    .to_string()
+}
+
+fn encode(res: &SampleResult, shared: bool) -> Vec<f64> {
+    let mut v = vec![res.rub_bands.len() as f64];
+    for b in &res.rub_bands {
+        v.extend([b.0, b.1]);
+    }
+    v.extend(res.curve.encode(shared));
+    v
+}
+
+fn decode(nom: &Nominal, payload: &[f64]) -> Result<SampleResult, HostError> {
+    let nb = payload.first().copied().unwrap_or(-1.0);
+    if nb.is_nan() || nb < 0.0 || payload.len() < 1 + 2 * nb as usize {
+        return Err(HostError::Pai {
+            message: "malformed checkpoint record".into(),
+        });
+    }
+    let nb = nb as usize;
+    let bands = (0..nb)
+        .map(|i| (payload[1 + 2 * i], payload[2 + 2 * i]))
+        .collect();
+    let curve = Curve::decode(&payload[1 + 2 * nb..], nom.shared_linear.as_ref())?;
+    sample_curve(nom, curve, bands)
+}
+
+fn keep(gamma: &[f64]) -> bool {
+    gamma.iter().all(|g| *g == -1.0 || *g == 0.0 || *g == 1.0)
+}
+
+/// Runs the ISM grid (resuming from the checkpoint when given).
+/// `progress(done, total)` counts resumed and new samples.
+pub fn run_ism(
+    space: &IntervalModel,
+    nom: &Nominal,
+    sweep: &SweepSettings,
+    settings: &IsmSettings,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<IsmResult, HostError> {
+    let t0 = Instant::now();
+    let m = settings.samples;
+    if !(2..=1001).contains(&m) {
+        return Err(HostError::InvalidOption {
+            option: "--samples",
+            message: format!("samples per variable must be in 2..=1001, got {m}"),
+        });
+    }
+    let n = space.dim();
+    let total = m
+        .checked_pow(n as u32)
+        .filter(|t| *t <= 10_000_000)
+        .ok_or_else(|| HostError::InvalidOption {
+            option: "--samples",
+            message: format!("{m}^{n} samples is too many"),
+        })?;
+    let shared = nom.shared_linear.is_some();
+    let state = Mutex::new((
+        Envelope::new(nom.layouts[0].len(), nom.layouts[1].len()),
+        Vec::<KeptSample>::new(),
+        Vec::<(f64, f64)>::new(),
+    ));
+    let absorb = |idx: usize, res: &SampleResult| {
+        if let Ok(mut st) = state.lock() {
+            st.0.add(&res.rho);
+            let g = gamma_of(idx, n, m);
+            if n == 1 || keep(&g) {
+                st.1.push(KeptSample {
+                    gamma: g,
+                    rho: res.rho.clone(),
+                });
+            }
+            st.2.extend(res.rub_bands.iter().copied());
+        }
+    };
+    let (ckpt, records) = match &settings.checkpoint {
+        Some(p) => {
+            let (c, r) = Checkpoint::open(p, &run_key(space, nom, sweep, m))?;
+            (Some(c), r)
+        }
+        None => (None, Vec::new()),
+    };
+    let mut done: HashSet<usize> = HashSet::new();
+    for r in &records {
+        let i = r.index as usize;
+        if i >= total {
+            return Err(HostError::Checkpoint {
+                path: settings.checkpoint.clone().unwrap_or_default(),
+                message: format!("sample index {i} outside the grid of {total}"),
+            });
+        }
+        done.insert(i);
+    }
+    let counter = AtomicUsize::new(0);
+    let resumed = records.len();
+    records
+        .par_iter()
+        .try_for_each(|r| -> Result<(), HostError> {
+            let res = decode(nom, &r.payload).map_err(|e| HostError::Checkpoint {
+                path: settings.checkpoint.clone().unwrap_or_default(),
+                message: format!("record of sample {}: {e}", r.index),
+            })?;
+            absorb(r.index as usize, &res);
+            progress(counter.fetch_add(1, Ordering::Relaxed) + 1, total);
+            Ok(())
+        })?;
+    drop(records);
+    let mut todo: Vec<usize> = (0..total).filter(|i| !done.contains(i)).collect();
+    if let Some(k) = settings.max_new {
+        todo.truncate(k);
+    }
+    let computed = AtomicUsize::new(0);
+    todo.par_iter()
+        .try_for_each(|&idx| -> Result<(), HostError> {
+            let g = gamma_of(idx, n, m);
+            let res = sample_rho(space, nom, sweep, &g)?;
+            if let Some(c) = &ckpt {
+                c.append(&Record {
+                    index: idx as u64,
+                    payload: encode(&res, shared),
+                })?;
+            }
+            absorb(idx, &res);
+            computed.fetch_add(1, Ordering::Relaxed);
+            progress(counter.fetch_add(1, Ordering::Relaxed) + 1, total);
+            Ok(())
+        })?;
+    let (envelope, mut kept, bands) = state.into_inner().map_err(|_| HostError::Pai {
+        message: "a worker panicked".into(),
+    })?;
+    kept.sort_by(|a, b| {
+        a.gamma
+            .iter()
+            .rev()
+            .partial_cmp(b.gamma.iter().rev())
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let complete = envelope.count == total;
+    Ok(IsmResult {
+        samples: m,
+        total,
+        envelope,
+        computed: computed.into_inner(),
+        resumed,
+        complete,
+        kept,
+        rub_bands: merge_bands(bands),
+        elapsed_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// Merges overlapping (ω_min, ω_max) intervals.
+pub fn merge_bands(mut b: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    b.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for (a, e) in b {
+        match out.last_mut() {
+            Some(l) if a <= l.1 => l.1 = l.1.max(e),
+            _ => out.push((a, e)),
+        }
+    }
+    out
+}
+
+/// Error ratios of surrogate bounds against an ISM envelope, one rotor.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct EtaReport {
+    /// `r_h` or `r_l`.
+    pub rotor: &'static str,
+    /// max η of the lower bound [%].
+    pub lower_max_percent: f64,
+    /// Angle-sample index of that maximum.
+    pub lower_index: usize,
+    /// max η of the upper bound [%].
+    pub upper_max_percent: f64,
+    /// Angle-sample index of that maximum.
+    pub upper_index: usize,
+    /// Largest amount by which an ISM sample lies outside the surrogate
+    /// bounds, relative [%] (0 when the bounds enclose every sample).
+    pub max_outside_percent: f64,
+    /// η of the lower bound per angle sample [%].
+    #[serde(skip)]
+    pub eta_lo: Vec<f64>,
+    /// η of the upper bound per angle sample [%].
+    #[serde(skip)]
+    pub eta_hi: Vec<f64>,
+}
+
+/// η = |ρ_surrogate − ρ_ISM| / ρ_ISM × 100 % (Eq. 53) for both bounds.
+pub fn eta(rotor: &'static str, sur: &Bounds, ism_lo: &[f64], ism_hi: &[f64]) -> EtaReport {
+    let e = |a: &[f64], b: &[f64]| -> Vec<f64> {
+        a.iter()
+            .zip(b)
+            .map(|(s, i)| (s - i).abs() / i.abs() * 100.0)
+            .collect()
+    };
+    let eta_lo = e(&sur.rho_lo, ism_lo);
+    let eta_hi = e(&sur.rho_hi, ism_hi);
+    let arg = |v: &[f64]| {
+        v.iter().enumerate().fold(
+            (0usize, 0.0f64),
+            |b, (i, &x)| if x > b.1 { (i, x) } else { b },
+        )
+    };
+    let (li, lm) = arg(&eta_lo);
+    let (ui, um) = arg(&eta_hi);
+    let mut out = 0.0f64;
+    for j in 0..ism_lo.len() {
+        out = out.max((sur.rho_lo[j] - ism_lo[j]) / ism_lo[j].abs() * 100.0);
+        out = out.max((ism_hi[j] - sur.rho_hi[j]) / ism_hi[j].abs() * 100.0);
+    }
+    EtaReport {
+        rotor,
+        lower_max_percent: lm,
+        lower_index: li,
+        upper_max_percent: um,
+        upper_index: ui,
+        max_outside_percent: out.max(0.0),
+        eta_lo,
+        eta_hi,
+    }
+}

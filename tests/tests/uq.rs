@@ -1,0 +1,307 @@
+//! Interval UQ (Chebyshev collocation surrogate) against the interval
+//! scanning method, the paper's qualitative findings, and bad input.
+
+use dualrub::core::{Field, RotorParams};
+use dualrub::pai::Rotor;
+use dualrub::uq::chebyshev::{collocation_points, Basis, Surrogate};
+use dualrub::uq::ism::{self, IsmSettings};
+use dualrub::uq::{self, IntervalModel, Uncertain, UqResult, UqSettings};
+use dualrub::HostError;
+use nalgebra::DMatrix;
+
+fn run(vars: Vec<Uncertain>) -> UqResult {
+    let space = IntervalModel::new(RotorParams::REFERENCE, vars).unwrap();
+    uq::run_uq(&space, &UqSettings::default(), &|_, _| {}).unwrap()
+}
+
+fn run_case(n: u32) -> UqResult {
+    run(uq::case(n).unwrap())
+}
+
+#[test]
+fn surrogate_recovers_a_known_polynomial_and_its_exact_extremes() {
+    // ρ(γ) = 1 + γ1 γ2 + γ3³ (and a second output 2 − γ1² + 0.5 γ2).
+    let f = |g: &[f64]| 1.0 + g[0] * g[1] + g[2].powi(3);
+    let h = |g: &[f64]| 2.0 - g[0] * g[0] + 0.5 * g[1];
+    for q in [3, 4] {
+        let basis = Basis::new(3, q).unwrap();
+        let pts = collocation_points(&basis, 1);
+        assert_eq!(pts.len(), 2 * basis.len());
+        let vals = DMatrix::from_fn(
+            pts.len(),
+            2,
+            |i, j| if j == 0 { f(&pts[i]) } else { h(&pts[i]) },
+        );
+        let s = Surrogate::fit(&basis, &pts, &vals).unwrap();
+        for g in [[0.3, -0.7, 0.9], [-1.0, 1.0, -1.0], [0.0, 0.0, 0.0]] {
+            assert!((s.eval_one(0, &g) - f(&g)).abs() < 1e-12);
+            assert!((s.eval_one(1, &g) - h(&g)).abs() < 1e-12);
+        }
+        assert!(s.rms_residual.iter().all(|r| *r < 1e-12));
+        let (lo, hi) = s.bounds();
+        assert!(
+            (lo[0] + 1.0).abs() < 1e-12 && (hi[0] - 3.0).abs() < 1e-12,
+            "{lo:?} {hi:?}"
+        );
+        assert!(
+            (lo[1] - 0.5).abs() < 1e-12 && (hi[1] - 2.5).abs() < 1e-12,
+            "{lo:?} {hi:?}"
+        );
+    }
+    // An interior extremum, 1-D and 2-D: (γ − 0.3)², (γ1 − 0.2)² + (γ2 + 0.4)².
+    let b1 = Basis::new(1, 4).unwrap();
+    let p1 = collocation_points(&b1, 0);
+    let v1 = DMatrix::from_fn(p1.len(), 1, |i, _| (p1[i][0] - 0.3).powi(2));
+    let (lo, hi) = Surrogate::fit(&b1, &p1, &v1).unwrap().bounds();
+    assert!(
+        lo[0].abs() < 1e-14 && (hi[0] - 1.69).abs() < 1e-12,
+        "{lo:?} {hi:?}"
+    );
+    let b2 = Basis::new(2, 4).unwrap();
+    let p2 = collocation_points(&b2, 0);
+    let v2 = DMatrix::from_fn(p2.len(), 1, |i, _| {
+        (p2[i][0] - 0.2).powi(2) + (p2[i][1] + 0.4).powi(2)
+    });
+    let (lo, hi) = Surrogate::fit(&b2, &p2, &v2).unwrap().bounds();
+    assert!(
+        lo[0].abs() < 1e-13 && (hi[0] - (1.44 + 1.96)).abs() < 1e-12,
+        "{lo:?} {hi:?}"
+    );
+}
+
+#[test]
+fn case_2_surrogate_against_ism_21() {
+    let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(2).unwrap()).unwrap();
+    let s = UqSettings::default();
+    let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+    assert_eq!((r.order, r.points.len()), (4, 10));
+    let i = ism::run_ism(
+        &space,
+        &r.nominal,
+        &s.sweep,
+        &IsmSettings::default(),
+        &|_, _| {},
+    )
+    .unwrap();
+    assert!(i.complete && i.total == 21 && i.kept.len() == 21);
+    for (k, rotor) in Rotor::BOTH.iter().enumerate() {
+        let e = ism::eta(
+            rotor.name(),
+            &r.bounds[k],
+            &i.envelope.lo[k],
+            &i.envelope.hi[k],
+        );
+        eprintln!(
+            "case 2 {}: max eta lower {:.4} % (sample {}), upper {:.4} % (sample {}), outside {:.4} %",
+            e.rotor, e.lower_max_percent, e.lower_index, e.upper_max_percent, e.upper_index, e.max_outside_percent
+        );
+        assert!(
+            e.lower_max_percent <= 0.5 && e.upper_max_percent <= 0.5,
+            "{e:?}"
+        );
+        // Enclosure: every ISM sample curve within the bounds (to the tolerance).
+        for s in &i.kept {
+            for j in 0..s.rho[k].len() {
+                let (lo, hi, v) = (r.bounds[k].rho_lo[j], r.bounds[k].rho_hi[j], s.rho[k][j]);
+                assert!(
+                    v >= lo * (1.0 - 0.005) && v <= hi * (1.0 + 0.005),
+                    "{} sample {:?} j {j}",
+                    e.rotor,
+                    s.gamma
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn two_variable_case_against_ism_21_by_21() {
+    // e1 ± 5 %, e2 ± 5 % (case 9 without the clearance): 441 ISM sweeps.
+    let vars = vec![
+        Uncertain::parse("e1=5%").unwrap(),
+        Uncertain::parse("e2=5%").unwrap(),
+    ];
+    let space = IntervalModel::new(RotorParams::REFERENCE, vars).unwrap();
+    let s = UqSettings::default();
+    let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+    assert_eq!((r.order, r.points.len()), (4, 30));
+    let i = ism::run_ism(
+        &space,
+        &r.nominal,
+        &s.sweep,
+        &IsmSettings::default(),
+        &|_, _| {},
+    )
+    .unwrap();
+    assert_eq!(i.total, 441);
+    for (k, rotor) in Rotor::BOTH.iter().enumerate() {
+        let e = ism::eta(
+            rotor.name(),
+            &r.bounds[k],
+            &i.envelope.lo[k],
+            &i.envelope.hi[k],
+        );
+        eprintln!(
+            "e1, e2 ±5 % {}: max eta lower {:.4} % (sample {}), upper {:.4} % (sample {}), outside {:.4} %",
+            e.rotor, e.lower_max_percent, e.lower_index, e.upper_max_percent, e.upper_index, e.max_outside_percent
+        );
+        assert!(
+            e.lower_max_percent <= 1.0 && e.upper_max_percent <= 1.0,
+            "{e:?}"
+        );
+    }
+}
+
+/// Largest band width (ρ_hi − ρ_lo)/A [m] over the angle samples of a part.
+fn width(r: &UqResult, rotor: usize, part: usize) -> f64 {
+    let l = &r.nominal.layouts[rotor];
+    let p = &l.parts[part];
+    (p.offset..p.offset + p.samples)
+        .map(|j| (r.bounds[rotor].rho_hi[j] - r.bounds[rotor].rho_lo[j]) / l.a_scale)
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn imbalance_cases_widen_their_own_peak() {
+    // Parts: 0 start, 1 first peak, 2 between, 3 second peak, 4 end.
+    let c1 = run_case(1); // e2 (HP): mainly the first peak
+    let c2 = run_case(2); // e1 (LP): mainly the second peak
+    for k in 0..2 {
+        let (a1, b1) = (width(&c1, k, 1), width(&c1, k, 3));
+        let (a2, b2) = (width(&c2, k, 1), width(&c2, k, 3));
+        eprintln!("rotor {k}: case 1 peaks {a1:.3e} {b1:.3e} m; case 2 peaks {a2:.3e} {b2:.3e} m");
+        assert!(a1 > 1.5 * b1, "case 1 widens mainly the first peak");
+        assert!(b2 > 3.0 * a2, "case 2 widens mainly the second peak");
+    }
+}
+
+#[test]
+fn contact_parameters_change_nothing_outside_the_rub_bands() {
+    for n in [5, 6, 7] {
+        let r = run_case(n);
+        eprintln!("case {n}: origins note: {:?}", r.nominal.origins_note);
+        // Union of every collocation sample's rub bands.
+        let bands = ism::merge_bands(
+            r.samples
+                .iter()
+                .flat_map(|s| s.rub_bands.iter().copied())
+                .collect(),
+        );
+        let inside = |w: f64| bands.iter().any(|b| w >= b.0 - 1e-6 && w <= b.1 + 1e-6);
+        let mut checked = 0;
+        for k in 0..2 {
+            let l = &r.nominal.layouts[k];
+            let (lo, hi) = r.bounds[k].cartesian(l);
+            for j in 0..l.len() {
+                if inside(lo[j].0) || inside(hi[j].0) {
+                    continue;
+                }
+                let (a, b) = (r.bounds[k].rho_lo[j], r.bounds[k].rho_hi[j]);
+                assert!(
+                    (b - a) <= 1e-9 * b.abs(),
+                    "case {n} rotor {k} sample {j}: {a} {b}"
+                );
+                checked += 1;
+            }
+        }
+        eprintln!("case {n}: {checked} angle samples outside the rub bands {bands:?}");
+        assert!(checked > 8000, "{checked}");
+        // Inside the rub bands they do change something.
+        assert!(width(&r, 0, 3) > 1e-7);
+    }
+}
+
+/// The ω-interval between the last turn back and the turn forward after it
+/// (the hysteresis band) of a polyline in path order.
+fn hysteresis(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let mut back = None;
+    let mut fwd = None;
+    for i in 1..pts.len().saturating_sub(1) {
+        let (a, b, c) = (pts[i - 1].0, pts[i].0, pts[i + 1].0);
+        if b > a && b >= c {
+            back = Some(b);
+            fwd = None;
+        } else if b < a && b <= c && back.is_some() && fwd.is_none() {
+            fwd = Some(b);
+        }
+    }
+    Some((fwd?, back?))
+}
+
+#[test]
+fn speed_ratio_uncertainty_widens_the_hysteresis_band() {
+    let r = run_case(4);
+    let l = &r.nominal.layouts[0];
+    let p = &l.parts[3];
+    let part = |pts: &[(f64, f64)]| pts[p.offset..p.offset + p.samples].to_vec();
+    let nominal = hysteresis(&part(&l.curve_points(&r.nominal.rho[0]))).unwrap();
+    // Union of the samples' hysteresis bands.
+    let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
+    for s in &r.samples {
+        if let Some(h) = hysteresis(&part(&l.curve_points(&s.rho[0]))) {
+            a = a.min(h.0);
+            b = b.max(h.1);
+        }
+    }
+    let c2 = run_case(2);
+    let (mut a2, mut b2) = (f64::INFINITY, f64::NEG_INFINITY);
+    for s in &c2.samples {
+        if let Some(h) = hysteresis(&part(&l.curve_points(&s.rho[0]))) {
+            a2 = a2.min(h.0);
+            b2 = b2.max(h.1);
+        }
+    }
+    eprintln!("hysteresis: nominal {nominal:?}; case 4 samples {a:.2} .. {b:.2}; case 2 samples {a2:.2} .. {b2:.2} rad/s");
+    // Measured: 6.53 -> 7.39 rad/s (+13 %); λ mostly moves the first peak in
+    // this calibrated model (see the report), but the fold region widens.
+    assert!(a < nominal.0 && b > nominal.1, "{a} {b} {nominal:?}");
+    assert!(b - a > 1.1 * (nominal.1 - nominal.0), "{a} {b} {nominal:?}");
+}
+
+#[test]
+fn bad_input_is_reported_clearly() {
+    for (spec, needle) in [
+        ("e7=10%", "unknown parameter `e7`"),
+        ("e1=0%", "> 0 %"),
+        ("e1=100%", "< 100 %"),
+        ("e1=-10%", "> 0 %"),
+    ] {
+        let e = Uncertain::parse(spec).unwrap_err().to_string();
+        assert!(e.contains(needle), "{spec}: {e}");
+    }
+    for n in [0, 10] {
+        let e = uq::case(n).unwrap_err().to_string();
+        assert!(e.contains("1 to 9"), "{e}");
+    }
+    // A failed deterministic solve of one sample: the run fails with its γ.
+    let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(2).unwrap()).unwrap();
+    let s = UqSettings::default();
+    let nom = uq::nominal(&space, &s).unwrap();
+    let capped = s.sweep.clone().with_max_points(10).unwrap();
+    let e = uq::run_samples(&space, &nom, &capped, &[vec![0.5], vec![-0.25]], &|_| {}).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        matches!(e, HostError::UqSample { ref gamma, .. } if gamma == &vec![0.5]),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("gamma = [0.500000]") && msg.contains("e1 = 4.2"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn a_sample_curve_that_cannot_be_made_single_valued_fails_the_run() {
+    // e2 ± 60 %: at γ = −1 the first peak never reaches any level the
+    // nominal curve's sectors could share, even with automatic origins.
+    let space = IntervalModel::new(
+        RotorParams::REFERENCE,
+        vec![Uncertain::new(Field::E2, 0.6).unwrap()],
+    )
+    .unwrap();
+    let e = uq::run_uq(&space, &UqSettings::default(), &|_, _| {}).unwrap_err();
+    let msg = e.to_string();
+    eprintln!("{msg}");
+    assert!(matches!(e, HostError::UqSample { .. }), "{msg}");
+    assert!(msg.contains("gamma = [") && msg.contains("sector"), "{msg}");
+}
