@@ -43,6 +43,15 @@ pub enum Command {
     /// (from a deterministic sweep ± a margin, or a UQ case), check a
     /// measured (speed, amplitude) against it, list its contents.
     Envelope(cmd::envelope::Args),
+    /// Interval bounds of the response curves (Chebyshev collocation
+    /// surrogate with polar angle interpolation) for a case or given
+    /// uncertain parameters; bounds.csv, uq.json, plots.
+    Uq(cmd::uq::Args),
+    /// Interval scanning method (tensor grid of sweeps, resumable) against
+    /// the surrogate bounds: the error ratio eta; ism.json, plots.
+    Ism(cmd::ism::Args),
+    /// All nine cases of the paper: one report page with every case's band.
+    Cases(cmd::cases::Args),
 }
 
 impl Cli {
@@ -55,6 +64,9 @@ impl Cli {
             Command::Campbell(args) => cmd::campbell::run(args, out),
             Command::Simulate(args) => cmd::simulate::run(args, out),
             Command::Envelope(args) => cmd::envelope::run(args, out),
+            Command::Uq(args) => cmd::uq::run(args, out),
+            Command::Ism(args) => cmd::ism::run(args, out),
+            Command::Cases(args) => cmd::cases::run(args, out),
         }
     }
 }

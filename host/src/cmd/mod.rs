@@ -3,8 +3,11 @@
 //! its results to a `&mut dyn Write`.
 
 pub mod campbell;
+pub mod cases;
 pub mod envelope;
+pub mod ism;
 pub mod simulate;
 pub mod solve;
 pub mod sweep;
 pub mod sweep_plot;
+pub mod uq;

@@ -20,6 +20,7 @@ pub mod chebyshev;
 pub mod checkpoint;
 pub mod interval;
 pub mod ism;
+pub mod output;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;

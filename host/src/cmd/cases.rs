@@ -1,0 +1,96 @@
+//! `dualrub cases [--out DIR]`: runs the paper's nine cases (model.md §6)
+//! and writes one report page summarising each case's band (like the
+//! paper's Section 6.3): `DIR/report.md` with the figures of every case in
+//! `DIR/caseN/` (`bounds.csv`, `uq.json`, `uq_r_h.png`, `uq_r_l.png`, …).
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use super::uq::{report, run_surrogate, stage_uq};
+use crate::cli::ModelArgs;
+use crate::error::HostError;
+use crate::output::OutputSet;
+use crate::uq::{interval, output, IntervalModel, UqSettings};
+
+/// Arguments of `dualrub cases`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "out/cases")]
+    pub out: PathBuf,
+    /// The rotor.
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+/// Runs `dualrub cases`.
+pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
+    let model = args.model.load()?;
+    let mut top = OutputSet::new(&args.out)?;
+    let mut sets = Vec::new();
+    let mut md = String::from(
+        "# Interval responses of the rub-impact dual rotor: the nine cases\n\n\
+         Chebyshev total-degree surrogate by improved collocation with polar angle \
+         interpolation (Fu et al. 2022, Sections 4-6). Red band: surrogate range; blue: \
+         deterministic response; dashed: clearance. Band widths are the largest \
+         (rho_hi - rho_lo)/A_scale in each polar sector (0: start, 1: first peak, 2: between \
+         the peaks, 3: second peak, 4: end), in micrometres.\n\n\
+         | case | uncertain | n | q | sweeps | time [s] | r_h widths per sector [um] | r_l widths per sector [um] |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    let mut sections = String::new();
+    for n in 1..=9u32 {
+        let space = IntervalModel::new(*model.params(), interval::case(n)?)?;
+        let settings = UqSettings::default();
+        let res = run_surrogate(&space, &settings)?;
+        let dir = args.out.join(format!("case{n}"));
+        let mut files = OutputSet::new(&dir)?;
+        stage_uq(&mut files, &res, Some(n), settings.seed, true)?;
+        sets.push(files);
+        let w = |k: usize| {
+            output::sector_widths(&res.nominal.layouts[k], &res.bounds[k])
+                .iter()
+                .map(|v| format!("{:.1}", v * 1e6))
+                .collect::<Vec<_>>()
+                .join(" / ")
+        };
+        md.push_str(&format!(
+            "| {n} | {} | {} | {} | {} | {:.2} | {} | {} |\n",
+            interval::describe(&space.vars),
+            space.dim(),
+            res.order,
+            res.points.len(),
+            res.timings.total_s,
+            w(0),
+            w(1)
+        ));
+        sections.push_str(&format!(
+            "## Case {n}: {}\n\n![case {n} r_h](case{n}/uq_r_h.png)\n\n![case {n} r_l](case{n}/uq_r_l.png)\n\n```\n{}\n```\n\n",
+            interval::describe(&space.vars),
+            report(&res)
+        ));
+        writeln!(
+            out,
+            "case {n}: {} ({:.2} s)",
+            interval::describe(&space.vars),
+            res.timings.total_s
+        )
+        .map_err(HostError::Output)?;
+    }
+    md.push('\n');
+    md.push_str(&sections);
+    top.stage("report.md", md.as_bytes())?;
+    let mut written = Vec::new();
+    for s in sets {
+        written.extend(s.commit()?);
+    }
+    written.extend(top.commit()?);
+    writeln!(
+        out,
+        "wrote {} files; report {}",
+        written.len(),
+        args.out.join("report.md").display()
+    )
+    .map_err(HostError::Output)?;
+    Ok(())
+}

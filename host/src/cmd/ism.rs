@@ -1,0 +1,163 @@
+//! `dualrub ism (--case N | --uncertain …) [--samples 21] [--out DIR]`: the
+//! interval scanning method (m evenly spaced samples per variable, tensor
+//! grid), compared with the surrogate bounds by the error ratio η (Eq. 53).
+//!
+//! The run is resumable: every finished sample is appended to the
+//! checkpoint (default `DIR/ism.checkpoint`) and made durable; killing the
+//! run and starting it again with the same arguments continues where it
+//! stopped (no sample computed twice, none lost). The checkpoint is kept
+//! after a complete run (delete it to start afresh).
+//!
+//! Writes, all-or-nothing, into DIR:
+//! * `ism.json` — `max_eta_percent` (lower/upper bound, r_h and r_l, with the
+//!   angle-sample index where each maximum occurs), `max_outside_percent`,
+//!   sample counts (computed, resumed), timings;
+//! * `ism_r_h`, `ism_r_l` (.svg, .png) — ISM sample curves overlaid on the
+//!   surrogate bounds (Figs. 11/22; for n > 1 the samples whose every γ is
+//!   −1, 0 or 1);
+//! * `eta` (.svg, .png) — η against the angle sample, LB and UB (Fig. 12).
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use super::uq::{progress_bar, run_surrogate, UqArgs};
+use crate::error::HostError;
+use crate::output::OutputSet;
+use crate::uq::ism::{self, IsmSettings};
+use crate::uq::{interval, output};
+
+/// Arguments of `dualrub ism`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Uncertain parameters and surrogate options.
+    #[command(flatten)]
+    pub uq: UqArgs,
+    /// Samples per variable (tensor grid of samples^n sweeps).
+    #[arg(long, default_value_t = ism::DEFAULT_SAMPLES)]
+    pub samples: usize,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out: PathBuf,
+    /// Checkpoint file (default DIR/ism.checkpoint).
+    #[arg(long, value_name = "FILE")]
+    pub checkpoint: Option<PathBuf>,
+    /// Run without a checkpoint (in memory only).
+    #[arg(long, conflicts_with = "checkpoint")]
+    pub no_checkpoint: bool,
+    /// Stop after this many new samples (a staged run; outputs are written
+    /// only when the grid is complete).
+    #[arg(long, value_name = "N")]
+    pub max_new: Option<usize>,
+    /// Skip the SVG/PNG plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// Runs `dualrub ism`.
+pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
+    let (space, settings) = args.uq.load()?;
+    if !(2..=1001).contains(&args.samples) {
+        return Err(HostError::InvalidOption {
+            option: "--samples",
+            message: format!(
+                "samples per variable must be in 2..=1001, got {}",
+                args.samples
+            ),
+        });
+    }
+    let mut files = OutputSet::new(&args.out)?;
+    let res = run_surrogate(&space, &settings)?;
+    let checkpoint = (!args.no_checkpoint).then(|| {
+        args.checkpoint
+            .clone()
+            .unwrap_or_else(|| args.out.join("ism.checkpoint"))
+    });
+    let ism_settings = IsmSettings {
+        samples: args.samples,
+        checkpoint: checkpoint.clone(),
+        max_new: args.max_new,
+    };
+    let bar = progress_bar("ISM sweeps");
+    let ir = ism::run_ism(
+        &space,
+        &res.nominal,
+        &settings.sweep,
+        &ism_settings,
+        &|done, total| {
+            if let Some(b) = &bar {
+                b.set_length(total as u64);
+                b.set_position(done as u64);
+            }
+        },
+    );
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let ir = ir?;
+    writeln!(
+        out,
+        "ism: {} samples per variable, {} of {} done ({} computed now, {} resumed) in {:.2} s",
+        ir.samples, ir.envelope.count, ir.total, ir.computed, ir.resumed, ir.elapsed_s
+    )
+    .map_err(HostError::Output)?;
+    if !ir.complete {
+        writeln!(out, "incomplete (staged run): run again to continue")
+            .map_err(HostError::Output)?;
+        return Ok(());
+    }
+    let eta = [0, 1].map(|k| {
+        let rotor = crate::pai::Rotor::BOTH[k].name();
+        ism::eta(
+            rotor,
+            &res.bounds[k],
+            &ir.envelope.lo[k],
+            &ir.envelope.hi[k],
+        )
+    });
+    let doc = output::ism_doc(
+        &res,
+        &ir,
+        &eta,
+        args.uq.case,
+        checkpoint.map(|p| p.display().to_string()),
+    );
+    files.stage(
+        "ism.json",
+        serde_json::to_string_pretty(&doc)
+            .map_err(HostError::Json)?
+            .as_bytes(),
+    )?;
+    if !args.no_plots {
+        let title = match args.uq.case {
+            Some(n) => format!("Case {n} ({})", interval::describe(&space.vars)),
+            None => interval::describe(&space.vars),
+        };
+        for k in 0..2 {
+            let name = format!("ism_{}", crate::pai::Rotor::BOTH[k].name());
+            output::stage_plot(
+                &mut files,
+                &name,
+                &output::ism_plot(
+                    &res,
+                    &ir,
+                    k,
+                    &format!("{title}: ISM samples and surrogate bounds"),
+                ),
+            )?;
+        }
+        output::stage_plot(&mut files, "eta", &output::eta_plot(&eta))?;
+    }
+    let written = files.commit()?;
+    for e in &eta {
+        writeln!(
+            out,
+            "{}: max eta lower {:.4} % (angle sample {}), upper {:.4} % (angle sample {}); max outside {:.4} %",
+            e.rotor, e.lower_max_percent, e.lower_index, e.upper_max_percent, e.upper_index, e.max_outside_percent
+        )
+        .map_err(HostError::Output)?;
+    }
+    for p in &written {
+        writeln!(out, "wrote {}", p.display()).map_err(HostError::Output)?;
+    }
+    Ok(())
+}

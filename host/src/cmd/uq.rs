@@ -1,0 +1,235 @@
+//! `dualrub uq (--case N | --uncertain NAME=BETA …) [--order q] [--out DIR]`:
+//! interval bounds of the response curves by the Chebyshev collocation
+//! surrogate with polar angle interpolation (paper Sections 4–6).
+//!
+//! Writes, all-or-nothing, into DIR (default `out`):
+//! * `bounds.csv` — per rotor and angle sample: sector (origin index), α,
+//!   ρ_lo, ρ_hi and the Cartesian (ω, r) of both bounds (columns in
+//!   [`crate::uq::output::bounds_csv`]);
+//! * `uq.json` — parameters, case, surrogate order, sample count, origins,
+//!   band widths, timings;
+//! * `uq_r_h`, `uq_r_l` (.svg, .png) — red band = surrogate range, blue line
+//!   = deterministic response, clearance line (Figs. 13–21);
+//! * `uq_polar_r_h_<sector>` (.svg, .png) — the polar view of every sector
+//!   above r0 (Fig. 10).
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+
+use crate::cli::ModelArgs;
+use crate::error::HostError;
+use crate::output::OutputSet;
+use crate::pai::{OriginChoice, PaiSettings};
+use crate::uq::{self, interval, output, IntervalModel, Uncertain, UqResult, UqSettings};
+
+/// The uncertain parameters and surrogate options shared by `uq` and `ism`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct UqArgs {
+    /// One of the paper's nine cases (model.md §6), 1..=9.
+    #[arg(
+        long,
+        value_name = "N",
+        conflicts_with = "uncertain",
+        required_unless_present = "uncertain"
+    )]
+    pub case: Option<u32>,
+    /// An uncertain parameter NAME=BETA (e.g. e1=10%); repeatable. Names:
+    /// e1, e2, C1, C2, C3, K1, K2, K3, Khl, lam, Kc, delta, mu, ml, mh.
+    #[arg(long, value_name = "NAME=BETA")]
+    pub uncertain: Vec<String>,
+    /// Surrogate order q (default 4 for one or two variables, 3 for more).
+    #[arg(long, value_name = "Q")]
+    pub order: Option<usize>,
+    /// Seed of the collocation point choice.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Polar origins: `paper` (0, 887, 967, 1068, 1500 rad/s, r0 = δ),
+    /// `auto`, or a comma-separated list of speeds. Default: the paper's,
+    /// replaced by automatic ones if a sample's curve does not fit them.
+    #[arg(long, value_name = "paper|auto|W0,W1,…")]
+    pub origins: Option<String>,
+    /// The rotor.
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+impl UqArgs {
+    /// The interval model and settings.
+    pub fn load(&self) -> Result<(IntervalModel, UqSettings), HostError> {
+        let vars = match self.case {
+            Some(n) => interval::case(n)?,
+            None => self
+                .uncertain
+                .iter()
+                .map(|s| Uncertain::parse(s))
+                .collect::<Result<Vec<_>, _>>()?,
+        };
+        let model = self.model.load()?;
+        let space = IntervalModel::new(*model.params(), vars)?;
+        let mut settings = UqSettings {
+            order: self.order,
+            seed: self.seed,
+            ..UqSettings::default()
+        };
+        if let Some(q) = self.order {
+            if !(1..=8).contains(&q) {
+                return Err(HostError::InvalidOption {
+                    option: "--order",
+                    message: format!("the surrogate order must be in 1..=8, got {q}"),
+                });
+            }
+        }
+        if let Some(o) = &self.origins {
+            settings.origin_fallback = false;
+            settings.pai = PaiSettings {
+                origins: parse_origins(o)?,
+                ..PaiSettings::default()
+            };
+        }
+        Ok((space, settings))
+    }
+}
+
+/// Parses `--origins`.
+pub fn parse_origins(s: &str) -> Result<OriginChoice, HostError> {
+    match s.trim() {
+        "paper" => Ok(OriginChoice::Paper),
+        "auto" => Ok(OriginChoice::Auto),
+        list => list
+            .split(',')
+            .map(|w| w.trim().parse::<f64>())
+            .collect::<Result<Vec<_>, _>>()
+            .map(OriginChoice::Speeds)
+            .map_err(|_| HostError::InvalidOption {
+                option: "--origins",
+                message: format!(
+                    "expected paper, auto or a list of speeds like 0,887,967,1068,1500; got `{s}`"
+                ),
+            }),
+    }
+}
+
+/// Arguments of `dualrub uq`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Uncertain parameters and surrogate options.
+    #[command(flatten)]
+    pub uq: UqArgs,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out: PathBuf,
+    /// Skip the SVG/PNG plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// A progress bar on stderr when it is a terminal.
+pub fn progress_bar(what: &str) -> Option<indicatif::ProgressBar> {
+    std::io::stderr().is_terminal().then(|| {
+        let b = indicatif::ProgressBar::new(1);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(&format!(
+            "{what} {{bar:40}} {{pos}}/{{len}} {{elapsed}}"
+        )) {
+            b.set_style(style);
+        }
+        b
+    })
+}
+
+/// Runs the surrogate with a progress bar.
+pub fn run_surrogate(space: &IntervalModel, settings: &UqSettings) -> Result<UqResult, HostError> {
+    let bar = progress_bar("collocation sweeps");
+    let res = uq::run_uq(space, settings, &|done, total| {
+        if let Some(b) = &bar {
+            b.set_length(total as u64);
+            b.set_position(done as u64);
+        }
+    });
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    res
+}
+
+/// A short text summary of a UQ result.
+pub fn report(res: &UqResult) -> String {
+    let mut s = format!(
+        "uq: {} (n = {}, q = {}, {} collocation sweeps; {:.2} s: nominal {:.2} s, samples {:.2} s, fit {:.3} s, bounds {:.3} s)\n",
+        interval::describe(&res.space.vars),
+        res.space.dim(),
+        res.order,
+        res.points.len(),
+        res.timings.total_s,
+        res.timings.nominal_s,
+        res.timings.samples_s,
+        res.timings.fit_s,
+        res.timings.bounds_s
+    );
+    for k in 0..2 {
+        let l = &res.nominal.layouts[k];
+        let w = output::sector_widths(l, &res.bounds[k]);
+        s.push_str(&format!(
+            "{}: r0 = {:.4e} m, origins {:?} rad/s, max band width per sector [um]: {}\n",
+            l.rotor.name(),
+            l.r0,
+            l.parts
+                .iter()
+                .map(|p| (p.omega0 * 10.0).round() / 10.0)
+                .collect::<Vec<_>>(),
+            w.iter()
+                .map(|v| format!("{:.2}", v * 1e6))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    if !res.nominal.origins_note.is_empty() {
+        s.push_str(&format!("note: {}\n", res.nominal.origins_note));
+    }
+    s.trim_end().to_string()
+}
+
+/// Stages `bounds.csv`, `uq.json` and the plots.
+pub fn stage_uq(
+    files: &mut OutputSet,
+    res: &UqResult,
+    case: Option<u32>,
+    seed: u64,
+    plots: bool,
+) -> Result<Vec<String>, HostError> {
+    files.stage("bounds.csv", output::bounds_csv(res).as_bytes())?;
+    let doc = output::uq_doc(res, case, seed);
+    files.stage(
+        "uq.json",
+        serde_json::to_string_pretty(&doc)
+            .map_err(HostError::Json)?
+            .as_bytes(),
+    )?;
+    if plots {
+        let title = match case {
+            Some(n) => format!("Case {n} ({})", interval::describe(&res.space.vars)),
+            None => interval::describe(&res.space.vars),
+        };
+        return output::stage_uq_plots(files, res, &title);
+    }
+    Ok(Vec::new())
+}
+
+/// Runs `dualrub uq`.
+pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
+    let (space, settings) = args.uq.load()?;
+    let mut files = OutputSet::new(&args.out)?;
+    let res = run_surrogate(&space, &settings)?;
+    stage_uq(
+        &mut files,
+        &res,
+        args.uq.case,
+        settings.seed,
+        !args.no_plots,
+    )?;
+    let written = files.commit()?;
+    writeln!(out, "{}", report(&res)).map_err(HostError::Output)?;
+    for p in &written {
+        writeln!(out, "wrote {}", p.display()).map_err(HostError::Output)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,453 @@
+//! Files and figures of the UQ and ISM runs: `bounds.csv`, `uq.json`,
+//! `ism.json`, and the paper-style plots (Figs. 10–22).
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use super::ism::{EtaReport, IsmResult};
+use super::{Bounds, UqResult};
+use crate::error::HostError;
+use crate::output::OutputSet;
+use crate::pai::{PaiLayout, Rotor};
+use crate::plot::{Color, LegendPosition, LinePlot, RefLine, Series};
+
+/// Amplitudes are plotted in millimetres (the paper's unit).
+const MM: f64 = 1e3;
+
+/// Light red of the surrogate band.
+const BAND: Color = Color::rgb(240, 130, 130);
+
+/// The `bounds.csv` text: one row per rotor and angle sample. Columns (a
+/// public interface: add, never rename):
+/// `rotor,sample,origin,omega0,alpha,rho_lo,rho_hi,omega_lo,r_lo,omega_hi,r_hi,rho_nominal`
+/// (origin = sector index; ω in rad/s, r in m, ρ in the scaled polar
+/// unit rad/s).
+pub fn bounds_csv(res: &UqResult) -> String {
+    let mut s = String::from(
+        "rotor,sample,origin,omega0,alpha,rho_lo,rho_hi,omega_lo,r_lo,omega_hi,r_hi,rho_nominal\n",
+    );
+    for (k, rotor) in Rotor::BOTH.iter().enumerate() {
+        let l = &res.nominal.layouts[k];
+        let b = &res.bounds[k];
+        for j in 0..l.len() {
+            let (part, alpha) = l.angle(j);
+            let (wl, rl) = l.to_cartesian(j, b.rho_lo[j]);
+            let (wh, rh) = l.to_cartesian(j, b.rho_hi[j]);
+            s.push_str(&format!(
+                "{},{j},{part},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+                rotor.name(),
+                l.parts[part].omega0,
+                alpha,
+                b.rho_lo[j],
+                b.rho_hi[j],
+                wl,
+                rl,
+                wh,
+                rh,
+                res.nominal.rho[k][j]
+            ));
+        }
+    }
+    s
+}
+
+/// One uncertain parameter in the JSON documents.
+#[derive(Debug, Serialize)]
+pub struct VarDoc {
+    /// Parameter name (`[rotor]` key).
+    pub name: &'static str,
+    /// Nominal value.
+    pub nominal: f64,
+    /// Relative half-width β.
+    pub beta: f64,
+    /// Lower and upper value.
+    pub interval: [f64; 2],
+}
+
+/// A rotor's layout summary.
+#[derive(Debug, Serialize)]
+pub struct LayoutDoc {
+    /// `r_h` or `r_l`.
+    pub rotor: &'static str,
+    /// Origin ordinate r0 [m].
+    pub r0: f64,
+    /// Amplification [rad/s per metre].
+    pub a_scale: f64,
+    /// Origin speeds ω0 [rad/s].
+    pub omega0: Vec<f64>,
+    /// Angle samples per sector.
+    pub samples: Vec<usize>,
+    /// Largest band width (ρ_hi − ρ_lo)/A per sector [m].
+    pub max_width_m: Vec<f64>,
+    /// Largest RMS residual of the least-squares fit (ρ units).
+    pub max_fit_rms: f64,
+}
+
+/// The `uq.json` document.
+#[derive(Debug, Serialize)]
+pub struct UqDoc {
+    /// Case number, if run by `--case`.
+    pub case: Option<u32>,
+    /// Uncertain parameters.
+    pub uncertain: Vec<VarDoc>,
+    /// Number of variables n.
+    pub variables: usize,
+    /// Surrogate order q.
+    pub order: usize,
+    /// Basis terms n̂.
+    pub terms: usize,
+    /// Collocation samples (sweeps).
+    pub sample_count: usize,
+    /// Seed of the collocation choice.
+    pub seed: u64,
+    /// The collocation points γ.
+    pub collocation_points: Vec<Vec<f64>>,
+    /// Per-rotor layouts.
+    pub layouts: Vec<LayoutDoc>,
+    /// Why the origins differ from the configured ones (empty if not).
+    pub origins_note: String,
+    /// Bounds method.
+    pub bounds_method: &'static str,
+    /// Timings [s].
+    pub timings: super::Timings,
+    /// Nominal rotor parameters.
+    pub parameters: BTreeMap<&'static str, f64>,
+}
+
+/// Largest band width per sector of rotor `k` [m].
+pub fn sector_widths(l: &PaiLayout, b: &Bounds) -> Vec<f64> {
+    l.parts
+        .iter()
+        .map(|p| {
+            (p.offset..p.offset + p.samples)
+                .map(|j| (b.rho_hi[j] - b.rho_lo[j]) / l.a_scale)
+                .fold(0.0, f64::max)
+        })
+        .collect()
+}
+
+/// Builds the `uq.json` document.
+pub fn uq_doc(res: &UqResult, case: Option<u32>, seed: u64) -> UqDoc {
+    let sp = &res.space;
+    UqDoc {
+        case,
+        uncertain: sp
+            .vars
+            .iter()
+            .map(|u| {
+                let c = sp.nominal.get(u.field);
+                VarDoc {
+                    name: u.field.name(),
+                    nominal: c,
+                    beta: u.beta,
+                    interval: [c * (1.0 - u.beta), c * (1.0 + u.beta)],
+                }
+            })
+            .collect(),
+        variables: sp.dim(),
+        order: res.order,
+        terms: res.surrogates[0].basis().len(),
+        sample_count: res.points.len(),
+        seed,
+        collocation_points: res.points.clone(),
+        layouts: (0..2)
+            .map(|k| {
+                let l = &res.nominal.layouts[k];
+                LayoutDoc {
+                    rotor: l.rotor.name(),
+                    r0: l.r0,
+                    a_scale: l.a_scale,
+                    omega0: l.parts.iter().map(|p| p.omega0).collect(),
+                    samples: l.parts.iter().map(|p| p.samples).collect(),
+                    max_width_m: sector_widths(l, &res.bounds[k]),
+                    max_fit_rms: res.surrogates[k]
+                        .rms_residual
+                        .iter()
+                        .copied()
+                        .fold(0.0, f64::max),
+                }
+            })
+            .collect(),
+        origins_note: res.nominal.origins_note.clone(),
+        bounds_method:
+            "dense Chebyshev-Lobatto scan + cyclic coordinate refinement (exact 1-D minimisation)",
+        timings: res.timings.clone(),
+        parameters: crate::cmd::sweep::parameter_map(&res.nominal.model),
+    }
+}
+
+/// η summary of one rotor in `ism.json`.
+#[derive(Debug, Serialize)]
+pub struct EtaDoc {
+    /// max η of the lower bound [%].
+    pub lower: f64,
+    /// Angle-sample index of it.
+    pub lower_index: usize,
+    /// max η of the upper bound [%].
+    pub upper: f64,
+    /// Angle-sample index of it.
+    pub upper_index: usize,
+}
+
+/// The `ism.json` document.
+#[derive(Debug, Serialize)]
+pub struct IsmDoc {
+    /// Case number, if run by `--case`.
+    pub case: Option<u32>,
+    /// Uncertain parameters.
+    pub uncertain: Vec<VarDoc>,
+    /// Samples per variable m.
+    pub samples_per_variable: usize,
+    /// Grid size m^n.
+    pub total_samples: usize,
+    /// Samples computed by this run.
+    pub computed: usize,
+    /// Samples read back from the checkpoint.
+    pub resumed: usize,
+    /// Every sample done.
+    pub complete: bool,
+    /// Checkpoint file, if any.
+    pub checkpoint: Option<String>,
+    /// ISM wall time of this run [s].
+    pub ism_elapsed_s: f64,
+    /// Surrogate order q and collocation samples used for comparison.
+    pub surrogate_order: usize,
+    /// Collocation samples of the surrogate.
+    pub surrogate_samples: usize,
+    /// Surrogate run time [s].
+    pub surrogate_elapsed_s: f64,
+    /// max η (Eq. 53) per rotor and bound.
+    pub max_eta_percent: BTreeMap<&'static str, EtaDoc>,
+    /// Largest relative amount by which an ISM sample lies outside the
+    /// surrogate bounds, per rotor [%].
+    pub max_outside_percent: BTreeMap<&'static str, f64>,
+}
+
+/// Builds `ism.json`.
+pub fn ism_doc(
+    res: &UqResult,
+    ism: &IsmResult,
+    eta: &[EtaReport; 2],
+    case: Option<u32>,
+    checkpoint: Option<String>,
+) -> IsmDoc {
+    let u = uq_doc(res, case, 0);
+    IsmDoc {
+        case,
+        uncertain: u.uncertain,
+        samples_per_variable: ism.samples,
+        total_samples: ism.total,
+        computed: ism.computed,
+        resumed: ism.resumed,
+        complete: ism.complete,
+        checkpoint,
+        ism_elapsed_s: ism.elapsed_s,
+        surrogate_order: res.order,
+        surrogate_samples: res.points.len(),
+        surrogate_elapsed_s: res.timings.total_s,
+        max_eta_percent: eta
+            .iter()
+            .map(|e| {
+                (
+                    e.rotor,
+                    EtaDoc {
+                        lower: e.lower_max_percent,
+                        lower_index: e.lower_index,
+                        upper: e.upper_max_percent,
+                        upper_index: e.upper_index,
+                    },
+                )
+            })
+            .collect(),
+        max_outside_percent: eta
+            .iter()
+            .map(|e| (e.rotor, e.max_outside_percent))
+            .collect(),
+    }
+}
+
+fn mm(pts: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    pts.iter().map(|p| (p.0, p.1 * MM)).collect()
+}
+
+/// The band as short segments lower→upper at every angle sample
+/// (NaN-separated), drawn thick enough to read as a filled area.
+fn band_series(lo: &[(f64, f64)], hi: &[(f64, f64)]) -> Series {
+    let mut pts = Vec::with_capacity(3 * lo.len());
+    for (a, b) in lo.iter().zip(hi) {
+        pts.push((a.0, a.1 * MM));
+        pts.push((b.0, b.1 * MM));
+        pts.push((f64::NAN, f64::NAN));
+    }
+    let mut s = Series::line("surrogate range", pts, BAND);
+    s.size = 3;
+    s
+}
+
+/// Fig. 13–21 style: red band = surrogate range, blue = deterministic
+/// response, clearance line.
+pub fn band_plot(res: &UqResult, k: usize, title: &str) -> LinePlot {
+    let rotor = Rotor::BOTH[k];
+    let l = &res.nominal.layouts[k];
+    let (lo, hi) = res.bounds[k].cartesian(l);
+    let mut p = LinePlot::new(
+        title,
+        "LP speed omega1 [rad/s]",
+        &format!("{} [mm]", rotor.name()),
+    );
+    p.series.push(band_series(&lo, &hi));
+    let det: Vec<(f64, f64)> = res
+        .nominal
+        .branch
+        .points
+        .iter()
+        .map(|q| (q.omega1, if k == 0 { q.r_h } else { q.r_l }))
+        .collect();
+    p.series.push(Series::line(
+        "deterministic response",
+        mm(&det),
+        Color::BLUE,
+    ));
+    let delta = res.nominal.model.params().delta;
+    p.hlines.push(RefLine::new(
+        delta * MM,
+        &format!("clearance {:.3} mm", delta * MM),
+        Color::GREY,
+    ));
+    p.legend = LegendPosition::UpperLeft;
+    p
+}
+
+/// Fig. 10 style: ρ against α in one sector (solid: the collocation
+/// sample curves; dashed: the surrogate bounds).
+pub fn polar_plot(res: &UqResult, k: usize, part: usize) -> LinePlot {
+    let l = &res.nominal.layouts[k];
+    let p = &l.parts[part];
+    let range = p.offset..p.offset + p.samples;
+    let alpha: Vec<f64> = range.clone().map(|j| l.angle(j).1).collect();
+    let mut plot = LinePlot::new(
+        &format!(
+            "{}: polar sector {part} (origin {:.1} rad/s, r0 = {:.4} mm, A = {:.0e} rad/s/m)",
+            l.rotor.name(),
+            p.omega0,
+            l.r0 * MM,
+            l.a_scale
+        ),
+        "polar angle alpha [rad]",
+        "polar radius rho [rad/s, scaled]",
+    );
+    for (i, s) in res.samples.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = alpha
+            .iter()
+            .zip(&s.rho[k][range.clone()])
+            .map(|(a, r)| (*a, *r))
+            .collect();
+        let mut ser = Series::line(if i == 0 { "samples" } else { "" }, pts, Color::palette(0));
+        ser.size = 1;
+        plot.series.push(ser);
+    }
+    let b = &res.bounds[k];
+    for (name, v) in [("lower bound", &b.rho_lo), ("upper bound", &b.rho_hi)] {
+        let pts: Vec<(f64, f64)> = alpha
+            .iter()
+            .zip(&v[range.clone()])
+            .map(|(a, r)| (*a, *r))
+            .collect();
+        plot.series.push(Series::dashed(name, pts, Color::RED));
+    }
+    plot.legend = LegendPosition::LowerRight;
+    plot
+}
+
+/// Fig. 11/22 style: ISM sample curves (solid) and surrogate bounds (dashed).
+pub fn ism_plot(res: &UqResult, ism: &IsmResult, k: usize, title: &str) -> LinePlot {
+    let l = &res.nominal.layouts[k];
+    let mut p = LinePlot::new(
+        title,
+        "LP speed omega1 [rad/s]",
+        &format!("{} [mm]", l.rotor.name()),
+    );
+    for (i, s) in ism.kept.iter().enumerate() {
+        let mut ser = Series::line(
+            if i == 0 { "ISM samples" } else { "" },
+            mm(&l.curve_points(&s.rho[k])),
+            Color::palette(i % 10),
+        );
+        ser.size = 1;
+        p.series.push(ser);
+    }
+    let (lo, hi) = res.bounds[k].cartesian(l);
+    p.series.push(Series::dashed(
+        "surrogate lower bound",
+        mm(&lo),
+        Color::BLACK,
+    ));
+    p.series
+        .push(Series::dashed("surrogate upper bound", mm(&hi), Color::RED));
+    let delta = res.nominal.model.params().delta;
+    p.hlines
+        .push(RefLine::new(delta * MM, "clearance", Color::GREY));
+    p
+}
+
+/// Fig. 12 style: η against the angle-sample index.
+pub fn eta_plot(eta: &[EtaReport; 2]) -> LinePlot {
+    let mut p = LinePlot::new(
+        "Error ratio of the surrogate bounds vs ISM (Eq. 53)",
+        "angle sample",
+        "eta [%]",
+    );
+    for (i, e) in eta.iter().enumerate() {
+        for (j, (name, v)) in [("LB", &e.eta_lo), ("UB", &e.eta_hi)]
+            .into_iter()
+            .enumerate()
+        {
+            let pts: Vec<(f64, f64)> = v.iter().enumerate().map(|(x, y)| (x as f64, *y)).collect();
+            let mut s = Series::line(
+                &format!("{} {name}", e.rotor),
+                pts,
+                Color::palette(2 * i + j),
+            );
+            s.size = 1;
+            p.series.push(s);
+        }
+    }
+    p.legend = LegendPosition::UpperRight;
+    p
+}
+
+/// Stages `NAME.svg` and `NAME.png`.
+pub fn stage_plot(files: &mut OutputSet, name: &str, plot: &LinePlot) -> Result<(), HostError> {
+    files.stage(&format!("{name}.svg"), plot.svg_string()?.as_bytes())?;
+    files.stage(&format!("{name}.png"), &plot.png_bytes()?)?;
+    Ok(())
+}
+
+/// Stages the UQ figures: `uq_r_h`, `uq_r_l` (band plots) and
+/// `uq_polar_r_h_<sector>` for every sector above r0 (Fig. 10).
+pub fn stage_uq_plots(
+    files: &mut OutputSet,
+    res: &UqResult,
+    title: &str,
+) -> Result<Vec<String>, HostError> {
+    let mut names = Vec::new();
+    for (k, rotor) in Rotor::BOTH.iter().enumerate() {
+        let name = format!("uq_{}", rotor.name());
+        stage_plot(
+            files,
+            &name,
+            &band_plot(res, k, &format!("{title}: {}", rotor.name())),
+        )?;
+        names.push(name);
+    }
+    let l = &res.nominal.layouts[0];
+    for (i, p) in l.parts.iter().enumerate() {
+        if p.above {
+            let name = format!("uq_polar_r_h_{i}");
+            stage_plot(files, &name, &polar_plot(res, 0, i))?;
+            names.push(name);
+        }
+    }
+    Ok(names)
+}
