@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# Firmware CI: build the Cortex-M7 firmware (no_std core, no allocator),
-# run it under QEMU (mps2-an500, semihosting), require exit status 0 and
-# `status ok`, print the output and, if given, save it to $1.
+# Firmware CI: regenerate the embedded envelope file with the host CLI,
+# build the Cortex-M7 firmware (no_std core, no allocator), run it under QEMU
+# (mps2-an500, semihosting), require exit status 0 and `status ok`, print the
+# output and, if given, save it to $1; then compare the printed r_h/r_l and
+# envelope verdicts with the host's (tests/tests/envelope_firmware.rs: f64
+# <= 1e-9 relative, f32 <= 1e-3, verdicts and conditions equal).
 #
 #   bash firmware/ci.sh [OUTPUT_FILE]
 #
@@ -10,6 +13,10 @@
 # apt (root, or sudo). Environment:
 #   FIRMWARE_SIZE_REPORT=0   skip the size report (default: print it)
 #   FIRMWARE_RUN_TIMEOUT     seconds for the QEMU run (default 120)
+#   FIRMWARE_ENVELOPE=0      build with the committed data/envelope.bin
+#                            (default: regenerate it with the host first)
+#   FIRMWARE_COMPARE=0       skip the host comparison (.ci/run runs it as
+#                            its own step)
 set -euo pipefail
 
 out_arg=${1:-}
@@ -42,6 +49,18 @@ if ! command -v qemu-system-arm >/dev/null; then
 fi
 qemu-system-arm --version | head -n 1
 
+if [ "${FIRMWARE_ENVELOPE:-1}" != 0 ]; then
+  say "envelope file: dualrub envelope export (host, release)"
+  # From the root workspace (the firmware's .cargo/config.toml would make
+  # the host build for the Cortex-M7).
+  (cd .. && cargo run --release -q -p dualrub -- envelope export --from-sweep \
+     --margin 5% --samples 64 --precision f32 -o firmware/data/envelope.bin)
+  if command -v git >/dev/null && git rev-parse --git-dir >/dev/null 2>&1 &&
+     ! git diff --quiet -- data/envelope.bin; then
+    say "note: data/envelope.bin differs from the committed file (host numerics changed); using the new one"
+  fi
+fi
+
 say "build (release)"
 cargo build --release
 
@@ -70,12 +89,19 @@ fi
 if [ "$rc" != 0 ]; then
   say "FAIL: firmware exited with status $rc"; exit 1
 fi
-for key in r_h_f64 r_l_f64 iterations_f64 stack_f64 r_h_f32 stack_f32; do
+for key in r_h_f64 r_l_f64 iterations_f64 stack_f64 r_h_f32 stack_f32 \
+           envelope_bytes stack_env_load stack_env_check verdict_0; do
   if ! grep -q "^$key " "$log"; then
     say "FAIL: no '$key' line in the output"; exit 1
   fi
 done
 if ! grep -qx "status ok" "$log"; then
   say "FAIL: no 'status ok' line"; exit 1
+fi
+
+if [ "${FIRMWARE_COMPARE:-1}" != 0 ]; then
+  say "compare with the host (dualrub solve / dualrub envelope check)"
+  (cd .. && DUALRUB_FIRMWARE_OUT="$log" cargo test -q -p dualrub-tests \
+     --test envelope_firmware -- --include-ignored --nocapture)
 fi
 say "ok"

@@ -3,13 +3,17 @@
 #
 #   bash firmware/size-report.sh            # from anywhere
 #
-# Builds two release ELFs:
-#   full      the firmware as shipped (both solves)
-#   baseline  `--features baseline`: same runtime, printing and stack
-#             painting, but no dualrub-core code (the solves return an
-#             opaque error and the model is never built)
+# Builds three release ELFs:
+#   full         the firmware as shipped (both solves, envelope checks)
+#   no-envelope  `--features no-envelope`: the solves only (no envelope
+#                checks, no embedded envelope file)
+#   baseline     `--features baseline`: same runtime, printing and stack
+#                painting, but no dualrub-core code (the solves return an
+#                opaque error and the model is never built; no envelope)
 # and prints Berkeley text/data/bss of each (flash = text + data, static
-# RAM = data + bss), their difference (= the core's flash share), the largest
+# RAM = data + bss), the differences (full - no-envelope = the envelope's
+# share: check code, libm trigonometry, the embedded file; no-envelope -
+# baseline = the solves' share of the core), the largest
 # statics and the largest functions. Uses arm-none-eabi-size/-nm when present
 # (apt package binutils-arm-none-eabi), else the host's readelf/nm, which read
 # ARM ELF files as well.
@@ -25,6 +29,8 @@ rustup target add "$TARGET" >/dev/null 2>&1 || true
 
 cargo build --release -q --features baseline
 cp "$ELF" "$OUT/baseline.elf"
+cargo build --release -q --features no-envelope
+cp "$ELF" "$OUT/no-envelope.elf"
 cargo build --release -q
 cp "$ELF" "$OUT/full.elf"
 
@@ -54,6 +60,7 @@ sizes() {
 
 read -r ft fd fb < <(sizes "$OUT/full.elf")
 read -r bt bd bb < <(sizes "$OUT/baseline.elf")
+read -r nt nd nb < <(sizes "$OUT/no-envelope.elf")
 
 kib() { awk -v b="$1" 'BEGIN { printf "%.1f KiB", b / 1024 }'; }
 row() { printf '%-26s %9s %9s %9s   %-11s %s\n' "$@"; }
@@ -61,9 +68,17 @@ row() { printf '%-26s %9s %9s %9s   %-11s %s\n' "$@"; }
 echo "== dualrub-firmware release ($TARGET, -C target-cpu=cortex-m7)"
 row "" text data bss flash static-RAM
 row "full" "$ft" "$fd" "$fb" "$(kib $((ft + fd)))" "$(kib $((fd + fb)))"
+row "no-envelope (solves)" "$nt" "$nd" "$nb" "$(kib $((nt + nd)))" "$(kib $((nd + nb)))"
 row "baseline (no core)" "$bt" "$bd" "$bb" "$(kib $((bt + bd)))" "$(kib $((bd + bb)))"
 row "core share (full - base)" "$((ft - bt))" "$((fd - bd))" "$((fb - bb))" \
   "$(kib $((ft + fd - bt - bd)))" "$(kib $((fd + fb - bd - bb)))"
+row "envelope (full - no-env)" "$((ft - nt))" "$((fd - nd))" "$((fb - nb))" \
+  "$(kib $((ft + fd - nt - nd)))" "$(kib $((fd + fb - nd - nb)))"
+row "solves (no-env - base)" "$((nt - bt))" "$((nd - bd))" "$((nb - bb))" \
+  "$(kib $((nt + nd - bt - bd)))" "$(kib $((nd + nb - bd - bb)))"
+if [ -f data/envelope.bin ]; then
+  echo "   (the envelope share includes the embedded data/envelope.bin: $(wc -c < data/envelope.bin) bytes)"
+fi
 echo
 verdict() { if [ "$1" -le "$2" ]; then echo met; else echo "NOT met"; fi; }
 echo "budgets (issue): flash <= 128 KiB: $(verdict $((ft + fd)) 131072)," \

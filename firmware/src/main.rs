@@ -1,7 +1,10 @@
 //! On-target example of `dualrub-core`: one condensed Newton solve of the
 //! rub-impact dual rotor at ω1 = 1065 rad/s (in contact), in f64 and in f32,
-//! on a Cortex-M7 (QEMU `mps2-an500`), printing machine-readable lines over
-//! semihosting and exiting with status 0 on success, ≠ 0 on any error.
+//! then envelope checks of measured-style points (the solved amplitudes and
+//! a fixed list) against a host-computed envelope file embedded with
+//! `include_bytes!`, on a Cortex-M7 (QEMU `mps2-an500`), printing
+//! machine-readable lines over semihosting and exiting with status 0 on
+//! success, ≠ 0 on any error.
 //!
 //! Output (one `key value` pair per line; `ci.sh` saves it for comparison
 //! with host values):
@@ -11,17 +14,28 @@
 //! r_h_f64 <{:e}, shortest round-trip>   r_l_f64 …   iterations_f64 …
 //! residual_f64 …   step_f64 …   contact_f64 …   stack_f64 <bytes>
 //! r_h_f32 …        r_l_f32 …    iterations_f32 …  …   stack_f32 <bytes>
+//! envelope_bytes …  envelope_crc …  stack_env_load …  stack_env_check …
+//! verdict_<i> rotor=hp omega=<e> amp=<e> rub=<verdict> rub_above=<e> rub_below=<e>
+//!             healthy=<verdict> healthy_above=<e> healthy_below=<e> condition=<condition>
 //! status ok
 //! ```
+//!
+//! (`verdict_<i>` is one line.) Verdicts and conditions are the codes of
+//! `dualrub_core::envelope::{Verdict, Condition}`; `*_above`/`*_below` are
+//! `Verdict::distances` in metres: exactly what
+//! `dualrub envelope check data/envelope.bin --omega W --amp R --rotor X --json`
+//! prints as `rub.above`, `rub.below`, … on the host.
 //!
 //! No allocation: `dualrub-core` is linked without `std` and this crate has
 //! no global allocator, so any `alloc`/`std` use that creeps into the core
 //! breaks this build. The workspaces live in one static (`.bss`), never on
 //! the stack; the stack used by each `solve` call is measured by painting.
 //!
-//! With `--features baseline` the solves are skipped (same runtime,
-//! printing and painting) so that `size-report.sh` can attribute flash and
-//! RAM to the core.
+//! With `--features baseline` the solves and the envelope checks are
+//! skipped (same runtime, printing and painting) so that `size-report.sh`
+//! can attribute flash and RAM to the core; with `--features no-envelope`
+//! only the envelope checks are (`build.rs` sets `cfg(envelope)` unless one
+//! of the two is on), which gives the envelope's share.
 
 #![no_std]
 #![no_main]
@@ -35,6 +49,10 @@ use core::ptr;
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use cortex_m_semihosting::{debug, hprintln};
 
+#[cfg(envelope)]
+use dualrub_core::envelope::{
+    self as env, Band, BandId, Condition, EnvelopeFile, FormatError, Kind, Rotor, Verdict,
+};
 use dualrub_core::RotorModel;
 #[cfg(not(feature = "baseline"))]
 use dualrub_core::{solve, Guess, NewtonOptions};
@@ -53,6 +71,9 @@ const OMEGA1: f64 = 1065.0;
 union Arena {
     f64: ManuallyDrop<Workspace64>,
     f32: ManuallyDrop<Workspace32>,
+    /// The envelope bands, loaded after the solves (see `EnvStore`).
+    #[cfg(envelope)]
+    env: ManuallyDrop<EnvStore>,
 }
 
 // ---------------------------------------------------------------------------
@@ -254,13 +275,273 @@ fn run<W>(
 // Envelope checks
 // ---------------------------------------------------------------------------
 
-/// Acceptance checks on the on-target results.
-///
-/// ENVELOPE CHECKS GO HERE (a later issue): bounds on r_h/r_l against the
-/// host reference, f32-vs-f64 agreement, iteration and stack budgets.
-/// Return `Err(reason)` to make the firmware exit with failure. For now
-/// only sanity (finite, positive amplitudes) is checked.
-fn check_envelope(s64: &Solution, s32: &Solution) -> Result<(), &'static str> {
+/// The envelope file, written by the host:
+/// `dualrub envelope export --from-sweep --margin 5% --samples 64
+/// --precision f32 -o firmware/data/envelope.bin` (`ci.sh` regenerates it
+/// before the build): rub envelope and healthy (no-rub) band of both rotors,
+/// deterministic response ± 5 %, 5 sectors × 64 angle samples each, f32.
+#[cfg(envelope)]
+static ENVELOPE: &[u8] = include_bytes!("../data/envelope.bin");
+
+/// One band in RAM: ≤ 8 sectors, ≤ 512 samples, f32 values (6.4 KB).
+#[cfg(envelope)]
+type EnvBand = Band<f32, 8, 512>;
+
+/// The bands the firmware checks against, in `IDS` order.
+#[cfg(envelope)]
+const IDS: [BandId; 4] = [
+    BandId::new(Rotor::Hp, Kind::Rub),
+    BandId::new(Rotor::Hp, Kind::Healthy),
+    BandId::new(Rotor::Lp, Kind::Rub),
+    BandId::new(Rotor::Lp, Kind::Healthy),
+];
+
+/// Caller-provided storage for the four bands. It lives in the arena
+/// (after the solves), so it costs no static RAM of its own. `new()` is
+/// all-zero bytes (ids are set by `load`), so writing it is a memset.
+#[cfg(envelope)]
+struct EnvStore {
+    bands: [EnvBand; 4],
+}
+
+#[cfg(envelope)]
+impl EnvStore {
+    const fn new() -> Self {
+        const ZERO_ID: BandId = BandId::new(Rotor::Lp, Kind::Rub);
+        EnvStore {
+            bands: [
+                EnvBand::new(ZERO_ID),
+                EnvBand::new(ZERO_ID),
+                EnvBand::new(ZERO_ID),
+                EnvBand::new(ZERO_ID),
+            ],
+        }
+    }
+
+    fn band(&self, id: BandId) -> Option<&EnvBand> {
+        IDS.iter()
+            .position(|&i| i == id)
+            .and_then(|k| self.bands.get(k))
+    }
+}
+
+/// A point to check: rotor, LP speed [rad/s], amplitude [m].
+#[cfg(envelope)]
+#[derive(Clone, Copy)]
+struct Probe {
+    rotor: Rotor,
+    omega1: f64,
+    amp: f64,
+}
+
+/// Fixed probes (after the solved ones): below contact on and far above
+/// the response, the first rub band, the hysteresis band (inside, between
+/// branches, below), the linear response at the LP critical speed (healthy
+/// only), and beyond the bands' speed range.
+#[cfg(envelope)]
+const FIXED: [(Rotor, f64, f64); 9] = [
+    (Rotor::Hp, 500.0, 2.3e-5),
+    (Rotor::Hp, 500.0, 1.0e-4),
+    (Rotor::Hp, 880.0, 2.9e-4),
+    (Rotor::Hp, 1110.0, 3.0e-4),
+    (Rotor::Hp, 1113.0, 3.09e-4),
+    (Rotor::Hp, 1110.0, 2.2e-4),
+    (Rotor::Hp, 1065.0, 4.0e-4),
+    (Rotor::Lp, 1111.0, 3.9e-4),
+    (Rotor::Hp, 1600.0, 1.0e-4),
+];
+
+/// Number of probes: r_h f64, r_h f32, r_l f64 of the solves, then `FIXED`.
+#[cfg(envelope)]
+const PROBES: usize = 3 + FIXED.len();
+
+/// The result of one probe.
+#[cfg(envelope)]
+#[derive(Clone, Copy)]
+struct Outcome {
+    rub: Verdict,
+    healthy: Verdict,
+    condition: Condition,
+    /// The in-place check on the flash bytes gave the same verdicts as the
+    /// check on the loaded (RAM) bands.
+    agree: bool,
+}
+
+#[cfg(envelope)]
+const NO_OUTCOME: Outcome = Outcome {
+    rub: Verdict::InvalidInput,
+    healthy: Verdict::InvalidInput,
+    condition: Condition::InvalidInput,
+    agree: false,
+};
+
+/// Parses (full validation: CRC, structure, values) and loads the four
+/// bands into `store`. `#[inline(never)]`: measured.
+#[cfg(envelope)]
+#[inline(never)]
+fn load_envelopes(store: &mut EnvStore) -> Result<EnvelopeFile<'static>, FormatError> {
+    let file = EnvelopeFile::parse(ENVELOPE)?;
+    for (slot, id) in store.bands.iter_mut().zip(IDS) {
+        slot.load(&file, id)?;
+    }
+    Ok(file)
+}
+
+/// Checks every probe against the rub envelope and the healthy band of its
+/// rotor, in RAM and in place in flash. `#[inline(never)]`: measured.
+#[cfg(envelope)]
+#[inline(never)]
+fn check_probes(
+    store: &EnvStore,
+    file: &EnvelopeFile<'static>,
+    probes: &[Probe; PROBES],
+    out: &mut [Outcome; PROBES],
+) {
+    for (p, o) in probes.iter().zip(out.iter_mut()) {
+        let verdict = |kind| {
+            let id = BandId::new(p.rotor, kind);
+            let ram = store
+                .band(id)
+                .map_or(Verdict::OutOfRange, |b| b.check(p.omega1, p.amp));
+            let flash = file
+                .find(id)
+                .map_or(Verdict::OutOfRange, |b| env::check(&b, p.omega1, p.amp));
+            (ram, ram == flash)
+        };
+        let (rub, a) = verdict(Kind::Rub);
+        let (healthy, b) = verdict(Kind::Healthy);
+        *o = Outcome {
+            rub,
+            healthy,
+            condition: env::assess(rub, healthy),
+            agree: a && b,
+        };
+    }
+}
+
+/// Switches the arena to the envelope storage (after the solves). Out of
+/// line so that a temporary, if any, is not part of `main`'s frame.
+#[cfg(envelope)]
+#[inline(never)]
+fn env_store(arena: &'static mut Arena) -> &'static mut EnvStore {
+    // SAFETY: writing a union field is always sound; then we borrow the
+    // field we wrote.
+    unsafe {
+        ptr::write(
+            ptr::addr_of_mut!(arena.env),
+            ManuallyDrop::new(EnvStore::new()),
+        );
+        &mut arena.env
+    }
+}
+
+/// Loads the envelope, checks the probes (the solved amplitudes first),
+/// prints one `verdict_<i>` line per probe. Fails if the file is rejected,
+/// if RAM and flash checks disagree, if a solved amplitude is not inside
+/// its rub envelope (the envelope is the same model's response ± 5 %), or
+/// if the probe beyond 1500 rad/s is not out of range.
+#[cfg(envelope)]
+#[inline(never)]
+fn check_envelope(
+    arena: &'static mut Arena,
+    s64: &Solution,
+    s32: &Solution,
+) -> Result<(), &'static str> {
+    for s in [s64, s32] {
+        if !(s.r_h.is_finite() && s.r_h > 0.0 && s.r_l.is_finite() && s.r_l > 0.0) {
+            return Err("non-finite or non-positive amplitude");
+        }
+    }
+    hprintln!("envelope_bytes {}", ENVELOPE.len());
+    let crc = ENVELOPE
+        .len()
+        .checked_sub(4)
+        .and_then(|n| ENVELOPE.get(n..))
+        .map_or(0, |c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]));
+    hprintln!("envelope_crc {:#010x}", crc);
+    hprintln!("envelope_store_bytes {}", size_of::<EnvStore>());
+    let store = env_store(arena);
+    let (loaded, stack) = measure(|| load_envelopes(store));
+    hprintln!("stack_env_load {}", stack.bytes);
+    let file = match loaded {
+        Ok(f) => f,
+        Err(e) => {
+            hprintln!("error_envelope_load {}", e);
+            return Err("envelope file rejected");
+        }
+    };
+    hprintln!("envelope_bands {}", file.band_count());
+    hprintln!("envelope_samples {}", file.sample_total());
+
+    let mut probes = [Probe {
+        rotor: Rotor::Hp,
+        omega1: 0.0,
+        amp: 0.0,
+    }; PROBES];
+    probes[0] = Probe {
+        rotor: Rotor::Hp,
+        omega1: s64.omega1,
+        amp: s64.r_h,
+    };
+    probes[1] = Probe {
+        rotor: Rotor::Hp,
+        omega1: s32.omega1,
+        amp: s32.r_h,
+    };
+    probes[2] = Probe {
+        rotor: Rotor::Lp,
+        omega1: s64.omega1,
+        amp: s64.r_l,
+    };
+    for (p, &(rotor, omega1, amp)) in probes[3..].iter_mut().zip(FIXED.iter()) {
+        *p = Probe { rotor, omega1, amp };
+    }
+    let mut out = [NO_OUTCOME; PROBES];
+    let ((), stack) = measure(|| check_probes(store, &file, &probes, &mut out));
+    hprintln!("stack_env_check {}", stack.bytes);
+    hprintln!("stack_caller_env_check {}", stack.caller);
+    if stack.overflow {
+        return Err("stack overflow in the envelope checks");
+    }
+
+    let mut result = Ok(());
+    for (i, (p, o)) in probes.iter().zip(out.iter()).enumerate() {
+        let (ra, rb) = o.rub.distances();
+        let (ha, hb) = o.healthy.distances();
+        hprintln!(
+            "verdict_{} rotor={} omega={:e} amp={:e} rub={} rub_above={:e} rub_below={:e} healthy={} healthy_above={:e} healthy_below={:e} condition={}",
+            i,
+            p.rotor.name(),
+            p.omega1,
+            p.amp,
+            o.rub.code(),
+            ra,
+            rb,
+            o.healthy.code(),
+            ha,
+            hb,
+            o.condition.code()
+        );
+        if !o.agree {
+            result = Err("RAM and in-place (flash) checks disagree");
+        }
+    }
+    if !out[..3].iter().all(|o| o.rub.is_inside()) {
+        return Err("a solved amplitude is outside its rub envelope");
+    }
+    if out[PROBES - 1].condition != Condition::OutOfRange {
+        return Err("the probe beyond 1500 rad/s is not out of range");
+    }
+    result
+}
+
+/// Baseline and `no-envelope` builds: no envelope checks.
+#[cfg(not(envelope))]
+fn check_envelope(
+    _: &'static mut Arena,
+    s64: &Solution,
+    s32: &Solution,
+) -> Result<(), &'static str> {
     for s in [s64, s32] {
         if !(s.r_h.is_finite() && s.r_h > 0.0 && s.r_l.is_finite() && s.r_l > 0.0) {
             return Err("non-finite or non-positive amplitude");
@@ -332,7 +613,7 @@ fn main() -> ! {
         let d = if d < 0.0 { -d } else { d };
         hprintln!("rel_diff_r_h_f32_f64 {:e}", d / s64.r_h);
     }
-    if let Err(why) = check_envelope(&s64, &s32) {
+    if let Err(why) = check_envelope(ARENA, &s64, &s32) {
         hprintln!("error_envelope {}", why);
         exit(false);
     }

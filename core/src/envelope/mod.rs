@@ -469,11 +469,14 @@ struct Slot {
     len: usize,
 }
 
+/// An unused slot: all zero, so that `Band::new(BandId { rotor: Lp, kind:
+/// Rub })` (codes 0, 0) is all-zero bytes and a static or a `ptr::write` of
+/// it compiles to `.bss` / a memset.
 const EMPTY_SLOT: Slot = Slot {
     params: SectorParams {
         omega0: 0.0,
         r0: 0.0,
-        a_scale: 1.0,
+        a_scale: 0.0,
     },
     start: 0,
     len: 0,

@@ -384,3 +384,16 @@ fn info(args: &InfoArgs, out: &mut dyn Write) -> Result<(), HostError> {
     }
     write!(out, "{s}").map_err(HostError::Output)
 }
+
+/// Runs the whole `dualrub` command line on `argv` (program name first)
+/// in-process, writing to `out` — what the binary does, for callers without
+/// clap (e.g. the firmware comparison in `tests/tests/envelope_firmware.rs`).
+/// A command-line error becomes [`HostError::InvalidOption`].
+pub fn run_argv(argv: &[&str], out: &mut dyn Write) -> Result<(), HostError> {
+    use clap::Parser;
+    let cli = crate::cli::Cli::try_parse_from(argv).map_err(|e| HostError::InvalidOption {
+        option: "command line",
+        message: e.to_string(),
+    })?;
+    cli.run(out)
+}

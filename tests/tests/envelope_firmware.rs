@@ -1,0 +1,197 @@
+//! Firmware vs host. The firmware (`firmware/`, Cortex-M7 under QEMU)
+//! prints its Newton results and one `verdict_<i>` line per envelope probe;
+//! this test recomputes every printed value with the host CLI in-process —
+//! `dualrub solve --omega 1065 --json` and
+//! `dualrub envelope check firmware/data/envelope.bin --omega W --amp R --rotor X --json`
+//! — and compares: f64 amplitudes ≤ 1e-9 relative, f32 amplitudes ≤ 1e-3
+//! relative (to the host's f64 solve), verdict and condition codes equal,
+//! verdict distances ≤ 1e-9 relative (they are computed by the same core
+//! code from the same bytes, so in practice they are bit-identical).
+//!
+//! ```sh
+//! bash firmware/ci.sh firmware-out.txt
+//! DUALRUB_FIRMWARE_OUT=$PWD/firmware-out.txt \
+//!   cargo test -p dualrub-tests --test envelope_firmware -- --ignored --nocapture
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use dualrub::cmd::envelope::run_argv;
+use dualrub::envelope::{CheckReport, EnvelopeSet, VerdictRecord};
+use dualrub_core::envelope::{Band, BandId, EnvelopeFile, Kind, Rotor};
+
+fn envelope_path() -> PathBuf {
+    std::env::var_os("DUALRUB_FIRMWARE_ENVELOPE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../firmware/data/envelope.bin")
+        })
+}
+
+fn cli(argv: &[&str]) -> String {
+    let mut out = Vec::new();
+    run_argv(argv, &mut out).unwrap_or_else(|e| panic!("{argv:?}: {e}"));
+    String::from_utf8(out).unwrap()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    if a == b {
+        0.0
+    } else {
+        (a - b).abs() / a.abs().max(b.abs())
+    }
+}
+
+/// The committed envelope fits the firmware's storage (`Band<f32, 8, 512>`
+/// per band, the four bands the firmware loads) and is what the host reads.
+#[test]
+fn firmware_envelope_fits_the_firmware_storage() {
+    let bytes = std::fs::read(envelope_path()).unwrap();
+    let file = EnvelopeFile::parse(&bytes).unwrap();
+    for rotor in [Rotor::Hp, Rotor::Lp] {
+        for kind in [Kind::Rub, Kind::Healthy] {
+            let id = BandId::new(rotor, kind);
+            let mut b: Box<Band<f32, 8, 512>> = Box::new(Band::new(id));
+            b.load(&file, id).unwrap_or_else(|e| panic!("{id}: {e}"));
+        }
+    }
+    let set = EnvelopeSet::from_bytes(&bytes).unwrap();
+    assert_eq!(set.bands.len(), 4);
+}
+
+#[test]
+#[ignore = "needs the firmware's output: DUALRUB_FIRMWARE_OUT=firmware-out.txt (see .ci/run)"]
+fn firmware_output_matches_host() {
+    let path = std::env::var_os("DUALRUB_FIRMWARE_OUT")
+        .expect("set DUALRUB_FIRMWARE_OUT to the saved firmware output");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut kv: BTreeMap<&str, &str> = BTreeMap::new();
+    let mut verdicts = Vec::new();
+    for line in text.lines() {
+        let Some((key, rest)) = line.split_once(' ') else {
+            continue;
+        };
+        if key.starts_with("verdict_") {
+            verdicts.push((key, rest));
+        } else {
+            kv.insert(key, rest.trim());
+        }
+    }
+    assert_eq!(kv.get("status"), Some(&"ok"), "firmware status");
+    let num = |k: &str| -> f64 {
+        kv.get(k)
+            .unwrap_or_else(|| panic!("no `{k}` line"))
+            .parse()
+            .unwrap()
+    };
+
+    // Newton solves vs `dualrub solve --omega 1065 --json`.
+    let omega = num("omega1");
+    let solve: serde_json::Value = serde_json::from_str(
+        cli(&["dualrub", "solve", "--omega", &omega.to_string(), "--json"]).trim(),
+    )
+    .unwrap();
+    let host = |k: &str| solve[k].as_f64().unwrap();
+    let mut rows = Vec::new();
+    for (fw, hk, tol) in [
+        ("r_h_f64", "r_h", 1e-9),
+        ("r_l_f64", "r_l", 1e-9),
+        ("r_h_f32", "r_h", 1e-3),
+        ("r_l_f32", "r_l", 1e-3),
+    ] {
+        let e = rel(num(fw), host(hk));
+        rows.push(format!(
+            "{fw}: firmware {:e}, host {:e}, rel {e:.2e} (tol {tol:e})",
+            num(fw),
+            host(hk)
+        ));
+        assert!(e <= tol, "{fw}: {} vs host {}: {e:e}", num(fw), host(hk));
+    }
+
+    // The f32 path (microfft AFT) on the host gives the firmware's f32
+    // values too (same code, IEEE arithmetic on both).
+    let mut ws = Box::new(dualrub_core::Workspace32::new());
+    let s32 = dualrub_core::solve(
+        &dualrub_core::RotorModel::reference(),
+        &mut ws,
+        omega,
+        dualrub_core::Guess::Linear,
+        &dualrub_core::NewtonOptions::default_for::<f32>(),
+    )
+    .unwrap();
+    for (fw, hv) in [("r_h_f32", s32.r_h), ("r_l_f32", s32.r_l)] {
+        let e = rel(num(fw), hv);
+        rows.push(format!(
+            "{fw}: firmware {:e}, host f32 solve {hv:e}, rel {e:.2e} (tol 1e-9)",
+            num(fw)
+        ));
+        assert!(e <= 1e-9, "{fw}: {} vs host f32 {hv}", num(fw));
+    }
+
+    // Envelope verdicts vs `dualrub envelope check … --json`.
+    assert!(verdicts.len() >= 8, "only {} verdict lines", verdicts.len());
+    let env = envelope_path();
+    let env = env.to_str().unwrap();
+    let mut kinds = std::collections::BTreeSet::new();
+    for (key, rest) in &verdicts {
+        let f: BTreeMap<&str, &str> = rest
+            .split_whitespace()
+            .filter_map(|t| t.split_once('='))
+            .collect();
+        let get = |k: &str| *f.get(k).unwrap_or_else(|| panic!("{key}: no {k}"));
+        let getf = |k: &str| -> f64 { get(k).parse().unwrap() };
+        let out = cli(&[
+            "dualrub",
+            "envelope",
+            "check",
+            env,
+            "--omega",
+            get("omega"),
+            "--amp",
+            get("amp"),
+            "--rotor",
+            get("rotor"),
+            "--json",
+        ]);
+        let rep: CheckReport = serde_json::from_str(out.trim()).unwrap();
+        assert_eq!(rep.omega1, getf("omega"));
+        assert_eq!(rep.amplitude, getf("amp"));
+        let cmp = |name: &str, host: &Option<VerdictRecord>| {
+            let h = host
+                .as_ref()
+                .unwrap_or_else(|| panic!("{key}: host has no {name} band"));
+            assert_eq!(get(name), h.verdict, "{key} {name}: firmware vs host");
+            for (side, hv) in [("above", h.above), ("below", h.below)] {
+                let fv = getf(&format!("{name}_{side}"));
+                let e = rel(fv, hv);
+                assert!(
+                    e <= 1e-9,
+                    "{key} {name}_{side}: firmware {fv:e}, host {hv:e}"
+                );
+            }
+        };
+        cmp("rub", &rep.rub);
+        cmp("healthy", &rep.healthy);
+        assert_eq!(get("condition"), rep.condition, "{key} condition");
+        kinds.insert(rep.rub.as_ref().unwrap().verdict.clone());
+        rows.push(format!(
+            "{key}: {} omega {} amp {}: rub {} healthy {} -> {} (equal)",
+            get("rotor"),
+            get("omega"),
+            get("amp"),
+            get("rub"),
+            get("healthy"),
+            get("condition")
+        ));
+    }
+    for k in ["inside", "above", "below", "between", "out_of_range"] {
+        assert!(
+            kinds.contains(k),
+            "no firmware probe gives `{k}`: {kinds:?}"
+        );
+    }
+    for r in rows {
+        eprintln!("{r}");
+    }
+}
