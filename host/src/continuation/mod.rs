@@ -525,19 +525,39 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
         // point, or (first point already rubbing) solve there directly.
         match points.last() {
             Some(p) if !p.in_contact => {
+                // Grazing speed: root of r_h,lin(ω) − δ by Illinois regula
+                // falsi (superlinear), keeping the last point strictly inside
+                // the clearance; stops at |r_h − δ| ≤ 1e-13 δ.
                 let (mut lo, mut hi) = (p.omega1, omega);
+                let (mut flo, mut fhi) = (p.r_h - delta, r_h - delta);
                 let mut best = (p.u.clone(), p.omega1, p.r_l, p.r_h);
-                for _ in 0..40 {
-                    if hi - lo <= 1e-7 * hi.max(1.0) {
+                let mut side = 0i8;
+                for _ in 0..60 {
+                    if hi - lo <= 1e-13 * hi.max(1.0) || -flo <= 1e-13 * delta {
                         break;
                     }
-                    let mid = 0.5 * (lo + hi);
+                    let mut mid = lo - flo * (hi - lo) / (fhi - flo);
+                    if !(mid > lo && mid < hi) {
+                        mid = 0.5 * (lo + hi);
+                    }
                     match eng.linear(mid, LINEAR_GRID) {
                         Ok((u, rl, rh)) if rh < delta => {
                             lo = mid;
+                            flo = rh - delta;
                             best = (u, mid, rl, rh);
+                            if side == -1 {
+                                fhi *= 0.5;
+                            }
+                            side = -1;
                         }
-                        Ok(_) => hi = mid,
+                        Ok((_, _, rh)) => {
+                            hi = mid;
+                            fhi = rh - delta;
+                            if side == 1 {
+                                flo *= 0.5;
+                            }
+                            side = 1;
+                        }
                         Err(e) => break 'outer fail(mid, e),
                     }
                 }
