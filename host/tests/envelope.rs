@@ -389,13 +389,25 @@ fn cli_export_info_check() {
     let (r, _) = run_cli(&["dualrub", "envelope", "info", "/nonexistent/env.bin"]);
     assert!(matches!(r, Err(HostError::Read { .. })));
 
-    // --case is accepted by the parser but needs the UQ module.
-    let (r, _) = run_cli(&["dualrub", "envelope", "export", "--case", "2", "-o", p]);
-    let msg = r.unwrap_err().to_string();
-    assert!(
-        msg.contains("--case") && msg.contains("--from-sweep"),
-        "{msg}"
-    );
+    // --case N: the UQ envelope (case 2: e1 ± 10 %).
+    let uq_path = dir.join("case2.bin");
+    let (r, out) = run_cli(&[
+        "dualrub",
+        "envelope",
+        "export",
+        "--case",
+        "2",
+        "--rotor",
+        "hp",
+        "--samples",
+        "64",
+        "-o",
+        uq_path.to_str().unwrap(),
+    ]);
+    r.unwrap();
+    assert!(out.contains("2 bands"), "{out}");
+    let uq = EnvelopeSet::read(&uq_path).unwrap();
+    assert_eq!(uq.bands.len(), 2);
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -414,6 +426,7 @@ fn cli_rejects_bad_arguments() {
             "x",
         ],
         &["dualrub", "envelope", "export", "--case", "10", "-o", "x"],
+        &["dualrub", "envelope", "export", "--case", "0", "-o", "x"],
         &[
             "dualrub",
             "envelope",
@@ -466,4 +479,61 @@ fn cli_rejects_bad_arguments() {
     }
     assert_eq!(dualrub::cmd::envelope::parse_fraction("5%"), Ok(0.05));
     assert_eq!(dualrub::cmd::envelope::parse_fraction("0.1"), Ok(0.1));
+}
+
+/// The UQ envelope (case 2, e1 ± 10 %): the rub band holds the surrogate
+/// bounds on the PAI grid (8000 samples per rotor), the nominal response is
+/// inside it, and host → bytes → core gives identical verdicts.
+#[test]
+fn uq_case_envelope_round_trip_and_nominal_inside() {
+    use dualrub::envelope::{from_uq_case, UqEnvelopeOptions};
+    let opts = UqEnvelopeOptions {
+        precision: Precision::F64,
+        rotors: vec![Rotor::Hp, Rotor::Lp],
+        samples: 128,
+    };
+    let host = from_uq_case(&RotorModel::reference(), 2, &opts).unwrap();
+    let rub = host.band(BandId::new(Rotor::Hp, Kind::Rub)).unwrap();
+    assert_eq!(rub.sectors.len(), 5);
+    assert!(rub.sample_count() > 7000, "{}", rub.sample_count());
+    let bytes = host.to_bytes().unwrap();
+    let file = EnvelopeFile::parse(&bytes).unwrap();
+    for band in &host.bands {
+        let mut core: Box<Storage> = Box::new(Band::new(band.id));
+        core.load(&file, band.id).unwrap();
+        for &(w, r) in &random_points(77) {
+            assert_eq!(
+                core.check(w, r),
+                band.check(w, r),
+                "{} ({w}, {r:e})",
+                band.id
+            );
+        }
+    }
+    // The nominal rub response lies in the rub envelope (up to the arc step
+    // at fold tips and corners).
+    let c = curves();
+    let mut outside = 0;
+    for &(w, rl, rh) in &c.rub {
+        for (rotor, r) in [(Rotor::Hp, rh), (Rotor::Lp, rl)] {
+            if !host
+                .band(BandId::new(rotor, Kind::Rub))
+                .unwrap()
+                .check(w, r)
+                .is_inside()
+            {
+                outside += 1;
+            }
+        }
+    }
+    assert!(
+        outside * 50 < 2 * c.rub.len(),
+        "{outside} of {}",
+        2 * c.rub.len()
+    );
+    eprintln!(
+        "UQ case 2 envelope: {} bytes; nominal path points outside the rub band: {outside} of {}",
+        bytes.len(),
+        2 * c.rub.len()
+    );
 }

@@ -17,7 +17,9 @@ use dualrub_core::envelope::{self as env, BandSource, Precision, Rotor, SectorSo
 use serde::Serialize;
 
 use crate::cli::ModelArgs;
-use crate::envelope::{from_sweep, EnvelopeSet, SweepEnvelopeOptions, DEFAULT_A_SCALE};
+use crate::envelope::{
+    from_sweep, from_uq_case, EnvelopeSet, SweepEnvelopeOptions, UqEnvelopeOptions, DEFAULT_A_SCALE,
+};
 use crate::error::HostError;
 
 /// Arguments of `dualrub envelope`.
@@ -93,7 +95,11 @@ pub struct ExportArgs {
     /// linear model) ± `--margin`.
     #[arg(long, conflicts_with = "case", required_unless_present = "case")]
     pub from_sweep: bool,
-    /// Build the bands from the UQ case N (1..=9) of the paper.
+    /// Build the bands from the UQ case N (1..=9) of the paper: the rub
+    /// envelope from the surrogate bounds on the PAI grid (issue 4), the
+    /// healthy band from the no-rub responses at the interval box's vertices
+    /// and centre (`--samples` per sector; `--margin`, `--a-scale`,
+    /// `--from/--to` do not apply).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=9))]
     pub case: Option<u8>,
     /// Relative half-width of the band with --from-sweep: `5%` or `0.05`.
@@ -204,23 +210,20 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
 }
 
 fn export(args: &ExportArgs, out: &mut dyn Write) -> Result<(), HostError> {
-    if let Some(case) = args.case {
-        return Err(HostError::InvalidOption {
-            option: "--case",
-            message: format!(
-                "UQ envelopes (case {case}) are not wired up yet: the UQ/PAI module (issue 4) \
-                 does not provide bounds in a stable form yet; use --from-sweep --margin 5% \
-                 for a deterministic band"
-            ),
-        });
-    }
-    let set = {
-        let model = args.model.load()?;
-        let rotors = match args.rotor {
-            RotorChoice::Both => vec![Rotor::Hp, Rotor::Lp],
-            RotorChoice::Hp => vec![Rotor::Hp],
-            RotorChoice::Lp => vec![Rotor::Lp],
+    let model = args.model.load()?;
+    let rotors = match args.rotor {
+        RotorChoice::Both => vec![Rotor::Hp, Rotor::Lp],
+        RotorChoice::Hp => vec![Rotor::Hp],
+        RotorChoice::Lp => vec![Rotor::Lp],
+    };
+    let set = if let Some(case) = args.case {
+        let opts = UqEnvelopeOptions {
+            precision: args.precision.into(),
+            rotors,
+            samples: args.samples as usize,
         };
+        from_uq_case(&model, case as u32, &opts)?
+    } else {
         let opts = SweepEnvelopeOptions {
             margin: args.margin,
             samples: args.samples as usize,
