@@ -396,7 +396,19 @@ impl Curve {
                     });
                 }
             }
-            c.extend(pts[i0..=i1].iter().map(|p| (p.omega1, p.r_h, p.r_l)));
+            // (The continuation may repeat the grazing point as its first
+            // point: drop coincident nodes.)
+            for p in &pts[i0..=i1] {
+                let q = (p.omega1, p.r_h, p.r_l);
+                let same = c.last().is_some_and(|l: &(f64, f64, f64)| {
+                    (q.0 - l.0).abs() <= 1e-9 * (1.0 + q.0.abs())
+                        && (q.1 - l.1).abs() <= 1e-9 * delta
+                        && (q.2 - l.2).abs() <= 1e-9 * delta
+                });
+                if !same {
+                    c.push(q);
+                }
+            }
             if i1 + 1 < pts.len() {
                 let (a, b) = (&pts[i1], &pts[i1 + 1]);
                 let exit = match shared {
@@ -540,7 +552,7 @@ impl Curve {
                 Segment::Linear { w_a, w_b } => {
                     out.push((*w_a, self.linear.eval(rotor, *w_a)));
                     for &w in self.linear.knots() {
-                        if w > *w_a && w < *w_b {
+                        if interior(w, *w_a, *w_b) {
                             out.push((w, self.linear.eval(rotor, w)));
                         }
                     }
@@ -553,6 +565,14 @@ impl Curve {
         }
         out
     }
+}
+
+/// A linear-response knot strictly inside (a, b), not within 1e-7 rad/s
+/// (relative) of either end: a knot (almost) on a segment end would only
+/// add a round-off-sized step there.
+fn interior(w: f64, a: f64, b: f64) -> bool {
+    let tol = 1e-7 * (1.0 + w.abs());
+    w > a + tol && w < b - tol
 }
 
 fn pick(rotor: Rotor, p: &(f64, f64, f64)) -> f64 {
@@ -698,7 +718,7 @@ fn split_parts(curve: &Curve, rotor: Rotor, r0: f64) -> Vec<PartGeom> {
                 // Probe points: a, interior knots, b.
                 let mut probes = vec![a];
                 for &w in lin.knots() {
-                    if w > a.0 && w < b.0 {
+                    if interior(w, a.0, b.0) {
                         probes.push((w, lin.eval(rotor, w)));
                     }
                 }
@@ -714,6 +734,8 @@ fn split_parts(curve: &Curve, rotor: Rotor, r0: f64) -> Vec<PartGeom> {
                         let c = (wc, r0);
                         if c.0 > start.0 {
                             cur.subs.push(Sub::Linear { a: start, b: c });
+                        } else {
+                            close_at(&mut cur, c);
                         }
                         finish_part(&mut parts, &mut cur, c, &mut side);
                         start = c;
@@ -747,6 +769,8 @@ fn split_parts(curve: &Curve, rotor: Rotor, r0: f64) -> Vec<PartGeom> {
                             cur.subs.push(Sub::Contact {
                                 pts: std::mem::take(&mut acc),
                             });
+                        } else {
+                            close_at(&mut cur, c);
                         }
                         finish_part(&mut parts, &mut cur, c, &mut side);
                         acc = vec![c];
@@ -766,6 +790,20 @@ fn split_parts(curve: &Curve, rotor: Rotor, r0: f64) -> Vec<PartGeom> {
     cur.at_end = true;
     parts.push(cur);
     parts
+}
+
+/// Makes the part's last piece end exactly at the crossing `c` (a crossing
+/// at the very first node of the next segment).
+fn close_at(cur: &mut PartGeom, c: (f64, f64)) {
+    match cur.subs.last_mut() {
+        Some(Sub::Linear { b, .. }) => *b = c,
+        Some(Sub::Contact { pts }) => {
+            if let Some(l) = pts.last_mut() {
+                *l = c;
+            }
+        }
+        None => {}
+    }
 }
 
 fn finish_part(parts: &mut Vec<PartGeom>, cur: &mut PartGeom, _c: (f64, f64), side: &mut bool) {
@@ -1101,7 +1139,7 @@ impl PaiLayout {
                 Sub::Linear { a: pa, b: pb } => {
                     let mut knots = vec![(pa.0, t_of(pa.0, pa.1))];
                     for &w in lin.knots() {
-                        if w > pa.0 && w < pb.0 {
+                        if interior(w, pa.0, pb.0) {
                             knots.push((w, t_of(w, lin.eval(self.rotor, w))));
                         }
                     }
@@ -1234,7 +1272,7 @@ fn part_nodes(curve: &Curve, rotor: Rotor, p: &PartGeom) -> Vec<(f64, f64)> {
             Sub::Linear { a, b } => {
                 v.push(*a);
                 for &w in curve.linear.knots() {
-                    if w > a.0 && w < b.0 {
+                    if interior(w, a.0, b.0) {
                         v.push((w, curve.linear.eval(rotor, w)));
                     }
                 }

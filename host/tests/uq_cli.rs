@@ -1,0 +1,242 @@
+//! The `dualrub uq`, `ism` and `cases` subcommands through the binary:
+//! outputs and their public keys/columns, bad input, and a killed ISM run
+//! that resumes from its checkpoint.
+
+use std::path::PathBuf;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn dualrub(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dualrub"))
+        .args(args)
+        .output()
+        .expect("cannot run the dualrub binary")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("uq-cli-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn assert_fails_naming(o: &Output, needles: &[&str]) {
+    let err = text(&o.stderr);
+    assert!(!o.status.success(), "expected failure; stderr: {err}");
+    assert!(!err.contains("panicked"), "panic: {err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr does not name {n:?}: {err}");
+    }
+}
+
+#[test]
+fn bad_input_fails_cleanly() {
+    let d = scratch("bad");
+    let out = d.to_str().unwrap();
+    assert_fails_naming(
+        &dualrub(&["uq", "--uncertain", "e9=10%", "--out", out]),
+        &["unknown parameter `e9`"],
+    );
+    assert_fails_naming(
+        &dualrub(&["uq", "--uncertain", "E1=10%", "--out", out]),
+        &["did you mean `e1`"],
+    );
+    assert_fails_naming(
+        &dualrub(&["uq", "--uncertain", "e1=0%", "--out", out]),
+        &["> 0 %"],
+    );
+    assert_fails_naming(
+        &dualrub(&["uq", "--uncertain", "Kc=100%", "--out", out]),
+        &["< 100 %"],
+    );
+    assert_fails_naming(
+        &dualrub(&["uq", "--uncertain", "e1=-5%", "--out", out]),
+        &["> 0 %"],
+    );
+    assert_fails_naming(&dualrub(&["uq", "--case", "10", "--out", out]), &["1 to 9"]);
+    assert_fails_naming(&dualrub(&["ism", "--case", "0", "--out", out]), &["1 to 9"]);
+    assert_fails_naming(&dualrub(&["uq", "--out", out]), &["--case"]);
+    assert_fails_naming(
+        &dualrub(&["uq", "--case", "2", "--uncertain", "e1=1%", "--out", out]),
+        &["cannot be used with"],
+    );
+    assert_fails_naming(
+        &dualrub(&["ism", "--case", "2", "--samples", "1", "--out", out]),
+        &["--samples"],
+    );
+    // Origins under which the deterministic curve is not single-valued.
+    assert_fails_naming(
+        &dualrub(&[
+            "uq",
+            "--case",
+            "2",
+            "--origins",
+            "0,887,967,1110,1500",
+            "--out",
+            out,
+        ]),
+        &["not single-valued", "sector 3"],
+    );
+    assert!(
+        !d.join("uq.json").exists(),
+        "a failed run leaves no outputs"
+    );
+}
+
+#[test]
+fn uq_writes_bounds_json_and_plots() {
+    let d = scratch("uq");
+    let o = dualrub(&["uq", "--case", "2", "--out", d.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let csv = std::fs::read_to_string(d.join("bounds.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "rotor,sample,origin,omega0,alpha,rho_lo,rho_hi,omega_lo,r_lo,omega_hi,r_hi,rho_nominal"
+    );
+    assert_eq!(csv.lines().filter(|l| l.starts_with("r_h,")).count(), 8000);
+    assert_eq!(csv.lines().filter(|l| l.starts_with("r_l,")).count(), 8000);
+    for l in lines.take(50) {
+        let f: Vec<f64> = l.split(',').skip(3).map(|x| x.parse().unwrap()).collect();
+        assert!(f[2] <= f[3] + 1e-12, "rho_lo <= rho_hi: {l}");
+    }
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("uq.json")).unwrap()).unwrap();
+    assert_eq!(j["case"], 2);
+    assert_eq!(j["sample_count"], 10);
+    assert_eq!(j["order"], 4);
+    assert_eq!(j["uncertain"][0]["name"], "e1");
+    assert!(j["timings"]["total_s"].as_f64().unwrap() > 0.0);
+    assert_eq!(
+        j["layouts"][0]["omega0"],
+        serde_json::json!([0.0, 887.0, 967.0, 1068.0, 1500.0])
+    );
+    for f in [
+        "uq_r_h.png",
+        "uq_r_l.svg",
+        "uq_polar_r_h_1.png",
+        "uq_polar_r_h_3.svg",
+    ] {
+        assert!(d.join(f).metadata().unwrap().len() > 1000, "{f}");
+    }
+}
+
+#[test]
+fn ism_reports_eta_and_resumes_after_a_kill() {
+    // Case 2 on a 7-sample grid (small for CI).
+    let d = scratch("ism");
+    let out = d.to_str().unwrap();
+    // A staged first run: 3 samples, then stop.
+    let o = dualrub(&[
+        "ism",
+        "--case",
+        "2",
+        "--samples",
+        "7",
+        "--max-new",
+        "3",
+        "--out",
+        out,
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("3 of 7 done (3 computed now, 0 resumed)"),
+        "{}",
+        text(&o.stdout)
+    );
+    assert!(!d.join("ism.json").exists());
+    // A run killed while it computes.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dualrub"))
+        .args([
+            "ism",
+            "--case",
+            "2",
+            "--samples",
+            "7",
+            "--out",
+            out,
+            "--no-plots",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let ckpt = d.join("ism.checkpoint");
+    let size0 = ckpt.metadata().unwrap().len();
+    let t = Instant::now();
+    while ckpt.metadata().map(|m| m.len()).unwrap_or(0) == size0
+        && t.elapsed() < Duration::from_secs(60)
+    {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    // The rerun completes the grid; every sample exactly once.
+    let o = dualrub(&["ism", "--case", "2", "--samples", "7", "--out", out]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let s = text(&o.stdout);
+    let re = |key: &str| -> usize {
+        let i = s.find(key).unwrap_or_else(|| panic!("{key} in {s}"));
+        s[..i]
+            .split(|c: char| !c.is_ascii_digit())
+            .filter(|x| !x.is_empty())
+            .last()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let (now, resumed) = (re(" computed now"), re(" resumed)"));
+    assert!(s.contains("7 of 7 done"), "{s}");
+    assert_eq!(now + resumed, 7, "{s}");
+    assert!(
+        resumed >= 4,
+        "the killed run's finished samples were kept: {s}"
+    );
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("ism.json")).unwrap()).unwrap();
+    for rotor in ["r_h", "r_l"] {
+        let e = &j["max_eta_percent"][rotor];
+        for k in ["lower", "upper"] {
+            let v = e[k].as_f64().unwrap();
+            assert!(v >= 0.0 && v <= 0.5, "{rotor} {k}: {v}");
+            assert!(e[format!("{k}_index")].as_u64().unwrap() < 8000);
+        }
+    }
+    assert_eq!(j["total_samples"], 7);
+    assert_eq!(j["complete"], true);
+    for f in ["ism_r_h.png", "ism_r_l.png", "eta.png", "eta.svg"] {
+        assert!(d.join(f).exists(), "{f}");
+    }
+    // A third run resumes everything and computes nothing.
+    let o = dualrub(&[
+        "ism",
+        "--case",
+        "2",
+        "--samples",
+        "7",
+        "--out",
+        out,
+        "--no-plots",
+    ]);
+    assert!(
+        text(&o.stdout).contains("(0 computed now, 7 resumed)"),
+        "{}",
+        text(&o.stdout)
+    );
+    // Another case with the same checkpoint is refused.
+    let o = dualrub(&[
+        "ism",
+        "--case",
+        "1",
+        "--samples",
+        "7",
+        "--out",
+        out,
+        "--no-plots",
+    ]);
+    assert_fails_naming(&o, &["another run"]);
+}
