@@ -184,7 +184,7 @@ fn ism_reports_eta_and_resumes_after_a_kill() {
         s[..i]
             .split(|c: char| !c.is_ascii_digit())
             .filter(|x| !x.is_empty())
-            .last()
+            .next_back()
             .unwrap()
             .parse()
             .unwrap()
@@ -202,7 +202,7 @@ fn ism_reports_eta_and_resumes_after_a_kill() {
         let e = &j["max_eta_percent"][rotor];
         for k in ["lower", "upper"] {
             let v = e[k].as_f64().unwrap();
-            assert!(v >= 0.0 && v <= 0.5, "{rotor} {k}: {v}");
+            assert!((0.0..=0.5).contains(&v), "{rotor} {k}: {v}");
             assert!(e[format!("{k}_index")].as_u64().unwrap() < 8000);
         }
     }

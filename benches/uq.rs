@@ -1,0 +1,52 @@
+//! UQ benchmarks (issue 4): the surrogate pipeline end to end (nominal
+//! sweep, collocation sweeps in parallel on all cores, PAI, least squares,
+//! bounds) for case 2 (n = 1, 10 sweeps; target ≤ 1 s on 2 cores) and
+//! case 8 (n = 3, q = 3, 40 sweeps; target ≤ 5 s), plus one UQ sample
+//! (sweep + curve + PAI of both rotors) and the bounds of case 8 alone.
+//!
+//! Run: `cargo bench -p dualrub-benches --bench uq`
+//! The full ISM of case 9 (21³ = 9261 sweeps) is a separate command:
+//! `time dualrub ism --case 9 --samples 21 --out out/ism9` (resumable).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dualrub::core::RotorParams;
+use dualrub::uq::{self, IntervalModel, UqSettings};
+use std::time::Duration;
+
+fn space(case: u32) -> IntervalModel {
+    IntervalModel::new(RotorParams::REFERENCE, uq::case(case).expect("case")).expect("model")
+}
+
+fn end_to_end(c: &mut Criterion) {
+    let settings = UqSettings::default();
+    eprintln!("cores: {:?}", std::thread::available_parallelism());
+    let mut g = c.benchmark_group("uq");
+    g.sample_size(10).measurement_time(Duration::from_secs(20));
+    for case in [2u32, 8] {
+        let sp = space(case);
+        let r = uq::run_uq(&sp, &settings, &|_, _| {}).expect("uq run");
+        eprintln!(
+            "case {case}: n = {}, q = {}, {} sweeps; timings {:?}",
+            sp.dim(),
+            r.order,
+            r.points.len(),
+            r.timings
+        );
+        g.bench_function(format!("case{case}_end_to_end"), |b| {
+            b.iter(|| uq::run_uq(&sp, &settings, &|_, _| {}).expect("uq run"))
+        });
+    }
+    let sp = space(2);
+    let nom = uq::nominal(&sp, &settings).expect("nominal");
+    g.bench_function("one_sample_sweep_and_pai", |b| {
+        b.iter(|| uq::sample_rho(&sp, &nom, &settings.sweep, &[0.3]).expect("sample"))
+    });
+    let r8 = uq::run_uq(&space(8), &settings, &|_, _| {}).expect("uq run");
+    g.bench_function("case8_bounds_only", |b| {
+        b.iter(|| r8.surrogates[0].bounds())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, end_to_end);
+criterion_main!(benches);
