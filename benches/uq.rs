@@ -1,7 +1,7 @@
 //! UQ benchmarks (issue 4): the surrogate pipeline end to end (nominal
 //! sweep, collocation sweeps in parallel on all cores, PAI, least squares,
 //! bounds) for case 2 (n = 1, 10 sweeps; target ≤ 1 s on 2 cores) and
-//! case 8 (n = 3, q = 3, 40 sweeps; target ≤ 5 s), plus one UQ sample
+//! case 8 (n = 3, q = 4, 70 sweeps; target ≤ 5 s), plus one UQ sample
 //! (sweep + curve + PAI of both rotors) and the bounds of case 8 alone.
 //!
 //! Run: `cargo bench -p dualrub-benches --bench uq`

@@ -37,7 +37,7 @@ pub struct UqArgs {
     /// e1, e2, C1, C2, C3, K1, K2, K3, Khl, lam, Kc, delta, mu, ml, mh.
     #[arg(long, value_name = "NAME=BETA")]
     pub uncertain: Vec<String>,
-    /// Surrogate order q (default 4 for one or two variables, 3 for more).
+    /// Surrogate order q (default 4 for up to three variables, 3 for more).
     #[arg(long, value_name = "Q")]
     pub order: Option<usize>,
     /// Seed of the collocation point choice.

@@ -38,16 +38,18 @@ pub use interval::{case, IntervalModel, Uncertain};
 
 /// Default surrogate order q for n variables.
 ///
-/// * n = 1: q = 4 (the paper's); 10 collocation sweeps.
-/// * n = 2: q = 4 — 15 terms, 30 sweeps; a 2-variable ISM 21×21 check
-///   (tests/tests/uq.rs) shows q = 4 keeps η well under 1 %.
-/// * n ≥ 3: q = 3 — 20 terms, 40 sweeps (q = 4 would need 70, beyond the
-///   5 s budget of case 8 on two cores); the responses are smooth in each
-///   parameter over the ±3…10 % intervals, and case 9 against the full
-///   21³ ISM measures the effect (BENCHMARKS.md).
+/// * n = 1: q = 4 (the paper's): 5 terms, 10 collocation sweeps. Case 2
+///   against ISM(21): max η 0.19 % (tests/tests/uq.rs).
+/// * n = 2: q = 4: 15 terms, 30 sweeps. e1, e2 ± 5 % against ISM 21×21:
+///   max η 0.14 %.
+/// * n = 3: q = 4: 35 terms, 70 sweeps, ≈ 3.7 s on two cores (target 5 s).
+///   Measured on case 9 against the full 21³ ISM: q = 4 gives max η 0.52 %
+///   (r_h) and 1.26 % (r_l, one angle in the fold of the second peak);
+///   q = 3 (40 sweeps, ≈ 2.1 s) gives 1.16 % and 1.58 %.
+/// * n ≥ 4: q = 3 (the sweep count of q = 4 grows as 2·(n+4)!/(n! 4!)).
 pub fn default_order(n: usize) -> usize {
     match n {
-        0..=2 => 4,
+        0..=3 => 4,
         _ => 3,
     }
 }
