@@ -348,7 +348,7 @@ pub fn polar_plot(res: &UqResult, k: usize, part: usize) -> LinePlot {
         plot.series.push(ser);
     }
     let b = &res.bounds[k];
-    for (name, v) in [("lower bound", &b.rho_lo), ("upper bound", &b.rho_hi)] {
+    for (name, v) in [("bound, rho min", &b.rho_lo), ("bound, rho max", &b.rho_hi)] {
         let pts: Vec<(f64, f64)> = alpha
             .iter()
             .zip(&v[range.clone()])
@@ -379,12 +379,15 @@ pub fn ism_plot(res: &UqResult, ism: &IsmResult, k: usize, title: &str) -> LineP
     }
     let (lo, hi) = res.bounds[k].cartesian(l);
     p.series.push(Series::dashed(
-        "surrogate lower bound",
+        "surrogate bound, rho min",
         mm(&lo),
         Color::BLACK,
     ));
-    p.series
-        .push(Series::dashed("surrogate upper bound", mm(&hi), Color::RED));
+    p.series.push(Series::dashed(
+        "surrogate bound, rho max",
+        mm(&hi),
+        Color::RED,
+    ));
     let delta = res.nominal.model.params().delta;
     p.hlines
         .push(RefLine::new(delta * MM, "clearance", Color::GREY));
