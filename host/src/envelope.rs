@@ -768,14 +768,57 @@ pub fn from_sweep(
 // From a UQ run (issue 4: PAI + Chebyshev surrogate)
 // ---------------------------------------------------------------------------
 
+/// One PAI sector from its angle samples (uniform, in path order, α_end
+/// not included) and bounds: reversed if α decreases, and closed at α_end
+/// by linear extrapolation of the last two samples (clamped to
+/// 0 ≤ ρ_lo ≤ ρ_hi), so that neighbouring sectors meet on r = r0 without
+/// the one-step gap the PAI's sampling leaves.
+fn pai_sector(
+    omega0: f64,
+    r0: f64,
+    a_scale: f64,
+    mut alpha: Vec<f64>,
+    mut rho_lo: Vec<f64>,
+    mut rho_hi: Vec<f64>,
+    alpha_end: f64,
+) -> SectorData {
+    let extend = |v: &mut Vec<f64>| {
+        let e = match v.as_slice() {
+            [.., a, b] => 2.0 * b - a,
+            [b] => *b,
+            [] => 0.0,
+        };
+        v.push(e);
+    };
+    if alpha.last() != Some(&alpha_end) {
+        alpha.push(alpha_end);
+        extend(&mut rho_lo);
+        extend(&mut rho_hi);
+        let n = rho_lo.len() - 1;
+        rho_lo[n] = rho_lo[n].max(0.0);
+        rho_hi[n] = rho_hi[n].max(rho_lo[n]);
+    }
+    if alpha.len() >= 2 && alpha[alpha.len() - 1] < alpha[0] {
+        alpha.reverse();
+        rho_lo.reverse();
+        rho_hi.reverse();
+    }
+    SectorData {
+        omega0,
+        r0,
+        a_scale,
+        alpha,
+        rho_lo,
+        rho_hi,
+    }
+}
+
 /// The rub envelope of one rotor from a UQ result: one sector per PAI part
-/// (origin ω0, r0 and A of the layout), the part's angle samples (reversed
-/// if they decrease along the path) with the surrogate bounds ρ_lo, ρ_hi.
-/// The PAI samples a part at α_start + i·(α_end − α_start)/N, i < N, so
-/// α_end (where the part meets the next one on r = r0, or the curve's end)
-/// is not a sample; to close the one-step gap between sectors the band is
-/// extended to α_end by linear extrapolation of the last two samples
-/// (clamped to 0 ≤ ρ_lo ≤ ρ_hi).
+/// (origin ω0, r0 and A of the layout), the part's angle samples with the
+/// surrogate bounds ρ_lo, ρ_hi. The PAI samples a part at
+/// α_start + i·(α_end − α_start)/N, i < N, so α_end (where the part meets
+/// the next one on r = r0, or the curve's end) is not a sample; the sector
+/// is closed there by linear extrapolation ([`pai_sector`]).
 pub fn band_from_uq(res: &crate::uq::UqResult, rotor: Rotor) -> Result<BandData, HostError> {
     let k = match rotor {
         Rotor::Hp => 0,
@@ -797,42 +840,154 @@ pub fn band_from_uq(res: &crate::uq::UqResult, rotor: Rotor) -> Result<BandData,
         };
         let n = part.samples;
         let step = (part.alpha_end - part.alpha_start) / n as f64;
-        let mut alpha: Vec<f64> = (0..=n)
-            .map(|i| part.alpha_start + i as f64 * step)
-            .collect();
-        alpha[n] = part.alpha_end;
-        let extend = |v: &[f64]| -> Vec<f64> {
-            let mut out = v.to_vec();
-            let e = match v {
-                [.., a, b] => 2.0 * b - a,
-                [b] => *b,
-                [] => 0.0,
-            };
-            out.push(e);
-            out
-        };
-        let mut rho_lo = extend(lo);
-        let mut rho_hi = extend(hi);
-        rho_lo[n] = rho_lo[n].max(0.0);
-        rho_hi[n] = rho_hi[n].max(rho_lo[n]);
-        if step < 0.0 {
-            alpha.reverse();
-            rho_lo.reverse();
-            rho_hi.reverse();
-        }
-        sectors.push(SectorData {
-            omega0: part.omega0,
-            r0: layout.r0,
-            a_scale: layout.a_scale,
+        let alpha: Vec<f64> = (0..n).map(|i| part.alpha_start + i as f64 * step).collect();
+        sectors.push(pai_sector(
+            part.omega0,
+            layout.r0,
+            layout.a_scale,
             alpha,
-            rho_lo,
-            rho_hi,
-        });
+            lo.to_vec(),
+            hi.to_vec(),
+            part.alpha_end,
+        ));
     }
     Ok(BandData {
         id: BandId::new(rotor, Kind::Rub),
         sectors,
     })
+}
+
+/// Envelopes from the output directory of any `dualrub uq` run:
+/// `DIR/bounds.csv` (columns `rotor, origin, alpha, rho_lo, rho_hi`, per
+/// angle sample) and `DIR/uq.json` (per rotor `r0`, `a_scale`, `omega0` of
+/// the layouts; the nominal `parameters` and the `uncertain` list). The rub
+/// envelope per rotor is the surrogate bounds (sectors closed at α_end, one
+/// uniform step past the last sample: [`pai_sector`]); the healthy band is
+/// rebuilt from the interval model as for `--case` ([`healthy_band_for_uq`]).
+pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, HostError> {
+    let read = |name: &str| {
+        let path = dir.join(name);
+        std::fs::read_to_string(&path).map_err(|error| HostError::Read { path, error })
+    };
+    let bad = |message: String| HostError::EnvelopeBuild {
+        message: format!("UQ run in `{}`: {message}", dir.display()),
+    };
+    let doc: serde_json::Value =
+        serde_json::from_str(&read("uq.json")?).map_err(|e| bad(format!("uq.json: {e}")))?;
+    let csv = read("bounds.csv")?;
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines
+        .next()
+        .ok_or_else(|| bad("bounds.csv is empty".into()))?
+        .split(',')
+        .collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| bad(format!("bounds.csv has no `{name}` column")))
+    };
+    let (c_rotor, c_origin, c_alpha, c_lo, c_hi) = (
+        col("rotor")?,
+        col("origin")?,
+        col("alpha")?,
+        col("rho_lo")?,
+        col("rho_hi")?,
+    );
+    // (rotor name, origin) -> (α, ρ_lo, ρ_hi) in file order.
+    let mut rows: std::collections::BTreeMap<(String, usize), Vec<[f64; 3]>> = Default::default();
+    for (ln, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |c: usize| -> Result<f64, HostError> {
+            f.get(c)
+                .and_then(|v| v.parse().ok())
+                .ok_or_else(|| bad(format!("bounds.csv line {}: bad number", ln + 2)))
+        };
+        let rotor = f.get(c_rotor).copied().unwrap_or_default().to_string();
+        let origin = num(c_origin)? as usize;
+        rows.entry((rotor, origin))
+            .or_default()
+            .push([num(c_alpha)?, num(c_lo)?, num(c_hi)?]);
+    }
+    // The interval model, for the healthy band.
+    let mut params = dualrub_core::RotorParams::REFERENCE;
+    if let Some(map) = doc["parameters"].as_object() {
+        for (k, v) in map {
+            let field =
+                Field::from_name(k).ok_or_else(|| bad(format!("unknown parameter `{k}`")))?;
+            *params.get_mut(field) = v
+                .as_f64()
+                .ok_or_else(|| bad(format!("parameter `{k}` is not a number")))?;
+        }
+    }
+    let vars = doc["uncertain"]
+        .as_array()
+        .ok_or_else(|| bad("uq.json has no `uncertain` list".into()))?
+        .iter()
+        .map(|u| {
+            let name = u["name"].as_str().unwrap_or_default();
+            let field = Field::from_name(name)
+                .ok_or_else(|| bad(format!("unknown uncertain parameter `{name}`")))?;
+            let beta = u["beta"]
+                .as_f64()
+                .ok_or_else(|| bad(format!("`{name}`: no beta")))?;
+            crate::uq::Uncertain::new(field, beta)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let space = crate::uq::IntervalModel::new(params, vars)?;
+    let layouts = doc["layouts"]
+        .as_array()
+        .ok_or_else(|| bad("uq.json has no `layouts`".into()))?;
+    let mut bands = Vec::new();
+    for &rotor in &opts.rotors {
+        let name = if rotor == Rotor::Hp { "r_h" } else { "r_l" };
+        let layout = layouts
+            .iter()
+            .find(|l| l["rotor"] == name)
+            .ok_or_else(|| bad(format!("uq.json has no layout for {name}")))?;
+        let r0 = layout["r0"]
+            .as_f64()
+            .ok_or_else(|| bad(format!("{name}: no r0")))?;
+        let a_scale = layout["a_scale"]
+            .as_f64()
+            .ok_or_else(|| bad(format!("{name}: no a_scale")))?;
+        let omega0: Vec<f64> = layout["omega0"]
+            .as_array()
+            .map(|v| v.iter().filter_map(|x| x.as_f64()).collect())
+            .unwrap_or_default();
+        let mut sectors = Vec::new();
+        for (k, &w0) in omega0.iter().enumerate() {
+            let part = rows
+                .get(&(name.to_string(), k))
+                .ok_or_else(|| bad(format!("bounds.csv has no samples of {name} sector {k}")))?;
+            let alpha: Vec<f64> = part.iter().map(|r| r[0]).collect();
+            let end = match alpha.as_slice() {
+                [.., a, b] => 2.0 * b - a,
+                _ => return Err(bad(format!("{name} sector {k}: fewer than 2 samples"))),
+            };
+            sectors.push(pai_sector(
+                w0,
+                r0,
+                a_scale,
+                alpha,
+                part.iter().map(|r| r[1]).collect(),
+                part.iter().map(|r| r[2]).collect(),
+                end,
+            ));
+        }
+        bands.push(BandData {
+            id: BandId::new(rotor, Kind::Rub),
+            sectors,
+        });
+        bands.push(healthy_band_for_uq(
+            &space,
+            rotor,
+            r0,
+            a_scale,
+            opts.samples,
+        )?);
+    }
+    EnvelopeSet::new(opts.precision, bands)
 }
 
 /// The healthy (no-rub) band for a UQ case: the linear responses (clearance
@@ -892,7 +1047,7 @@ pub fn healthy_band_for_uq(
     })
 }
 
-/// Options of [`from_uq_case`].
+/// Options of [`from_uq_case`] and [`from_uq_dir`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct UqEnvelopeOptions {
     /// File precision.

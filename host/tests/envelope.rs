@@ -531,6 +531,37 @@ fn uq_case_envelope_round_trip_and_nominal_inside() {
         "{outside} of {}",
         2 * c.rub.len()
     );
+    // The same from the files of a `dualrub uq --case 2` run (--from-uq).
+    let dir = std::env::temp_dir().join(format!("dualrub-env-uq-{}", std::process::id()));
+    let (r, _) = run_cli(&[
+        "dualrub",
+        "uq",
+        "--case",
+        "2",
+        "--no-plots",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    r.unwrap();
+    let from_dir = dualrub::envelope::from_uq_dir(&dir, &opts).unwrap();
+    let mut differ = 0;
+    for (a, b) in host.bands.iter().zip(&from_dir.bands) {
+        assert_eq!(a.id, b.id);
+        for &(w, r) in &random_points(78) {
+            let (va, vb) = (a.check(w, r), b.check(w, r));
+            let (a1, a2) = va.distances();
+            let (b1, b2) = vb.distances();
+            if va.code() != vb.code() || (a1 - b1).abs() > 1e-15 || (a2 - b2).abs() > 1e-15 {
+                differ += 1;
+            }
+        }
+    }
+    // The angles in bounds.csv are the layout's to the last bit or two, and
+    // the closing ray is extrapolated one uniform step past the last sample
+    // instead of the layout's α_end: margins agree to ~1e-19 m, verdicts
+    // (all but possibly a point on an edge) are the same.
+    assert!(differ <= 2, "{differ}");
+    std::fs::remove_dir_all(&dir).ok();
     eprintln!(
         "UQ case 2 envelope: {} bytes; nominal path points outside the rub band: {outside} of {}",
         bytes.len(),

@@ -1,6 +1,6 @@
 //! `dualrub envelope …`: response envelopes for condition monitoring.
 //!
-//! * `dualrub envelope export (--from-sweep [--margin 5%] | --case N) -o env.bin
+//! * `dualrub envelope export (--from-sweep [--margin 5%] | --case N | --from-uq DIR) -o env.bin
 //!   [--samples 256] [--precision f64|f32] [--a-scale 5e5] [--rotor both|hp|lp]
 //!   [--from 0] [--to 1500] [--params FILE.toml]` — writes an envelope file
 //!   (format: [`dualrub_core::envelope::format`]) with, per rotor, the rub
@@ -18,7 +18,8 @@ use serde::Serialize;
 
 use crate::cli::ModelArgs;
 use crate::envelope::{
-    from_sweep, from_uq_case, EnvelopeSet, SweepEnvelopeOptions, UqEnvelopeOptions, DEFAULT_A_SCALE,
+    from_sweep, from_uq_case, from_uq_dir, EnvelopeSet, SweepEnvelopeOptions, UqEnvelopeOptions,
+    DEFAULT_A_SCALE,
 };
 use crate::error::HostError;
 
@@ -90,11 +91,17 @@ impl From<PrecisionArg> for Precision {
 
 /// Arguments of `dualrub envelope export`.
 #[derive(Debug, Clone, clap::Args)]
+#[command(group(clap::ArgGroup::new("source").required(true).args(["from_sweep", "case", "from_uq"])))]
 pub struct ExportArgs {
     /// Build the bands from the deterministic sweep (rub model and no-rub
     /// linear model) ± `--margin`.
-    #[arg(long, conflicts_with = "case", required_unless_present = "case")]
+    #[arg(long)]
     pub from_sweep: bool,
+    /// Build the bands from the output directory of a `dualrub uq` run
+    /// (`bounds.csv`, `uq.json`): the rub envelope from its bounds, the
+    /// healthy band as for `--case` (`--samples` per sector).
+    #[arg(long, value_name = "DIR")]
+    pub from_uq: Option<PathBuf>,
     /// Build the bands from the UQ case N (1..=9) of the paper: the rub
     /// envelope from the surrogate bounds on the PAI grid (issue 4), the
     /// healthy band from the no-rub responses at the interval box's vertices
@@ -216,13 +223,15 @@ fn export(args: &ExportArgs, out: &mut dyn Write) -> Result<(), HostError> {
         RotorChoice::Hp => vec![Rotor::Hp],
         RotorChoice::Lp => vec![Rotor::Lp],
     };
+    let uq_opts = UqEnvelopeOptions {
+        precision: args.precision.into(),
+        rotors: rotors.clone(),
+        samples: args.samples as usize,
+    };
     let set = if let Some(case) = args.case {
-        let opts = UqEnvelopeOptions {
-            precision: args.precision.into(),
-            rotors,
-            samples: args.samples as usize,
-        };
-        from_uq_case(&model, case as u32, &opts)?
+        from_uq_case(&model, case as u32, &uq_opts)?
+    } else if let Some(dir) = &args.from_uq {
+        from_uq_dir(dir, &uq_opts)?
     } else {
         let opts = SweepEnvelopeOptions {
             margin: args.margin,
