@@ -38,7 +38,7 @@ use crate::error::HostError;
 /// The paper's amplitude factor: 500 rad/s per mm = 5e5 rad/s per m.
 pub const DEFAULT_A_SCALE: f64 = 5e5;
 
-/// Clearance used for the no-rub (linear) reference model [m]: far above
+/// Clearance used for the no-rub (linear) reference model \[m\]: far above
 /// any amplitude, so the sweep never leaves the linear march.
 pub const NO_RUB_CLEARANCE: f64 = 1.0;
 
@@ -49,17 +49,17 @@ pub const NO_RUB_CLEARANCE: f64 = 1.0;
 /// One sector (polar origin and its samples) in plain arrays.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SectorData {
-    /// Origin speed ω0 [rad/s].
+    /// Origin speed ω0 \[rad/s\].
     pub omega0: f64,
-    /// Origin amplitude r0 [m].
+    /// Origin amplitude r0 \[m\].
     pub r0: f64,
     /// Amplitude factor A [rad/s per m].
     pub a_scale: f64,
-    /// Angle samples α_j [rad], strictly increasing.
+    /// Angle samples α_j \[rad\], strictly increasing.
     pub alpha: Vec<f64>,
-    /// Lower radii ρ_lo(α_j) [rad/s].
+    /// Lower radii ρ_lo(α_j) \[rad/s\].
     pub rho_lo: Vec<f64>,
-    /// Upper radii ρ_hi(α_j) [rad/s].
+    /// Upper radii ρ_hi(α_j) \[rad/s\].
     pub rho_hi: Vec<f64>,
 }
 
@@ -322,14 +322,14 @@ impl EnvelopeSet {
 pub struct VerdictRecord {
     /// `inside`, `above`, `below`, `between`, `out_of_range`, `invalid_input`.
     pub verdict: String,
-    /// r − nearest admissible amplitude below r [m] (0 if none):
+    /// r − nearest admissible amplitude below r \[m\] (0 if none):
     /// [`Verdict::distances`].
     pub above: f64,
-    /// Nearest admissible amplitude above r − r [m] (0 if none).
+    /// Nearest admissible amplitude above r − r \[m\] (0 if none).
     pub below: f64,
     /// The sector whose band contains the point ([`env::locate`]), if any.
     pub sector: Option<usize>,
-    /// The point's polar angle in that sector [rad].
+    /// The point's polar angle in that sector \[rad\].
     pub alpha: Option<f64>,
 }
 
@@ -349,9 +349,9 @@ impl VerdictRecord {
 /// The result of `dualrub envelope check`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CheckReport {
-    /// LP speed [rad/s].
+    /// LP speed \[rad/s\].
     pub omega1: f64,
-    /// Measured amplitude [m].
+    /// Measured amplitude \[m\].
     pub amplitude: f64,
     /// `hp` or `lp`.
     pub rotor: String,
@@ -652,9 +652,9 @@ pub struct SweepEnvelopeOptions {
     pub precision: Precision,
     /// Rotors to include (bands: rub and healthy for each).
     pub rotors: Vec<Rotor>,
-    /// Sweep start speed [rad/s].
+    /// Sweep start speed \[rad/s\].
     pub from: f64,
-    /// Sweep end speed [rad/s].
+    /// Sweep end speed \[rad/s\].
     pub to: f64,
 }
 
@@ -672,7 +672,7 @@ impl Default for SweepEnvelopeOptions {
     }
 }
 
-/// One point of a deterministic response path: (ω1 [rad/s], r_l [m], r_h [m]).
+/// One point of a deterministic response path: (ω1 \[rad/s\], r_l \[m\], r_h \[m\]).
 pub type ResponsePoint = (f64, f64, f64);
 
 /// The deterministic response paths of [`sweep_curves`].
@@ -818,7 +818,7 @@ fn pai_sector(
 /// surrogate bounds ρ_lo, ρ_hi. The PAI samples a part at
 /// α_start + i·(α_end − α_start)/N, i < N, so α_end (where the part meets
 /// the next one on r = r0, or the curve's end) is not a sample; the sector
-/// is closed there by linear extrapolation ([`pai_sector`]).
+/// is closed there by linear extrapolation (`pai_sector`).
 pub fn band_from_uq(res: &crate::uq::UqResult, rotor: Rotor) -> Result<BandData, HostError> {
     let k = match rotor {
         Rotor::Hp => 0,
@@ -862,7 +862,7 @@ pub fn band_from_uq(res: &crate::uq::UqResult, rotor: Rotor) -> Result<BandData,
 /// angle sample) and `DIR/uq.json` (per rotor `r0`, `a_scale`, `omega0` of
 /// the layouts; the nominal `parameters` and the `uncertain` list). The rub
 /// envelope per rotor is the surrogate bounds (sectors closed at α_end, one
-/// uniform step past the last sample: [`pai_sector`]); the healthy band is
+/// uniform step past the last sample: `pai_sector`); the healthy band is
 /// rebuilt from the interval model as for `--case` ([`healthy_band_for_uq`]).
 pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, HostError> {
     let read = |name: &str| {

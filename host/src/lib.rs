@@ -17,6 +17,9 @@
 //!   * [`cli`] and [`cmd`]: the `dualrub` command-line tool
 //!     (`dualrub solve --omega <rad/s> [--params FILE.toml] [--json]`);
 //!   * [`output`]: atomic output files;
+//!   * [`envelope`]: response envelopes for condition monitoring — band
+//!     files for the firmware (`dualrub envelope export/check/info`), built
+//!     from a sweep ± a margin or from the UQ bounds, and the host's check;
 //!   * [`error`]: [`HostError`], with messages naming the offending key,
 //!     path or value.
 //!

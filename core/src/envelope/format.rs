@@ -22,12 +22,12 @@
 //!   sector, S times
 //!     0  u32     n: sample count, 2 ..= 1 048 576
 //!     4  u32     reserved, 0
-//!     8  W       ω0 [rad/s]
-//!    +W  W       r0 [m]
+//!     8  W       ω0 \[rad/s\]
+//!    +W  W       r0 \[m\]
 //!   +2W  W       A (a_scale) [rad/s per m], > 0
-//!   +3W  W × n   α_j [rad]: strictly increasing, |α| ≤ 4π, steps < π, span ≤ 2π
-//!        W × n   ρ_lo,j [rad/s]: ≥ 0
-//!        W × n   ρ_hi,j [rad/s]: ≥ ρ_lo,j
+//!   +3W  W × n   α_j \[rad\]: strictly increasing, |α| ≤ 4π, steps < π, span ≤ 2π
+//!        W × n   ρ_lo,j \[rad/s\]: ≥ 0
+//!        W × n   ρ_hi,j \[rad/s\]: ≥ ρ_lo,j
 //! trailer
 //!  L−4 u32     CRC-32/ISO-HDLC of bytes 0 .. L−4
 //! ```
@@ -66,7 +66,7 @@ pub const MAX_SECTORS: usize = 64;
 pub const MIN_SAMPLES: usize = 2;
 /// Most samples in a sector.
 pub const MAX_SAMPLES: usize = 1 << 20;
-/// Largest file accepted [bytes].
+/// Largest file accepted \[bytes\].
 pub const MAX_FILE_LEN: usize = 64 << 20;
 
 /// Which count a [`FormatError`] is about.
@@ -144,7 +144,7 @@ pub enum FormatError {
     },
     /// The input (or its declared length) exceeds [`MAX_FILE_LEN`].
     TooLarge {
-        /// The length [bytes] (saturated at `u32::MAX`).
+        /// The length \[bytes\] (saturated at `u32::MAX`).
         len: u32,
     },
     /// Not an envelope file.
@@ -244,7 +244,7 @@ pub enum FormatError {
     PrecisionLoss,
     /// The output buffer of [`encode`] has the wrong size.
     BufferSize {
-        /// Needed [bytes].
+        /// Needed \[bytes\].
         needed: u32,
         /// Given.
         found: u32,

@@ -277,9 +277,9 @@ impl Precision {
 /// The polar origin of one sector.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SectorParams {
-    /// Origin speed ω0 [rad/s].
+    /// Origin speed ω0 \[rad/s\].
     pub omega0: f64,
-    /// Origin amplitude r0 [m].
+    /// Origin amplitude r0 \[m\].
     pub r0: f64,
     /// Amplitude factor A [rad/s per m] (> 0): y = (r − r0)·A.
     pub a_scale: f64,
@@ -304,7 +304,7 @@ impl SectorParams {
 /// One angle sample of a sector, as f64.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SamplePoint {
-    /// Polar angle α_j [rad].
+    /// Polar angle α_j \[rad\].
     pub alpha: f64,
     /// Lower radius ρ_lo(α_j) [rad/s, scaled plane].
     pub rho_lo: f64,
@@ -360,7 +360,7 @@ impl<B: BandSource + ?Sized> BandSource for &B {
 // Validation (shared by the parser, the in-memory builder and the writer)
 // ---------------------------------------------------------------------------
 
-/// Largest |α| accepted [rad] (angles may be unwrapped past ±π).
+/// Largest |α| accepted \[rad\] (angles may be unwrapped past ±π).
 pub const ALPHA_LIMIT: f64 = 2.0 * TAU;
 
 /// Checks one sector: origin finite, A > 0 finite, ≥ 2 samples, α finite,
@@ -484,7 +484,7 @@ const EMPTY_SLOT: Slot = Slot {
 
 /// One band in fixed-capacity storage: at most `S` sectors and `N` angle
 /// samples in all (pooled: sectors may differ in length), values stored as
-/// `T` (`f32` or `f64`). Size ≈ 32·S + 3·N·size_of::<T>() bytes; `new` is a
+/// `T` (`f32` or `f64`). Size ≈ 32·S + 3·N·`size_of::<T>()` bytes; `new` is a
 /// `const fn`, so a `static` goes to `.bss`.
 ///
 /// Fill it from a file with [`Band::load`] / [`Band::load_bytes`] or in
@@ -768,22 +768,22 @@ impl<T: Sample, const S: usize, const N: usize> BandSource for Band<T, S, N> {
 pub enum Verdict {
     /// Inside the band.
     Inside,
-    /// Above every amplitude the band admits at this speed, by `margin` [m].
+    /// Above every amplitude the band admits at this speed, by `margin` \[m\].
     Above {
-        /// r − (highest admissible amplitude) [m].
+        /// r − (highest admissible amplitude) \[m\].
         margin: f64,
     },
-    /// Below every amplitude the band admits at this speed, by `margin` [m].
+    /// Below every amplitude the band admits at this speed, by `margin` \[m\].
     Below {
-        /// (lowest admissible amplitude) − r [m].
+        /// (lowest admissible amplitude) − r \[m\].
         margin: f64,
     },
     /// Between two branches of a multi-valued band (a gap in the admissible
     /// amplitudes at this speed).
     Between {
-        /// r − (nearest admissible amplitude below r) [m].
+        /// r − (nearest admissible amplitude below r) \[m\].
         above: f64,
-        /// (nearest admissible amplitude above r) − r [m].
+        /// (nearest admissible amplitude above r) − r \[m\].
         below: f64,
     },
     /// The band admits no amplitude at this speed.
@@ -806,7 +806,7 @@ impl Verdict {
         }
     }
 
-    /// The signed margin [m]: + for `Above`, − for `Below`, 0 otherwise
+    /// The signed margin \[m\]: + for `Above`, − for `Below`, 0 otherwise
     /// (`Between`: the smaller distance, signed towards it).
     pub fn signed_margin(&self) -> f64 {
         match *self {
@@ -823,7 +823,7 @@ impl Verdict {
         }
     }
 
-    /// The two distances of any verdict, (`above`, `below`) [m]: how far r is
+    /// The two distances of any verdict, (`above`, `below`) \[m\]: how far r is
     /// above the nearest admissible amplitude below it, and below the
     /// nearest admissible amplitude above it; 0 where there is none
     /// (`Above { margin }` → (margin, 0), `Below { margin }` → (0, margin),
@@ -1029,8 +1029,8 @@ fn scan_sector<S: SectorSource>(s: &S, omega1: f64, acc: &mut Acc) {
     }
 }
 
-/// The verdict for a measured amplitude `amplitude` [m] at LP speed
-/// `omega1` [rad/s] (see the [module docs](self): vertical cross-section of
+/// The verdict for a measured amplitude `amplitude` \[m\] at LP speed
+/// `omega1` \[rad/s\] (see the [module docs](self): vertical cross-section of
 /// the band at `omega1`, margins in metres of amplitude). Cost: one pass
 /// over the samples, trigonometry only for quadrilaterals within reach of
 /// the speed; no allocation, constant stack.
@@ -1063,10 +1063,10 @@ pub struct Location {
     pub sector: usize,
     /// j with α_j ≤ θ ≤ α_{j+1}.
     pub sample: usize,
-    /// The point's polar angle θ in this sector [rad] (unwrapped into the
+    /// The point's polar angle θ in this sector \[rad\] (unwrapped into the
     /// sector's span).
     pub alpha: f64,
-    /// The point's polar radius ρ [rad/s].
+    /// The point's polar radius ρ \[rad/s\].
     pub rho: f64,
     /// ρ_lo(θ): where the ray at θ meets the lower chord.
     pub rho_lo: f64,
@@ -1145,7 +1145,7 @@ pub fn locate<B: BandSource + ?Sized>(band: &B, omega1: f64, amplitude: f64) -> 
     None
 }
 
-/// Smallest and largest ω1 [rad/s] of any band vertex: the speed range in
+/// Smallest and largest ω1 \[rad/s\] of any band vertex: the speed range in
 /// which [`check`] can answer other than `OutOfRange` (`None` for an empty
 /// band).
 pub fn omega_range<B: BandSource + ?Sized>(band: &B) -> Option<(f64, f64)> {

@@ -125,10 +125,10 @@ pub struct ExportArgs {
     /// Which rotors.
     #[arg(long, value_enum, default_value_t = RotorChoice::Both)]
     pub rotor: RotorChoice,
-    /// Sweep start speed [rad/s].
+    /// Sweep start speed \[rad/s\].
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub from: f64,
-    /// Sweep end speed [rad/s].
+    /// Sweep end speed \[rad/s\].
     #[arg(long, default_value_t = 1500.0, allow_negative_numbers = true)]
     pub to: f64,
     /// Output file.
@@ -144,10 +144,10 @@ pub struct ExportArgs {
 pub struct CheckArgs {
     /// The envelope file.
     pub file: PathBuf,
-    /// Measured LP speed omega1 [rad/s].
+    /// Measured LP speed omega1 \[rad/s\].
     #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true, value_parser = parse_finite)]
     pub omega: f64,
-    /// Measured amplitude [m] of the chosen rotor.
+    /// Measured amplitude \[m\] of the chosen rotor.
     #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = parse_finite)]
     pub amp: f64,
     /// Whose amplitude.
