@@ -45,8 +45,8 @@ pub mod output;
 pub mod pai;
 pub mod params_file;
 pub mod plot;
-pub mod uq;
 pub mod simulate;
+pub mod uq;
 
 pub use error::HostError;
 pub use output::write_atomic;

@@ -183,8 +183,7 @@ fn ism_reports_eta_and_resumes_after_a_kill() {
         let i = s.find(key).unwrap_or_else(|| panic!("{key} in {s}"));
         s[..i]
             .split(|c: char| !c.is_ascii_digit())
-            .filter(|x| !x.is_empty())
-            .next_back()
+            .rfind(|x| !x.is_empty())
             .unwrap()
             .parse()
             .unwrap()
