@@ -36,9 +36,9 @@ const NQ: usize = <Nh5 as dualrub_core::Dims>::NQ;
 /// Bordered system size.
 const NB: usize = NQ + 1;
 /// Amplitude grid of the linear march: a linear response has only the
-/// frequencies 0, ω1, ω2, so a 32² scan finds the right basin and the
+/// frequencies 0, ω1, ω2, so a 16² scan finds the right basin and the
 /// Newton refinement the maximum (tested against a zoomed scan).
-const LINEAR_GRID: usize = 32;
+const LINEAR_GRID: usize = 16;
 
 /// One point of the response path.
 #[derive(Debug, Clone, PartialEq)]
