@@ -106,6 +106,15 @@ pub fn parse_omega(s: &str) -> Result<f64, String> {
     Ok(omega)
 }
 
+/// Test helper: parses `argv` and runs the command into a buffer.
+#[cfg(test)]
+pub(crate) fn run_cli(argv: &[&str]) -> (Result<(), HostError>, String) {
+    let cli = Cli::try_parse_from(argv).expect("valid command line");
+    let mut out = Vec::new();
+    let r = cli.run(&mut out);
+    (r, String::from_utf8(out).expect("UTF-8 output"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

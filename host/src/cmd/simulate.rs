@@ -197,15 +197,8 @@ fn write_text(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cli::Cli;
+    use crate::cli::{run_cli, Cli};
     use clap::Parser;
-
-    fn run_cli(argv: &[&str]) -> (Result<(), HostError>, String) {
-        let cli = Cli::try_parse_from(argv).unwrap();
-        let mut out = Vec::new();
-        let r = cli.run(&mut out);
-        (r, String::from_utf8(out).unwrap())
-    }
 
     #[test]
     fn json_has_exactly_the_documented_keys() {

@@ -188,15 +188,7 @@ fn write_text(model: &RotorModel, sol: &Solution, out: &mut dyn Write) -> std::i
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cli::Cli;
-    use clap::Parser;
-
-    fn run_cli(argv: &[&str]) -> (Result<(), HostError>, String) {
-        let cli = Cli::try_parse_from(argv).unwrap();
-        let mut out = Vec::new();
-        let r = cli.run(&mut out);
-        (r, String::from_utf8(out).unwrap())
-    }
+    use crate::cli::run_cli;
 
     #[test]
     fn json_record_matches_library() {
