@@ -24,6 +24,15 @@ pub enum HostError {
         /// The I/O error.
         error: std::io::Error,
     },
+    /// An output path that is not a regular file or a new path (device
+    /// node, FIFO, symbolic link, directory, …): refused, never replaced.
+    #[error("refusing to write `{}`: it is {kind} (give a new path or a regular file)", path.display())]
+    NotRegular {
+        /// The path given.
+        path: PathBuf,
+        /// What it is.
+        kind: &'static str,
+    },
     /// A parameter-file problem, attributed to the file it came from.
     #[error("parameter file `{}`: {error}", path.display())]
     InFile {

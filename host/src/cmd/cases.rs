@@ -1,7 +1,8 @@
 //! `dualrub cases [--out DIR]`: runs the paper's nine cases (model.md §6)
 //! and writes one report page summarising each case's band (like the
 //! paper's Section 6.3): `DIR/report.md` with the figures of every case in
-//! `DIR/caseN/` (`bounds.csv`, `uq.json`, `uq_r_h.png`, `uq_r_l.png`, …).
+//! `DIR/caseN/` (`bounds.csv`, `uq.json`, `uq_r_h.png`, `uq_r_l.png`, …),
+//! all one output set (switched in together, see [`crate::output`]).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -27,7 +28,6 @@ pub struct Args {
 pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     let model = args.model.load()?;
     let mut top = OutputSet::new(&args.out)?;
-    let mut sets = Vec::new();
     let mut md = String::from(
         "# Interval responses of the rub-impact dual rotor: the nine cases\n\n\
          Chebyshev total-degree surrogate by improved collocation with polar angle \
@@ -43,10 +43,9 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
         let space = IntervalModel::new(*model.params(), interval::case(n)?)?;
         let settings = UqSettings::default();
         let res = run_surrogate(&space, &settings)?;
-        let dir = args.out.join(format!("case{n}"));
-        let mut files = OutputSet::new(&dir)?;
-        stage_uq(&mut files, &res, Some(n), settings.seed, true)?;
-        sets.push(files);
+        top.set_prefix(&format!("case{n}"));
+        stage_uq(&mut top, &res, Some(n), settings.seed, true)?;
+        top.set_prefix("");
         let w = |k: usize| {
             output::sector_widths(&res.nominal.layouts[k], &res.bounds[k])
                 .iter()
@@ -80,11 +79,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     md.push('\n');
     md.push_str(&sections);
     top.stage("report.md", md.as_bytes())?;
-    let mut written = Vec::new();
-    for s in sets {
-        written.extend(s.commit()?);
-    }
-    written.extend(top.commit()?);
+    let written = top.commit()?;
     writeln!(
         out,
         "wrote {} files; report {}",

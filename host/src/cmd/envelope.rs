@@ -217,6 +217,8 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
 }
 
 fn export(args: &ExportArgs, out: &mut dyn Write) -> Result<(), HostError> {
+    // A device node, FIFO or symbolic link is refused before the work.
+    crate::output::check_output_file(&args.out)?;
     let model = args.model.load()?;
     let rotors = match args.rotor {
         RotorChoice::Both => vec![Rotor::Hp, Rotor::Lp],

@@ -66,6 +66,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
         });
     }
     let mut files = OutputSet::new(&args.out)?;
+    files.owns(&["ism.json", "ism_*", "eta.svg", "eta.png"]);
     let res = run_surrogate(&space, &settings)?;
     let checkpoint = (!args.no_checkpoint).then(|| {
         args.checkpoint

@@ -1,7 +1,8 @@
 //! `dualrub sweep [--from 0] [--to 1500] [--out DIR] [--params FILE]`:
 //! the steady-state response curve over the LP speed by continuation.
 //!
-//! Writes, all-or-nothing, into DIR (default `out`):
+//! Writes, all-or-nothing, into DIR (default `out`; a sweep that does not
+//! reach its end speed writes nothing and leaves DIR unchanged):
 //! * `sweep.csv` — one row per path point, in path order, columns
 //!   `omega1,omega2,r_l,r_h,arc_length,newton_iterations,in_contact,contact_points,d_omega_ds`;
 //! * `sweep.json` — folds, rub bands, counts, timings, termination, the
@@ -126,6 +127,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     let settings = SweepSettings::new(args.from, args.to).map_err(invalid)?;
     let model = args.model.load()?;
     let mut files = OutputSet::new(&args.out)?;
+    files.owns(&["sweep.csv", "sweep.json", "sweep.svg", "sweep.png"]);
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = indicatif::ProgressBar::new(1000);
         if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {msg}") {
@@ -138,16 +140,23 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     if let Some(b) = &progress.bar {
         b.finish_and_clear();
     }
+    if !branch.termination.is_success() {
+        // An incomplete sweep never replaces a complete set: nothing is
+        // written (the staging directory is removed with `files`).
+        writeln!(out, "{}", report(&model, &branch)).map_err(HostError::Output)?;
+        return Err(HostError::Sweep {
+            message: format!(
+                "{}; nothing written, `{}` is unchanged",
+                branch.termination,
+                args.out.display()
+            ),
+        });
+    }
     write_outputs(&mut files, &model, &settings, &branch, !args.no_plots)?;
     let written = files.commit()?;
     writeln!(out, "{}", report(&model, &branch)).map_err(HostError::Output)?;
     for p in &written {
         writeln!(out, "wrote {}", p.display()).map_err(HostError::Output)?;
-    }
-    if !branch.termination.is_success() {
-        return Err(HostError::Sweep {
-            message: branch.termination.to_string(),
-        });
     }
     Ok(())
 }

@@ -188,6 +188,9 @@ pub fn report(res: &UqResult) -> String {
     s.trim_end().to_string()
 }
 
+/// The names a `uq` output set owns (replaced as a whole by the next run).
+pub const UQ_FILES: &[&str] = &["bounds.csv", "uq.json", "uq_*"];
+
 /// Stages `bounds.csv`, `uq.json` and the plots.
 pub fn stage_uq(
     files: &mut OutputSet,
@@ -218,6 +221,7 @@ pub fn stage_uq(
 pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     let (space, settings) = args.uq.load()?;
     let mut files = OutputSet::new(&args.out)?;
+    files.owns(UQ_FILES);
     let res = run_surrogate(&space, &settings)?;
     stage_uq(
         &mut files,

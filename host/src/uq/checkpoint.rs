@@ -61,6 +61,9 @@ impl Checkpoint {
             message,
         };
         let io = |e: std::io::Error| fail(e.to_string());
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(io)?;
+        }
         let mut file = OpenOptions::new()
             .read(true)
             .write(true)

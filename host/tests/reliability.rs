@@ -1,0 +1,274 @@
+//! Reliability of the CLI (issue 9): outputs never lose data, checkpoints
+//! are locked, wrong answers are not accepted silently, exit codes are
+//! honest. Each test is a reproduction from the issue.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn dualrub() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dualrub"))
+}
+
+/// A fresh directory under the target dir (a real file system, so that
+/// `chattr` and device nodes work, unlike on some tmpfs).
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("reliability-{name}"));
+    let _ = Command::new("chattr").arg("-R").arg("-i").arg(&d).output();
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn entries(d: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Runs a tool; `None` (with a message) when it is missing or fails.
+fn tool(argv: &[&str]) -> Option<()> {
+    match Command::new(argv[0]).args(&argv[1..]).output() {
+        Ok(o) if o.status.success() => Some(()),
+        Ok(o) => {
+            eprintln!("skipping: `{}` failed: {}", argv.join(" "), stderr(&o));
+            None
+        }
+        Err(e) => {
+            eprintln!("skipping: `{}` unavailable: {e}", argv[0]);
+            None
+        }
+    }
+}
+
+// ---- 1. device nodes and symlinks are never replaced ----
+
+#[test]
+fn item1_device_node_fifo_and_symlink_outputs_are_refused() {
+    use std::os::unix::fs::FileTypeExt;
+    let d = scratch("item1");
+    let export = |out: &Path| {
+        dualrub()
+            .args(["envelope", "export", "--from-sweep", "--out"])
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    // A character device (/dev/null's numbers); needs root.
+    let dev = d.join("null-dev");
+    if tool(&["mknod", "-m", "666", dev.to_str().unwrap(), "c", "1", "3"]).is_some() {
+        let o = export(&dev);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert!(stderr(&o).contains("character device"), "{}", stderr(&o));
+        let t = std::fs::symlink_metadata(&dev).unwrap().file_type();
+        assert!(t.is_char_device(), "the device node was replaced");
+    }
+    // A FIFO (no root needed).
+    let fifo = d.join("fifo");
+    if tool(&["mkfifo", fifo.to_str().unwrap()]).is_some() {
+        let o = export(&fifo);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert!(stderr(&o).contains("FIFO"), "{}", stderr(&o));
+        assert!(std::fs::symlink_metadata(&fifo)
+            .unwrap()
+            .file_type()
+            .is_fifo());
+    }
+    // A symbolic link to a regular file: refused, link and file untouched.
+    let target = d.join("target.bin");
+    std::fs::write(&target, b"keep").unwrap();
+    let link = d.join("link.bin");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    let o = export(&link);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("symbolic link"), "{}", stderr(&o));
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert_eq!(std::fs::read(&target).unwrap(), b"keep");
+    // A new path still works.
+    let fresh = d.join("new.bin");
+    let o = export(&fresh);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::metadata(&fresh).unwrap().is_file());
+}
+
+// ---- 2. output sets are all-or-nothing ----
+
+fn sweep(out: &Path, extra: &[&str]) -> Output {
+    dualrub()
+        .args(["sweep", "--no-plots", "--out"])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+/// The set in `dir` is one run's: the CSV has the JSON's point count and
+/// ends at its `to`.
+fn consistent_set(dir: &Path) -> (usize, f64) {
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("sweep.json")).unwrap()).unwrap();
+    let rows = csv.lines().count() - 1;
+    assert_eq!(rows as u64, json["points"].as_u64().unwrap(), "mixed set");
+    let last: f64 = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let to = json["to"].as_f64().unwrap();
+    // The last point is the end speed to the continuation's precision.
+    assert!(
+        (last - to).abs() < 1e-6 * to,
+        "csv ends at {last}, json to = {to}"
+    );
+    (rows, to)
+}
+
+#[test]
+fn item2_failed_run_on_bad_parameters_keeps_the_good_set() {
+    let d = scratch("item2-params");
+    let good = d.join("good");
+    let o = sweep(&good, &["--to", "1000"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = [
+        std::fs::read(good.join("sweep.csv")).unwrap(),
+        std::fs::read(good.join("sweep.json")).unwrap(),
+    ];
+    let base = include_str!("../data/rotor.toml");
+    for (key, bad) in [("lam", "2"), ("Kc", "1e15")] {
+        let text: String = base
+            .lines()
+            .map(|l| {
+                if l.trim_start().starts_with(&format!("{key} "))
+                    || l.trim_start().starts_with(&format!("{key}="))
+                {
+                    format!("{key} = {bad}")
+                } else {
+                    l.to_string()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
+        assert!(
+            text.contains(&format!("{key} = {bad}")),
+            "{key} not replaced"
+        );
+        let p = d.join(format!("bad-{key}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let o = sweep(&good, &["--to", "1200", "--params", p.to_str().unwrap()]);
+        assert_ne!(o.status.code(), Some(0), "{key} = {bad} succeeded");
+        assert_eq!(
+            std::fs::read(good.join("sweep.csv")).unwrap(),
+            before[0],
+            "{key}"
+        );
+        assert_eq!(
+            std::fs::read(good.join("sweep.json")).unwrap(),
+            before[1],
+            "{key}"
+        );
+        assert_eq!(entries(&good), ["sweep.csv", "sweep.json"], "{key}");
+        assert_eq!(entries(&d).iter().filter(|n| n.starts_with('.')).count(), 0);
+    }
+}
+
+#[test]
+fn item2_immutable_member_never_leaves_a_mixed_set() {
+    let d = scratch("item2-chattr");
+    let m = d.join("M");
+    let o = sweep(&m, &["--to", "1000"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json = m.join("sweep.json");
+    if tool(&["chattr", "+i", json.to_str().unwrap()]).is_none() {
+        return;
+    }
+    let o = sweep(&m, &["--to", "1200"]);
+    let _ = tool(&["chattr", "-R", "-i", d.to_str().unwrap()]);
+    // Whatever the exit code, M holds one complete set: before the fix, the
+    // new sweep.csv sat next to the old sweep.json.
+    let (_, to) = consistent_set(&m);
+    assert_eq!(to, 1200.0, "{}", stderr(&o));
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The set directory as a whole immutable: nothing can change, exit 1.
+    if tool(&["chattr", "+i", m.to_str().unwrap()]).is_none() {
+        return;
+    }
+    let o = sweep(&m, &["--to", "1100"]);
+    let _ = tool(&["chattr", "-R", "-i", d.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(consistent_set(&m).1, 1200.0);
+    assert_eq!(entries(&d), ["M"], "staging left behind");
+}
+
+#[test]
+fn item2_kill_9_at_any_moment_leaves_one_complete_set() {
+    let d = scratch("item2-kill");
+    let m = d.join("M");
+    let o = sweep(&m, &["--to", "1000"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Kill runs at increasing delays across the whole run (the last ones
+    // finish); after every kill M is one complete set of one run.
+    for (i, delay_ms) in [0u64, 20, 40, 60, 80, 100, 130, 160, 200, 300, 1000]
+        .iter()
+        .enumerate()
+    {
+        let to = if i % 2 == 0 { "1100" } else { "1000" };
+        let mut child = dualrub()
+            .args(["sweep", "--no-plots", "--to", to, "--out"])
+            .arg(&m)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(*delay_ms));
+        let _ = child.kill();
+        let _ = child.wait();
+        let (_, got) = consistent_set(&m);
+        assert!(got == 1000.0 || got == 1100.0);
+    }
+}
+
+// ---- 3. stale temporary files are cleaned by the next run ----
+
+#[test]
+fn item3_next_run_removes_stale_temporaries_of_a_killed_run() {
+    let d = scratch("item3");
+    let m = d.join("M");
+    let o = sweep(&m, &["--to", "1000"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // A pid that no longer exists: a child that has exited.
+    let mut c = Command::new("true").spawn().unwrap();
+    let dead = c.id();
+    c.wait().unwrap();
+    // What a `kill -9` leaves: a staging directory of the set, and a
+    // temporary file of a single output.
+    let stage = d.join(format!(".M.dualrub-stage.{dead}.0"));
+    std::fs::create_dir(&stage).unwrap();
+    std::fs::write(stage.join("sweep.csv"), vec![b'x'; 1 << 20]).unwrap();
+    let tmp = d.join(format!(".env.bin.{dead}.3.tmp"));
+    std::fs::write(&tmp, b"partial").unwrap();
+    let o = sweep(&m, &["--to", "1000"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stage.exists(), "stale staging directory kept");
+    let o = dualrub()
+        .args(["envelope", "export", "--from-sweep", "--out"])
+        .arg(d.join("env.bin"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!tmp.exists(), "stale temporary file kept");
+    assert_eq!(entries(&d), ["M", "env.bin"]);
+}
