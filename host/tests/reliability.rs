@@ -272,3 +272,30 @@ fn item3_next_run_removes_stale_temporaries_of_a_killed_run() {
     assert!(!tmp.exists(), "stale temporary file kept");
     assert_eq!(entries(&d), ["M", "env.bin"]);
 }
+
+// ---- 4. a checkpoint in use by another run is refused at once ----
+
+#[test]
+fn item4_second_ism_on_a_locked_checkpoint_fails_at_once() {
+    let d = scratch("item4");
+    let ckpt = d.join("ism.checkpoint");
+    let f = std::fs::File::create(&ckpt).unwrap();
+    // The lock another running `dualrub ism` holds (flock, like it).
+    f.try_lock().unwrap();
+    let t0 = std::time::Instant::now();
+    let o = dualrub()
+        .args(["ism", "--case", "2", "--samples", "7", "--no-plots", "--out"])
+        .arg(d.join("out"))
+        .arg("--checkpoint")
+        .arg(&ckpt)
+        .output()
+        .unwrap();
+    let took = t0.elapsed().as_secs_f64();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("locked"), "{}", stderr(&o));
+    // "At once": before the surrogate (which takes seconds in a debug
+    // build); 1.5 s leaves room for a loaded CI machine.
+    assert!(took < 1.5, "took {took} s");
+    assert_eq!(std::fs::metadata(&ckpt).unwrap().len(), 0, "checkpoint touched");
+    assert!(!d.join("out").exists(), "an output directory was left");
+}

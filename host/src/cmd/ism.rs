@@ -65,14 +65,18 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
             ),
         });
     }
-    let mut files = OutputSet::new(&args.out)?;
-    files.owns(&["ism.json", "ism_*", "eta.svg", "eta.png"]);
-    let res = run_surrogate(&space, &settings)?;
+    ism::grid_total(args.samples, space.dim())?;
     let checkpoint = (!args.no_checkpoint).then(|| {
         args.checkpoint
             .clone()
             .unwrap_or_else(|| args.out.join("ism.checkpoint"))
     });
+    if let Some(p) = &checkpoint {
+        crate::uq::checkpoint::check_unlocked(p)?;
+    }
+    let mut files = OutputSet::new(&args.out)?;
+    files.owns(&["ism.json", "ism_*", "eta.svg", "eta.png"]);
+    let res = run_surrogate(&space, &settings)?;
     let ism_settings = IsmSettings {
         samples: args.samples,
         checkpoint: checkpoint.clone(),

@@ -10,8 +10,15 @@
 //!
 //! Every record is written with one `write_all` and made durable with
 //! `sync_data` before the sample counts as done. On opening, the records are
-//! read back; a torn or corrupt tail (a run killed mid-write) is truncated
-//! away, so the sample it held is simply not done yet. A key that differs
+//! read back; a torn tail (a run killed mid-write: no valid record after
+//! it) is truncated away, so the sample it held is simply not done yet. A
+//! corrupt record followed by valid ones (a flipped bit) is skipped and
+//! counted, with a warning: the records after it are kept, and only the
+//! corrupt record's sample is computed again.
+//!
+//! An open checkpoint holds an exclusive advisory lock on the file (`flock`
+//! via `std::fs::File::try_lock`): a second run on the same checkpoint fails
+//! at once instead of recomputing and interleaving records. A key that differs
 //! from the current run's is an error (the file belongs to another run).
 //! Hence a killed run that is started again computes exactly the samples
 //! without a record: none twice, none lost.
@@ -45,11 +52,41 @@ pub struct Record {
     pub payload: Vec<f64>,
 }
 
-/// An open checkpoint (appends are serialised by a lock).
+/// An open checkpoint (appends are serialised by a lock; the file is
+/// locked against other processes while it is open).
 #[derive(Debug)]
 pub struct Checkpoint {
     path: PathBuf,
     file: Mutex<File>,
+    corrupt: usize,
+}
+
+/// Takes the exclusive lock of `file` (the checkpoint at `path`) or fails
+/// at once naming the path.
+fn lock(file: &File, path: &Path) -> Result<(), HostError> {
+    match file.try_lock() {
+        Ok(()) => Ok(()),
+        Err(std::fs::TryLockError::WouldBlock) => Err(HostError::Checkpoint {
+            path: path.to_path_buf(),
+            message: "is in use by another running dualrub (it is locked); wait for that run \
+                      to finish or choose another --checkpoint"
+                .into(),
+        }),
+        Err(std::fs::TryLockError::Error(e)) => Err(HostError::Checkpoint {
+            path: path.to_path_buf(),
+            message: format!("cannot lock: {e}"),
+        }),
+    }
+}
+
+/// Fails at once if the checkpoint at `path` is locked by a running
+/// process (call it before expensive work; [`Checkpoint::open`] takes the
+/// lock for the run). A missing file is not locked.
+pub fn check_unlocked(path: &Path) -> Result<(), HostError> {
+    match File::open(path) {
+        Ok(f) => lock(&f, path),
+        Err(_) => Ok(()),
+    }
 }
 
 impl Checkpoint {
@@ -71,10 +108,12 @@ impl Checkpoint {
             .truncate(false)
             .open(path)
             .map_err(io)?;
+        lock(&file, path)?;
         let mut bytes = Vec::new();
         file.read_to_end(&mut bytes).map_err(io)?;
         let header = header_bytes(key);
         let mut records = Vec::new();
+        let mut corrupt = 0;
         if bytes.len() < header.len() && header.starts_with(&bytes) {
             // New (or torn while writing the header): start afresh.
             file.set_len(0).map_err(io)?;
@@ -93,12 +132,34 @@ impl Checkpoint {
             }
             let mut pos = header.len();
             let mut seen = std::collections::HashSet::new();
-            while let Some((rec, next)) = read_record(&bytes, pos) {
-                if !seen.insert(rec.index) {
-                    return Err(fail(format!("sample {} is recorded twice", rec.index)));
+            loop {
+                if let Some((rec, next)) = read_record(&bytes, pos) {
+                    if !seen.insert(rec.index) {
+                        return Err(fail(format!("sample {} is recorded twice", rec.index)));
+                    }
+                    records.push(rec);
+                    pos = next;
+                    continue;
                 }
-                records.push(rec);
-                pos = next;
+                // Not a valid record at `pos`: a corrupt record if a valid
+                // one follows (skip to it), else the torn tail.
+                match next_valid(&bytes, pos + 1) {
+                    Some(next) => {
+                        corrupt += 1;
+                        pos = next;
+                    }
+                    None => break,
+                }
+            }
+            if corrupt > 0 {
+                eprintln!(
+                    "dualrub: warning: checkpoint `{}`: skipped {corrupt} corrupt record{} (the \
+                     records after {} are kept; {} computed again)",
+                    path.display(),
+                    if corrupt == 1 { "" } else { "s" },
+                    if corrupt == 1 { "it" } else { "them" },
+                    if corrupt == 1 { "its sample is" } else { "their samples are" }
+                );
             }
             if pos < bytes.len() {
                 // Torn tail of a killed run: drop it.
@@ -111,6 +172,7 @@ impl Checkpoint {
             Checkpoint {
                 path: path.to_path_buf(),
                 file: Mutex::new(file),
+                corrupt,
             },
             records,
         ))
@@ -119,6 +181,11 @@ impl Checkpoint {
     /// The file.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Corrupt records skipped when the file was opened.
+    pub fn corrupt_records(&self) -> usize {
+        self.corrupt
     }
 
     /// Appends a record and makes it durable.
@@ -165,6 +232,14 @@ pub fn record_bytes(rec: &Record) -> Vec<u8> {
     let sum = fnv(&b[start..], FNV0);
     b.extend(sum.to_le_bytes());
     b
+}
+
+/// The position of the next valid record at or after `from`.
+fn next_valid(bytes: &[u8], from: usize) -> Option<usize> {
+    let magic = RECORD.to_le_bytes();
+    (from..bytes.len().saturating_sub(3))
+        .filter(|&p| bytes[p..p + 4] == magic)
+        .find(|&p| read_record(bytes, p).is_some())
 }
 
 fn read_record(bytes: &[u8], pos: usize) -> Option<(Record, usize)> {
@@ -241,6 +316,58 @@ mod tests {
         // Another run's key.
         let e = Checkpoint::open(&p, "{\"run\":2}").unwrap_err().to_string();
         assert!(e.contains("another run"), "{e}");
+        let _ = std::fs::remove_file(&p);
+    }
+
+    /// Issue 9 item 5: one bit flipped in record 3 of 21 used to truncate
+    /// the 18 good records after it (the run then recomputed 19 samples).
+    #[test]
+    fn item5_a_corrupt_record_is_skipped_and_the_rest_kept() {
+        let p = tmp("flip");
+        let key = "{\"run\":5}";
+        let rec = |i: u64| Record {
+            index: i,
+            payload: vec![i as f64; 40],
+        };
+        {
+            let (c, _) = Checkpoint::open(&p, key).unwrap();
+            for i in 0..21 {
+                c.append(&rec(i)).unwrap();
+            }
+        }
+        let mut bytes = std::fs::read(&p).unwrap();
+        let len = bytes.len();
+        let one = record_bytes(&rec(0)).len();
+        let third = header_bytes(key).len() + 2 * one; // record 3 (index 2)
+        bytes[third + 16 + 8 * 7] ^= 0x10; // a bit of its payload
+        std::fs::write(&p, &bytes).unwrap();
+        let (c, r) = Checkpoint::open(&p, key).unwrap();
+        let got: Vec<u64> = r.iter().map(|x| x.index).collect();
+        let want: Vec<u64> = (0..21).filter(|&i| i != 2).collect();
+        assert_eq!(got, want);
+        assert_eq!(c.corrupt_records(), 1);
+        assert_eq!(std::fs::metadata(&p).unwrap().len() as usize, len);
+        // The sample is computed again and appended; the next open has all.
+        c.append(&rec(2)).unwrap();
+        drop(c);
+        let (c, r) = Checkpoint::open(&p, key).unwrap();
+        assert_eq!(r.len(), 21);
+        assert_eq!(c.corrupt_records(), 1);
+        drop(c);
+        let _ = std::fs::remove_file(&p);
+    }
+
+    /// Issue 9 item 4: two runs on one checkpoint; the second fails at once.
+    #[test]
+    fn item4_a_second_open_of_a_checkpoint_fails_while_the_first_holds_it() {
+        let p = tmp("lock");
+        let (c, _) = Checkpoint::open(&p, "{}").unwrap();
+        let e = Checkpoint::open(&p, "{}").unwrap_err().to_string();
+        assert!(e.contains("locked"), "{e}");
+        assert!(check_unlocked(&p).is_err());
+        drop(c);
+        assert!(check_unlocked(&p).is_ok());
+        let (_c, _) = Checkpoint::open(&p, "{}").unwrap();
         let _ = std::fs::remove_file(&p);
     }
 }

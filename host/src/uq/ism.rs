@@ -200,6 +200,19 @@ fn keep(gamma: &[f64]) -> bool {
     gamma.iter().all(|g| *g == -1.0 || *g == 0.0 || *g == 1.0)
 }
 
+/// The grid size m^n, or an error if it exceeds 10^7 samples (checked
+/// before any work).
+pub fn grid_total(m: usize, n: usize) -> Result<usize, HostError> {
+    u32::try_from(n)
+        .ok()
+        .and_then(|n| m.checked_pow(n))
+        .filter(|t| *t <= 10_000_000)
+        .ok_or_else(|| HostError::InvalidOption {
+            option: "--samples",
+            message: format!("{m}^{n} samples is too many (at most 10^7)"),
+        })
+}
+
 /// Runs the ISM grid (resuming from the checkpoint when given).
 /// `progress(done, total)` counts resumed and new samples.
 pub fn run_ism(
@@ -218,13 +231,7 @@ pub fn run_ism(
         });
     }
     let n = space.dim();
-    let total = m
-        .checked_pow(n as u32)
-        .filter(|t| *t <= 10_000_000)
-        .ok_or_else(|| HostError::InvalidOption {
-            option: "--samples",
-            message: format!("{m}^{n} samples is too many"),
-        })?;
+    let total = grid_total(m, n)?;
     let shared = nom.shared_linear.is_some();
     let state = Mutex::new((
         Envelope::new(nom.layouts[0].len(), nom.layouts[1].len()),
