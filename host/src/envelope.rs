@@ -263,10 +263,8 @@ impl EnvelopeSet {
 
     /// Reads and validates the file at `path`.
     pub fn read(path: &Path) -> Result<Self, HostError> {
-        let bytes = std::fs::read(path).map_err(|error| HostError::Read {
-            path: path.to_path_buf(),
-            error,
-        })?;
+        let bytes =
+            crate::input::read_capped(path, dualrub_core::envelope::format::MAX_FILE_LEN as u64)?;
         Self::from_bytes(&bytes).map_err(|e| match e {
             HostError::Envelope { error, .. } => HostError::Envelope {
                 path: Some(path.to_path_buf()),
@@ -867,7 +865,7 @@ pub fn band_from_uq(res: &crate::uq::UqResult, rotor: Rotor) -> Result<BandData,
 pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, HostError> {
     let read = |name: &str| {
         let path = dir.join(name);
-        std::fs::read_to_string(&path).map_err(|error| HostError::Read { path, error })
+        crate::input::read_text_capped(&path, crate::input::UQ_TEXT_MAX_BYTES)
     };
     let bad = |message: String| HostError::EnvelopeBuild {
         message: format!("UQ run in `{}`: {message}", dir.display()),

@@ -33,6 +33,15 @@ pub enum HostError {
         /// What it is.
         kind: &'static str,
     },
+    /// An input file larger than its cap (e.g. `/dev/urandom` given as a
+    /// file).
+    #[error("cannot read `{}`: larger than the limit of {limit} bytes for this input", path.display())]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// The cap [bytes].
+        limit: u64,
+    },
     /// A parameter-file problem, attributed to the file it came from.
     #[error("parameter file `{}`: {error}", path.display())]
     InFile {

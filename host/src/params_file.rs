@@ -107,10 +107,7 @@ pub fn parse_params(text: &str) -> Result<RotorParams, HostError> {
 /// Reads and validates the parameter file at `path` into a [`RotorModel`];
 /// every error names the path.
 pub fn load_model(path: &Path) -> Result<RotorModel, HostError> {
-    let text = std::fs::read_to_string(path).map_err(|error| HostError::Read {
-        path: path.to_path_buf(),
-        error,
-    })?;
+    let text = crate::input::read_text_capped(path, crate::input::PARAMS_MAX_BYTES)?;
     parse_model(&text).map_err(|e| e.in_file(path))
 }
 

@@ -284,7 +284,15 @@ fn item4_second_ism_on_a_locked_checkpoint_fails_at_once() {
     f.try_lock().unwrap();
     let t0 = std::time::Instant::now();
     let o = dualrub()
-        .args(["ism", "--case", "2", "--samples", "7", "--no-plots", "--out"])
+        .args([
+            "ism",
+            "--case",
+            "2",
+            "--samples",
+            "7",
+            "--no-plots",
+            "--out",
+        ])
         .arg(d.join("out"))
         .arg("--checkpoint")
         .arg(&ckpt)
@@ -296,6 +304,48 @@ fn item4_second_ism_on_a_locked_checkpoint_fails_at_once() {
     // "At once": before the surrogate (which takes seconds in a debug
     // build); 1.5 s leaves room for a loaded CI machine.
     assert!(took < 1.5, "took {took} s");
-    assert_eq!(std::fs::metadata(&ckpt).unwrap().len(), 0, "checkpoint touched");
+    assert_eq!(
+        std::fs::metadata(&ckpt).unwrap().len(),
+        0,
+        "checkpoint touched"
+    );
     assert!(!d.join("out").exists(), "an output directory was left");
+}
+
+// ---- 6. input reads are capped ----
+
+#[test]
+fn item6_endless_inputs_are_refused_with_the_limit() {
+    for argv in [
+        &[
+            "sweep",
+            "--no-plots",
+            "--params",
+            "/dev/urandom",
+            "--out",
+            "/nonexistent/x",
+        ][..],
+        &["envelope", "info", "/dev/urandom"][..],
+        &[
+            "envelope",
+            "check",
+            "/dev/zero",
+            "--omega",
+            "900",
+            "--amp",
+            "1e-4",
+        ][..],
+    ] {
+        let t0 = std::time::Instant::now();
+        let o = dualrub().args(argv).output().unwrap();
+        assert_eq!(o.status.code(), Some(1), "{argv:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("larger than the limit"),
+            "{argv:?}: {}",
+            stderr(&o)
+        );
+        // Before the fix these read without end; 64 MiB of /dev/urandom
+        // takes well under a second.
+        assert!(t0.elapsed().as_secs_f64() < 10.0, "{argv:?}");
+    }
 }

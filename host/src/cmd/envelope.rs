@@ -332,11 +332,8 @@ struct FileInfo {
 }
 
 fn info(args: &InfoArgs, out: &mut dyn Write) -> Result<(), HostError> {
-    let bytes = std::fs::read(&args.file).map_err(|error| HostError::Read {
-        path: args.file.clone(),
-        error,
-    })?;
     let set = EnvelopeSet::read(&args.file)?;
+    let bytes = crate::input::read_capped(&args.file, env::format::MAX_FILE_LEN as u64)?;
     let crc = u32::from_le_bytes(bytes[bytes.len() - 4..].try_into().unwrap_or([0; 4]));
     let info = FileInfo {
         bytes: bytes.len(),

@@ -158,7 +158,11 @@ impl Checkpoint {
                     path.display(),
                     if corrupt == 1 { "" } else { "s" },
                     if corrupt == 1 { "it" } else { "them" },
-                    if corrupt == 1 { "its sample is" } else { "their samples are" }
+                    if corrupt == 1 {
+                        "its sample is"
+                    } else {
+                        "their samples are"
+                    }
                 );
             }
             if pos < bytes.len() {

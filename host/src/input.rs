@@ -1,0 +1,46 @@
+//! Input files read with a size cap: a path such as `/dev/urandom` or a
+//! huge file is an error naming the path and the limit, never an
+//! unbounded read.
+
+use std::io::Read;
+use std::path::Path;
+
+use crate::error::HostError;
+
+/// Cap of a parameter file (`--params`) [bytes]; the reference file is
+/// about 1 KB.
+pub const PARAMS_MAX_BYTES: u64 = 1 << 20;
+
+/// Cap of a text file of a UQ output directory (`bounds.csv`, `uq.json`)
+/// [bytes]; `bounds.csv` of the default 2 × 8000 samples is about 3 MB.
+pub const UQ_TEXT_MAX_BYTES: u64 = 256 << 20;
+
+/// Reads at most `limit` bytes of `path`; a longer input is
+/// [`HostError::TooLarge`].
+pub fn read_capped(path: &Path, limit: u64) -> Result<Vec<u8>, HostError> {
+    let err = |error| HostError::Read {
+        path: path.to_path_buf(),
+        error,
+    };
+    let file = std::fs::File::open(path).map_err(err)?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1).read_to_end(&mut bytes).map_err(err)?;
+    if bytes.len() as u64 > limit {
+        return Err(HostError::TooLarge {
+            path: path.to_path_buf(),
+            limit,
+        });
+    }
+    Ok(bytes)
+}
+
+/// [`read_capped`] as UTF-8 text.
+pub fn read_text_capped(path: &Path, limit: u64) -> Result<String, HostError> {
+    String::from_utf8(read_capped(path, limit)?).map_err(|_| HostError::Read {
+        path: path.to_path_buf(),
+        error: std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "stream did not contain valid UTF-8",
+        ),
+    })
+}
