@@ -349,3 +349,82 @@ fn item6_endless_inputs_are_refused_with_the_limit() {
         assert!(t0.elapsed().as_secs_f64() < 10.0, "{argv:?}");
     }
 }
+
+// ---- 7. a diverging simulation is an error, never inf/NaN with exit 0 ----
+
+#[test]
+fn item7_diverging_simulation_exits_1_naming_the_time() {
+    for extra in [&[][..], &["--t-end", "15"][..]] {
+        let o = dualrub()
+            .args(["simulate", "--omega", "3000", "--json"])
+            .args(extra)
+            .output()
+            .unwrap();
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert_eq!(o.status.code(), Some(1), "{extra:?}: {out} {}", stderr(&o));
+        assert!(stderr(&o).contains("diverged at t = "), "{}", stderr(&o));
+        assert!(
+            !out.contains("inf") && !out.contains("NaN") && !out.contains("null"),
+            "{out}"
+        );
+    }
+}
+
+// ---- 8. simulate time settings ----
+
+#[test]
+fn item8_t_end_beyond_the_step_budget_is_rejected_at_once() {
+    let t0 = std::time::Instant::now();
+    let o = dualrub()
+        .args(["simulate", "--omega", "1100", "--t-end", "1e4"])
+        .output()
+        .unwrap();
+    // Before: failed after 27 s on the step budget.
+    assert!(t0.elapsed().as_secs_f64() < 5.0);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--t-end"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("budget"), "{}", stderr(&o));
+}
+
+#[test]
+fn item8_default_transient_at_high_speed_matches_the_linear_solution() {
+    // No contact (delta = 1 m): the steady state is the linear response,
+    // which `solve` gives exactly (one Newton step on a linear problem).
+    let d = scratch("item8");
+    let text: String = include_str!("../data/rotor.toml")
+        .lines()
+        .map(|l| {
+            if l.trim_start().starts_with("delta") {
+                "delta = 1.0".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let p = d.join("nocontact.toml");
+    std::fs::write(&p, text).unwrap();
+    let json = |argv: &[&str]| -> serde_json::Value {
+        let o = dualrub()
+            .args(argv)
+            .arg("--params")
+            .arg(&p)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{argv:?}: {}", stderr(&o));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let hbm = json(&["solve", "--omega", "1e5", "--json"]);
+    let sim = json(&["simulate", "--omega", "1e5", "--json"]);
+    // The slowest mode at 1e5 rad/s decays at 4.39 1/s: the default
+    // transient is 30/4.39 = 6.8 s (it was 1 s, leaving r_l 18 % high).
+    let tr = sim["transient"].as_f64().unwrap();
+    assert!((6.0..8.0).contains(&tr), "transient {tr}");
+    for k in ["r_l", "r_h"] {
+        let (a, b) = (sim[k].as_f64().unwrap(), hbm[k].as_f64().unwrap());
+        // The time maximum on 5 torus lines lies up to a few 1e-3 below
+        // the torus maximum (module docs; measured -5e-5 here); 1 % is far
+        // below the 18 % error of the 1 s transient.
+        assert!(((a - b) / b).abs() < 1e-2, "{k}: simulate {a}, HBM {b}");
+    }
+}

@@ -10,9 +10,10 @@ use serde::{Deserialize, Serialize};
 use crate::cli::{parse_omega, ModelArgs};
 use crate::error::HostError;
 use crate::simulate::{
-    default_window, simulate, SimulateError, SimulateOptions, SimulationResult, DEFAULT_ATOL,
-    DEFAULT_RTOL, DEFAULT_TRANSIENT, MAX_HP_PHASES,
+    check_step_budget, default_transient, default_window, simulate, SimulateError, SimulateOptions,
+    SimulationResult, DEFAULT_ATOL, DEFAULT_RTOL, DEFAULT_TRANSIENT, MAX_HP_PHASES,
 };
+use dualrub_core::RotorModel;
 
 /// Arguments of `dualrub simulate`.
 #[derive(Debug, Clone, clap::Args)]
@@ -24,10 +25,10 @@ pub struct Args {
     /// max(0.5 s, 50 LP revolutions).
     #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = parse_seconds)]
     pub t_end: Option<f64>,
-    /// Transient discarded before the amplitudes are measured, in s (≥ 0).
-    #[arg(long, value_name = "S", default_value_t = DEFAULT_TRANSIENT,
-          allow_negative_numbers = true, value_parser = parse_seconds)]
-    pub transient: f64,
+    /// Transient discarded before the amplitudes are measured, in s (≥ 0);
+    /// default: max(1 s, 30 decay times of the slowest mode at this speed).
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = parse_seconds)]
+    pub transient: Option<f64>,
     /// Relative tolerance of the adaptive step control, in [1e-13, 1e-2].
     #[arg(long, default_value_t = DEFAULT_RTOL, allow_negative_numbers = true)]
     pub rtol: f64,
@@ -99,17 +100,27 @@ impl From<&SimulationResult> for SimulateRecord {
 }
 
 /// The library options of `args` (validated), with CLI flag names in the
-/// error messages.
+/// error messages; without `--transient`, the transient is
+/// [`DEFAULT_TRANSIENT`] (see [`options_for`] for the speed-scaled one).
 pub fn options(args: &Args) -> Result<SimulateOptions, HostError> {
-    let opts = SimulateOptions {
-        t_end: args.t_end,
-        transient: args.transient,
-        rtol: args.rtol,
-        atol: args.atol,
-        hp_phases: args.hp_phases,
-        ..SimulateOptions::default()
-    };
-    opts.validate(args.omega).map_err(|e| match e {
+    options_with(args, args.transient.unwrap_or(DEFAULT_TRANSIENT))
+}
+
+/// [`options`] for `model`: without `--transient`, the transient is
+/// [`default_transient`] at `--omega`; the step budget is checked.
+pub fn options_for(args: &Args, model: &RotorModel) -> Result<SimulateOptions, HostError> {
+    let transient = args
+        .transient
+        .unwrap_or_else(|| default_transient(model, args.omega));
+    let opts = options_with(args, transient)?;
+    check_step_budget(model, args.omega, &opts).map_err(cli_error)?;
+    Ok(opts)
+}
+
+/// A library error with the CLI's flag names (option errors are usage
+/// errors).
+fn cli_error(e: SimulateError) -> HostError {
+    match e {
         SimulateError::InvalidOption {
             name,
             value,
@@ -118,8 +129,33 @@ pub fn options(args: &Args) -> Result<SimulateOptions, HostError> {
             option: flag(name),
             message: format!("{value}: {requirement}"),
         },
+        SimulateError::StepBudget {
+            name,
+            value,
+            steps,
+            budget,
+            longest,
+        } => HostError::InvalidOption {
+            option: flag(name),
+            message: format!(
+                "{value} s needs at least {steps:.3e} integration steps at this speed, more than \
+                 the budget of {budget} per stage: at most about {longest:.0} s"
+            ),
+        },
         other => HostError::Simulate(other),
-    })?;
+    }
+}
+
+fn options_with(args: &Args, transient: f64) -> Result<SimulateOptions, HostError> {
+    let opts = SimulateOptions {
+        t_end: args.t_end,
+        transient,
+        rtol: args.rtol,
+        atol: args.atol,
+        hp_phases: args.hp_phases,
+        ..SimulateOptions::default()
+    };
+    opts.validate(args.omega).map_err(cli_error)?;
     Ok(opts)
 }
 
@@ -137,8 +173,17 @@ fn flag(name: &'static str) -> &'static str {
 /// Runs `dualrub simulate`.
 pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     let model = args.model.load()?;
-    let opts = options(args)?;
+    let opts = options_for(args, &model)?;
     let res = simulate(&model, args.omega, &opts)?;
+    if !(res.r_l.is_finite() && res.r_h.is_finite()) {
+        // Never print inf/NaN as a result (the divergence check should
+        // have stopped the run before).
+        return Err(HostError::Simulate(SimulateError::Diverged {
+            omega1: res.omega1,
+            t: res.t_end,
+            reason: "the amplitudes are not finite".into(),
+        }));
+    }
     if args.json {
         let text = serde_json::to_string(&SimulateRecord::from(&res)).map_err(HostError::Json)?;
         writeln!(out, "{text}").map_err(HostError::Output)?;

@@ -49,6 +49,13 @@ pub enum StepError {
         /// The budget.
         max_steps: u64,
     },
+    /// The caller's stop condition held after an accepted step
+    /// ([`Dopri5::integrate_until`]).
+    #[error("stopped at t = {t} s")]
+    Stopped {
+        /// Time of the step end where the condition held \[s\].
+        t: f64,
+    },
     /// The state or its derivative became NaN or infinite.
     #[error("the state became non-finite at t = {t} s")]
     NonFinite {
@@ -291,11 +298,31 @@ impl<const N: usize> Dopri5<N> {
         t: &mut f64,
         y: &mut [f64; N],
         t_end: f64,
-        mut observe: F,
+        observe: F,
     ) -> Result<(), StepError>
     where
         S: System<N>,
         F: FnMut(&Step<'_, N>),
+    {
+        self.integrate_until(sys, t, y, t_end, observe, |_| false)
+    }
+
+    /// [`Dopri5::integrate`] that stops with [`StepError::Stopped`] after
+    /// the first accepted step whose end state satisfies `stop` (`t`, `y`
+    /// are then that step's end).
+    pub fn integrate_until<S, F, G>(
+        &mut self,
+        sys: &S,
+        t: &mut f64,
+        y: &mut [f64; N],
+        t_end: f64,
+        mut observe: F,
+        mut stop: G,
+    ) -> Result<(), StepError>
+    where
+        S: System<N>,
+        F: FnMut(&Step<'_, N>),
+        G: FnMut(&[f64; N]) -> bool,
     {
         if t_end <= *t {
             return Ok(());
@@ -415,6 +442,10 @@ impl<const N: usize> Dopri5<N> {
                 // was shortened to land on t_end.
                 if !last || h_new < self.h {
                     self.h = h_new;
+                }
+                if stop(y) {
+                    self.fsal_valid = false;
+                    return Err(StepError::Stopped { t: *t });
                 }
                 if last {
                     self.fsal_t = *t;

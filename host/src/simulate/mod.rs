@@ -120,6 +120,79 @@ pub const DEFAULT_RTOL: f64 = 1e-6;
 pub const DEFAULT_ATOL: f64 = 1e-10;
 /// Largest accepted `hp_phases`.
 pub const MAX_HP_PHASES: u32 = 64;
+/// A run has diverged when a rotor's radial displacement exceeds this
+/// multiple of the clearance δ (or the state is no longer finite): the
+/// steady states of the model stay within a few δ (the rub force grows
+/// with K_c (r_h − δ)), so 1000 δ (0.28 m for the reference rotor) is far
+/// outside any physical response.
+pub const DIVERGENCE_FACTOR: f64 = 1000.0;
+/// Decay times of the slowest mode in the default transient
+/// ([`default_transient`]): e⁻³⁰ ≈ 10⁻¹³.
+pub const TRANSIENT_DECAYS: f64 = 30.0;
+/// |h s| of DOPRI5's stability region in the direction of the least
+/// damped fast eigenvalue (see the module docs): no accepted step is
+/// longer than `STABILITY_LIMIT / |s|_max`.
+pub const STABILITY_LIMIT: f64 = 2.6;
+
+/// The eigenvalues of the linear (no-contact) system at `omega1`: the
+/// slowest decay rate min |Re s| and the largest |s| \[1/s\]; `None` if the
+/// eigenproblem fails.
+fn spectrum_bounds(model: &RotorModel, omega1: f64) -> Option<(f64, f64)> {
+    let modes = crate::campbell::modes(model, omega1).ok()?;
+    let slowest = modes
+        .iter()
+        .map(|m| -m.eigenvalue.re)
+        .fold(f64::INFINITY, f64::min);
+    let fastest = modes
+        .iter()
+        .map(|m| m.eigenvalue.norm())
+        .fold(0.0, f64::max);
+    (slowest.is_finite() && slowest > 0.0 && fastest > 0.0).then_some((slowest, fastest))
+}
+
+/// The default transient at LP speed `omega1` \[s\]: [`DEFAULT_TRANSIENT`],
+/// or longer where the slowest mode of the linear system decays slowly:
+/// max(1 s, [`TRANSIENT_DECAYS`] / min |Re s|). For the reference rotor
+/// this is 1 s up to ≈ 6000 rad/s; at 10⁵ rad/s the slowest (backward)
+/// mode decays at 4.39 s⁻¹, so 6.8 s (1 s left r_l 18 % too high there).
+pub fn default_transient(model: &RotorModel, omega1: f64) -> f64 {
+    match spectrum_bounds(model, omega1) {
+        Some((slowest, _)) => DEFAULT_TRANSIENT.max(TRANSIENT_DECAYS / slowest),
+        None => DEFAULT_TRANSIENT,
+    }
+}
+
+/// Checks, before any work, that each stage (transient, window) of `opts`
+/// at `omega1` can fit the step budget: no step is longer than the step
+/// cap or the stability limit `STABILITY_LIMIT / |s|_max`, so a stage of
+/// `d` seconds takes at least `d / h_max` steps.
+pub fn check_step_budget(
+    model: &RotorModel,
+    omega1: f64,
+    opts: &SimulateOptions,
+) -> Result<(), SimulateError> {
+    let Some((_, fastest)) = spectrum_bounds(model, omega1) else {
+        return Ok(());
+    };
+    let h = step_cap(omega1, model.lambda()).min(STABILITY_LIMIT / fastest);
+    let t_end = opts.t_end_at(omega1);
+    for (name, value, duration) in [
+        ("transient", opts.transient, opts.transient),
+        ("t_end", t_end, t_end - opts.transient),
+    ] {
+        let steps = duration / h;
+        if steps > opts.max_steps as f64 {
+            return Err(SimulateError::StepBudget {
+                name,
+                value,
+                steps,
+                budget: opts.max_steps,
+                longest: opts.max_steps as f64 * h,
+            });
+        }
+    }
+    Ok(())
+}
 
 /// The default measurement window at LP speed `omega1` \[s\]:
 /// max(0.5 s, 50 · 2π/ω1).
@@ -282,6 +355,30 @@ pub enum SimulateError {
         omega1: f64,
         /// The integrator's error.
         error: StepError,
+    },
+    /// A stage cannot fit the step budget (checked before any work).
+    #[error("simulate option `{name}` = {value} s needs at least {steps:.3e} steps in one stage, more than the budget of {budget} (at most about {longest:.0} s per stage at this speed)")]
+    StepBudget {
+        /// The option (`t_end` or `transient`).
+        name: &'static str,
+        /// Its value \[s\].
+        value: f64,
+        /// Lower bound of the steps the stage needs.
+        steps: f64,
+        /// The budget per stage.
+        budget: u64,
+        /// The longest stage that can fit \[s\].
+        longest: f64,
+    },
+    /// The solution grew without bound (see [`DIVERGENCE_FACTOR`]).
+    #[error("the time integration diverged at t = {t} s (omega1 = {omega1} rad/s): {reason}")]
+    Diverged {
+        /// LP speed \[rad/s\].
+        omega1: f64,
+        /// Time of detection \[s\].
+        t: f64,
+        /// What grew.
+        reason: String,
     },
     /// The HBM initial state could not be evaluated (the core rejected the
     /// speed or the model).
@@ -502,6 +599,8 @@ fn golden_max(f: impl Fn(f64) -> f64) -> f64 {
 /// (a step of the speed, as in a run-up or run-down test).
 #[derive(Debug, Clone)]
 pub struct Simulator {
+    /// Divergence limit of the radial displacements \[m\].
+    limit: f64,
     sys: RotorSystem,
     ig: Dopri5<NSTATE>,
     t: f64,
@@ -537,6 +636,7 @@ impl Simulator {
             max_steps: opts.max_steps,
         };
         Ok(Simulator {
+            limit: DIVERGENCE_FACTOR * model.params().delta,
             sys,
             ig: Dopri5::new(tol),
             t: 0.0,
@@ -582,15 +682,47 @@ impl Simulator {
         }
         let t_end = self.t + duration;
         let omega1 = self.sys.omega1;
-        let res = match peaks {
-            Some(p) => self
-                .ig
-                .integrate(&self.sys, &mut self.t, &mut self.y, t_end, |s| p.observe(s)),
-            None => self
-                .ig
-                .integrate(&self.sys, &mut self.t, &mut self.y, t_end, |_| {}),
+        let limit2 = self.limit * self.limit;
+        let grown = |y: &State| {
+            ROTORS
+                .iter()
+                .any(|&[ix, iy]| !(y[ix] * y[ix] + y[iy] * y[iy] <= limit2))
         };
-        res.map_err(|error| SimulateError::Integration { omega1, error })
+        let res = match peaks {
+            Some(p) => self.ig.integrate_until(
+                &self.sys,
+                &mut self.t,
+                &mut self.y,
+                t_end,
+                |s| p.observe(s),
+                grown,
+            ),
+            None => {
+                self.ig
+                    .integrate_until(&self.sys, &mut self.t, &mut self.y, t_end, |_| {}, grown)
+            }
+        };
+        res.map_err(|error| match error {
+            StepError::Stopped { t } => {
+                let r = |[ix, iy]: [usize; 2]| self.y[ix].hypot(self.y[iy]);
+                SimulateError::Diverged {
+                    omega1,
+                    t,
+                    reason: format!(
+                        "r_l = {:.3e} m, r_h = {:.3e} m, beyond {DIVERGENCE_FACTOR} × the clearance delta ({:.3e} m)",
+                        r(ROTORS[0]),
+                        r(ROTORS[1]),
+                        self.limit
+                    ),
+                }
+            }
+            StepError::NonFinite { t } => SimulateError::Diverged {
+                omega1,
+                t,
+                reason: "the state became non-finite".into(),
+            },
+            error => SimulateError::Integration { omega1, error },
+        })
     }
 
     /// Current time \[s\] (from the start of the simulation).
@@ -795,6 +927,7 @@ pub fn simulate_stepped(
         });
     }
     opts.validate(last)?;
+    check_step_budget(model, last, opts)?;
     let t_end = opts.t_end_at(last);
     let mut result = SimulationResult {
         omega1: last,
