@@ -698,7 +698,7 @@ pub fn sweep_curves(model: &RotorModel, from: f64, to: f64) -> Result<SweepCurve
         let branch = sweep(m, &settings, &mut Silent);
         if !branch.termination.is_success() {
             return Err(HostError::Sweep {
-                message: format!("{:?}", branch.termination),
+                message: branch.termination.to_string(),
             });
         }
         Ok(branch
@@ -892,6 +892,10 @@ pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, 
         col("rho_lo")?,
         col("rho_hi")?,
     );
+    // The angle samples of each rotor are numbered 0, 1, 2, … in file
+    // order: a gap is a missing row.
+    let c_sample = header.iter().position(|h| *h == "sample");
+    let mut next_sample: std::collections::BTreeMap<String, usize> = Default::default();
     // (rotor name, origin) -> (α, ρ_lo, ρ_hi) in file order.
     let mut rows: std::collections::BTreeMap<(String, usize), Vec<[f64; 3]>> = Default::default();
     for (ln, line) in lines.enumerate() {
@@ -902,6 +906,17 @@ pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, 
                 .ok_or_else(|| bad(format!("bounds.csv line {}: bad number", ln + 2)))
         };
         let rotor = f.get(c_rotor).copied().unwrap_or_default().to_string();
+        if let Some(c) = c_sample {
+            let want = next_sample.entry(rotor.clone()).or_insert(0);
+            let got = num(c)?;
+            if got != *want as f64 {
+                return Err(bad(format!(
+                    "bounds.csv line {}: {rotor} sample {got}, expected {want} (a row is missing or out of order)",
+                    ln + 2
+                )));
+            }
+            *want += 1;
+        }
         let origin = num(c_origin)? as usize;
         rows.entry((rotor, origin))
             .or_default()
@@ -1019,7 +1034,14 @@ pub fn healthy_band_for_uq(
         let branch = sweep(&m, &settings, &mut Silent);
         if !branch.termination.is_success() {
             return Err(HostError::Sweep {
-                message: format!("no-rub sweep at gamma = {g:?}: {:?}", branch.termination),
+                message: format!(
+                    "no-rub sweep at gamma = [{}]: {}",
+                    g.iter()
+                        .map(|x| format!("{x:.6}"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    branch.termination
+                ),
             });
         }
         curves.push(

@@ -202,6 +202,15 @@ pub enum HostError {
         /// Why it failed.
         error: Box<HostError>,
     },
+    /// `envelope check --fail-on`: the condition is one to fail on (exit
+    /// status [`EXIT_CHECK_FAILED`]).
+    #[error("condition `{condition}` (--fail-on {fail_on})")]
+    CheckFailed {
+        /// The condition code.
+        condition: String,
+        /// The `--fail-on` value.
+        fail_on: &'static str,
+    },
     /// A checkpoint file of a resumable run is unusable.
     #[error("checkpoint `{}`: {message}", path.display())]
     Checkpoint {
@@ -212,7 +221,33 @@ pub enum HostError {
     },
 }
 
+/// Exit status of a usage error (bad argument value), as clap's own.
+pub const EXIT_USAGE: u8 = 2;
+/// Exit status of a runtime error (bad file contents, solver failure,
+/// I/O, divergence).
+pub const EXIT_RUNTIME: u8 = 1;
+/// Exit status of `envelope check --fail-on` when the condition fails.
+pub const EXIT_CHECK_FAILED: u8 = 3;
+/// Exit status when stdout was closed by the reader (a broken pipe, e.g.
+/// `dualrub … | head`): 128 + SIGPIPE, as a process killed by SIGPIPE; no
+/// message is printed.
+pub const EXIT_BROKEN_PIPE: u8 = 141;
+
 impl HostError {
+    /// The process exit status for this error: [`EXIT_USAGE`] for a bad
+    /// command-line value (every [`HostError::InvalidOption`] and
+    /// [`HostError::Uncertain`]), [`EXIT_BROKEN_PIPE`] for a closed stdout,
+    /// [`EXIT_CHECK_FAILED`] for [`HostError::CheckFailed`],
+    /// [`EXIT_RUNTIME`] for everything else.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            HostError::InvalidOption { .. } | HostError::Uncertain { .. } => EXIT_USAGE,
+            HostError::CheckFailed { .. } => EXIT_CHECK_FAILED,
+            HostError::Output(e) if e.kind() == std::io::ErrorKind::BrokenPipe => EXIT_BROKEN_PIPE,
+            _ => EXIT_RUNTIME,
+        }
+    }
+
     /// Attributes a content error to the file `path` it came from.
     pub fn in_file(self, path: impl Into<PathBuf>) -> Self {
         HostError::InFile {

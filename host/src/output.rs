@@ -321,6 +321,24 @@ impl OutputSet {
         self.dir.join(&self.prefix).join(name)
     }
 
+    /// Whether `path` is (or will be) a file of this set: a name the set
+    /// owns in its directory.
+    pub fn is_output(&self, path: &Path) -> bool {
+        let (Some(parent), Some(name)) = (path.parent(), path.file_name()) else {
+            return false;
+        };
+        let parent = if parent.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            parent
+        };
+        let same_dir = match (fs::canonicalize(parent), fs::canonicalize(&self.real)) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => std::path::absolute(parent).is_ok_and(|a| a == self.real),
+        };
+        same_dir && is_owned(&self.owned, &name.to_string_lossy())
+    }
+
     /// Declares top-level names the set owns although this run may not
     /// write them (an old file of that name is removed by the commit); a
     /// name ending in `*` owns every name with that prefix.

@@ -147,8 +147,8 @@ pub struct CheckArgs {
     /// Measured LP speed omega1 \[rad/s\].
     #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true, value_parser = parse_finite)]
     pub omega: f64,
-    /// Measured amplitude \[m\] of the chosen rotor.
-    #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = parse_finite)]
+    /// Measured amplitude \[m\] of the chosen rotor (finite, ≥ 0).
+    #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = parse_amplitude)]
     pub amp: f64,
     /// Whose amplitude.
     #[arg(long, value_enum, default_value_t = RotorArg::Hp)]
@@ -158,6 +158,38 @@ pub struct CheckArgs {
     /// sector, alpha).
     #[arg(long)]
     pub json: bool,
+    /// For scripts: exit with status 3 (after the report) when the
+    /// condition is `anomalous` (`--fail-on anomalous`), or `rub` or
+    /// `anomalous` (`--fail-on rub`); a speed no band covers
+    /// (`out_of_range`) exits 3 with either.
+    #[arg(long, value_enum, value_name = "anomalous|rub")]
+    pub fail_on: Option<FailOn>,
+}
+
+/// The conditions `envelope check --fail-on` turns into exit status 3.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FailOn {
+    /// `anomalous` (and `out_of_range`).
+    Anomalous,
+    /// `rub` or `anomalous` (and `out_of_range`).
+    Rub,
+}
+
+impl FailOn {
+    /// Whether the condition code (`CheckReport::condition`) fails.
+    pub fn fails(self, condition: &str) -> bool {
+        match self {
+            FailOn::Anomalous => matches!(condition, "anomalous" | "out_of_range"),
+            FailOn::Rub => matches!(condition, "rub" | "anomalous" | "out_of_range"),
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            FailOn::Anomalous => "anomalous",
+            FailOn::Rub => "rub",
+        }
+    }
 }
 
 /// Arguments of `dualrub envelope info`.
@@ -195,6 +227,15 @@ pub fn parse_finite(s: &str) -> Result<f64, String> {
         .map_err(|_| format!("expected a number, got `{s}`"))?;
     if !v.is_finite() {
         return Err(format!("must be finite, got `{s}`"));
+    }
+    Ok(v)
+}
+
+/// Parses an amplitude: finite and ≥ 0 \[m\].
+pub fn parse_amplitude(s: &str) -> Result<f64, String> {
+    let v = parse_finite(s)?;
+    if v < 0.0 {
+        return Err(format!("an amplitude must be >= 0 m, got `{s}`"));
     }
     Ok(v)
 }
@@ -263,11 +304,36 @@ fn export(args: &ExportArgs, out: &mut dyn Write) -> Result<(), HostError> {
 
 fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
     let set = EnvelopeSet::read(&args.file)?;
-    let report = set.check(args.rotor.into(), args.omega, args.amp);
+    let rotor: Rotor = args.rotor.into();
+    if set.bands.iter().all(|b| b.id.rotor != rotor) {
+        return Err(HostError::InvalidOption {
+            option: "--rotor",
+            message: format!(
+                "`{}` has no band for rotor {} (it has: {})",
+                args.file.display(),
+                rotor.name(),
+                set.bands
+                    .iter()
+                    .map(|b| b.id.rotor.name())
+                    .collect::<std::collections::BTreeSet<_>>()
+                    .into_iter()
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        });
+    }
+    let report = set.check(rotor, args.omega, args.amp);
+    let verdict = || match args.fail_on {
+        Some(f) if f.fails(&report.condition) => Err(HostError::CheckFailed {
+            condition: report.condition.clone(),
+            fail_on: f.name(),
+        }),
+        _ => Ok(()),
+    };
     if args.json {
         let text = serde_json::to_string(&report).map_err(HostError::Json)?;
         writeln!(out, "{text}").map_err(HostError::Output)?;
-        return Ok(());
+        return verdict();
     }
     let rotor: Rotor = args.rotor.into();
     let w = |out: &mut dyn Write, s: String| writeln!(out, "{s}").map_err(HostError::Output);
@@ -300,7 +366,8 @@ fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
         };
         w(out, format!("  {name}: {line}"))?;
     }
-    w(out, format!("  condition: {}", report.condition_text))
+    w(out, format!("  condition: {}", report.condition_text))?;
+    verdict()
 }
 
 #[derive(Serialize)]

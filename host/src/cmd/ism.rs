@@ -66,16 +66,34 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
         });
     }
     ism::grid_total(args.samples, space.dim())?;
+    if args.max_new.is_some() && args.no_checkpoint {
+        return Err(HostError::InvalidOption {
+            option: "--max-new",
+            message: "a staged run keeps its samples only in the checkpoint; with --no-checkpoint \
+                      the work would be thrown away"
+                .into(),
+        });
+    }
     let checkpoint = (!args.no_checkpoint).then(|| {
         args.checkpoint
             .clone()
             .unwrap_or_else(|| args.out.join("ism.checkpoint"))
     });
-    if let Some(p) = &checkpoint {
-        crate::uq::checkpoint::check_unlocked(p)?;
-    }
     let mut files = OutputSet::new(&args.out)?;
     files.owns(&["ism.json", "ism_*", "eta.svg", "eta.png"]);
+    if let Some(p) = &checkpoint {
+        if files.is_output(p) {
+            return Err(HostError::InvalidOption {
+                option: "--checkpoint",
+                message: format!(
+                    "`{}` is one of the output files of this run; choose another path",
+                    p.display()
+                ),
+            });
+        }
+        crate::uq::checkpoint::check_unlocked(p)?;
+    }
+    let out_existed = args.out.exists();
     let res = run_surrogate(&space, &settings)?;
     let ism_settings = IsmSettings {
         samples: args.samples,
@@ -98,7 +116,22 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let ir = ir?;
+    let ir = match ir {
+        Ok(ir) => ir,
+        Err(e) => {
+            // A failed run leaves nothing it created without a result: a
+            // checkpoint with no record, and the directory made for it.
+            if let Some(p) = &checkpoint {
+                if crate::uq::checkpoint::holds_no_records(p) {
+                    let _ = std::fs::remove_file(p);
+                    if !out_existed {
+                        let _ = std::fs::remove_dir(&args.out);
+                    }
+                }
+            }
+            return Err(e);
+        }
+    };
     writeln!(
         out,
         "ism: {} samples per variable, {} of {} done ({} computed now, {} resumed) in {:.2} s",

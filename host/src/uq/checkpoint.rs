@@ -208,6 +208,18 @@ impl Checkpoint {
     }
 }
 
+/// Whether the checkpoint at `path` holds a header (or less) and no
+/// record (a run that failed before its first sample).
+pub fn holds_no_records(path: &Path) -> bool {
+    let Ok(bytes) = std::fs::read(path) else {
+        return false;
+    };
+    match parse_key(&bytes) {
+        Some(key) => bytes.len() <= MAGIC.len() + 4 + key.len() + 8,
+        None => bytes.len() <= MAGIC.len() + 4,
+    }
+}
+
 fn header_bytes(key: &str) -> Vec<u8> {
     let mut h = MAGIC.to_vec();
     h.extend((key.len() as u32).to_le_bytes());

@@ -188,6 +188,16 @@ impl IntervalModel {
             });
         }
         for (i, u) in vars.iter().enumerate() {
+            let value = nominal.get(u.field);
+            if value == 0.0 {
+                return Err(HostError::Uncertain {
+                    spec: format!("{}={}%", u.field.name(), u.beta * 100.0),
+                    message: format!(
+                        "the nominal {} is 0, so a relative interval around it has zero width",
+                        u.field.name()
+                    ),
+                });
+            }
             if vars[..i].iter().any(|v| v.field == u.field) {
                 return Err(HostError::Uncertain {
                     spec: u.field.name().to_string(),
