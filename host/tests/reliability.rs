@@ -5,8 +5,13 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The binary under test; `DUALRUB_TEST_BIN` replaces it (e.g. with an
+/// older build, to see these reproductions fail there).
 fn dualrub() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dualrub"))
+    match std::env::var_os("DUALRUB_TEST_BIN") {
+        Some(bin) => Command::new(bin),
+        None => Command::new(env!("CARGO_BIN_EXE_dualrub")),
+    }
 }
 
 /// A fresh directory under the target dir (a real file system, so that
@@ -427,4 +432,287 @@ fn item8_default_transient_at_high_speed_matches_the_linear_solution() {
         // below the 18 % error of the 1 s transient.
         assert!(((a - b) / b).abs() < 1e-2, "{k}: simulate {a}, HBM {b}");
     }
+}
+
+// ---- 9. nonsense is rejected ----
+
+/// The reference parameter file with `key = value`.
+fn params_with(d: &Path, key: &str, value: &str) -> PathBuf {
+    let text: String = include_str!("../data/rotor.toml")
+        .lines()
+        .map(|l| {
+            let t = l.trim_start();
+            if t.starts_with(&format!("{key} ")) || t.starts_with(&format!("{key}=")) {
+                format!("{key} = {value}")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(text.contains(&format!("{key} = {value}")));
+    let p = d.join(format!("{key}-{value}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn code(argv: &[&str]) -> (Option<i32>, String) {
+    let o = dualrub().args(argv).output().unwrap();
+    (o.status.code(), stderr(&o))
+}
+
+#[test]
+fn item9_envelope_check_nonsense() {
+    let d = scratch("item9-env");
+    let env = d.join("hp.bin");
+    let o = dualrub()
+        .args([
+            "envelope",
+            "export",
+            "--from-sweep",
+            "--rotor",
+            "hp",
+            "--out",
+        ])
+        .arg(&env)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = env.to_str().unwrap();
+    // A rotor the file has no band for.
+    let (c, err) = code(&[
+        "envelope", "check", e, "--omega", "900", "--amp", "1e-4", "--rotor", "lp",
+    ]);
+    assert_eq!(c, Some(2), "{err}");
+    assert!(err.contains("no band for rotor lp"), "{err}");
+    // A negative amplitude.
+    let (c, err) = code(&["envelope", "check", e, "--omega", "900", "--amp", "-1"]);
+    assert_eq!(c, Some(2), "{err}");
+    assert!(err.contains("amplitude"), "{err}");
+}
+
+#[test]
+fn item9_ism_nonsense_is_rejected_before_work() {
+    let d = scratch("item9-ism");
+    let out = d.join("out");
+    let o = out.to_str().unwrap();
+    let ism = |extra: &[&str]| {
+        let t0 = std::time::Instant::now();
+        let r = code(&[&["ism", "--no-plots", "--out", o][..], extra].concat());
+        (r, t0.elapsed().as_secs_f64())
+    };
+    let ckpt_is_output = format!("{o}/ism.json");
+    for (extra, needle) in [
+        (
+            &["--case", "2", "--max-new", "3", "--no-checkpoint"][..],
+            "--max-new",
+        ),
+        (
+            &["--case", "2", "--checkpoint", ckpt_is_output.as_str()][..],
+            "--checkpoint",
+        ),
+        // 1000^3 samples for the three variables of case 8 (was rejected
+        // after 6 s of surrogate work).
+        (&["--case", "8", "--samples", "1000"][..], "--samples"),
+    ] {
+        let ((c, err), took) = ism(extra);
+        assert_eq!(c, Some(2), "{extra:?}: {err}");
+        assert!(err.contains(needle), "{extra:?}: {err}");
+        // Before any work (the surrogate takes seconds).
+        assert!(took < 1.5, "{extra:?}: {took} s");
+        assert!(!out.exists(), "{extra:?}: output directory left");
+    }
+}
+
+#[test]
+fn item9_zero_width_interval_and_failed_runs_leave_nothing() {
+    let d = scratch("item9-uq");
+    let out = d.join("out");
+    let o = out.to_str().unwrap();
+    let p = params_with(&d, "C1", "0");
+    let (c, err) = code(&[
+        "uq",
+        "--uncertain",
+        "C1=10%",
+        "--params",
+        p.to_str().unwrap(),
+        "--out",
+        o,
+    ]);
+    assert_eq!(c, Some(2), "{err}");
+    assert!(err.contains("zero width"), "{err}");
+    // Runs that fail after they started (origins that do not fit the
+    // curves): no output directory is left (it used to be left empty).
+    for cmd in ["uq", "ism"] {
+        let (c, err) = code(&[
+            cmd,
+            "--case",
+            "2",
+            "--origins",
+            "0,1",
+            "--no-plots",
+            "--out",
+            o,
+        ]);
+        assert_eq!(c, Some(1), "{cmd}: {err}");
+        assert!(!out.exists(), "{cmd}: output directory left");
+    }
+    assert_eq!(entries(&d), [p.file_name().unwrap().to_str().unwrap()]);
+}
+
+#[test]
+fn item9_bounds_csv_with_a_row_missing_is_an_error() {
+    let d = scratch("item9-bounds");
+    let u = d.join("uq");
+    let (c, err) = code(&[
+        "uq",
+        "--case",
+        "2",
+        "--order",
+        "1",
+        "--no-plots",
+        "--out",
+        u.to_str().unwrap(),
+    ]);
+    assert_eq!(c, Some(0), "{err}");
+    let csv = std::fs::read_to_string(u.join("bounds.csv")).unwrap();
+    let mut lines: Vec<&str> = csv.lines().collect();
+    lines.remove(1234);
+    std::fs::write(u.join("bounds.csv"), lines.join("\n") + "\n").unwrap();
+    let (c, err) = code(&[
+        "envelope",
+        "export",
+        "--from-uq",
+        u.to_str().unwrap(),
+        "--out",
+        d.join("e.bin").to_str().unwrap(),
+    ]);
+    assert_eq!(c, Some(1), "{err}");
+    assert!(err.contains("a row is missing"), "{err}");
+    assert!(!d.join("e.bin").exists());
+}
+
+#[test]
+fn item9_errors_are_readable_not_debug_dumps() {
+    let d = scratch("item9-msg");
+    for (key, value) in [("lam", "2"), ("Kc", "1e15")] {
+        let p = params_with(&d, key, value);
+        let (c, err) = code(&[
+            "envelope",
+            "export",
+            "--from-sweep",
+            "--params",
+            p.to_str().unwrap(),
+            "--out",
+            d.join("e.bin").to_str().unwrap(),
+        ]);
+        assert_eq!(c, Some(1), "{err}");
+        // A Debug dump looks like `NewtonFailure { omega1: …, error: … }`.
+        assert!(
+            !err.contains('{') && !err.contains("NewtonFailure"),
+            "{err}"
+        );
+    }
+}
+
+// ---- 10. exit codes ----
+
+#[test]
+fn item10_argument_validation_exits_2_everywhere() {
+    for argv in [
+        &["uq", "--case", "10"][..],
+        &["sweep", "--from", "1000", "--to", "900"][..],
+        &["sweep", "--to", "1e6"][..],
+        &["sweep", "--from", "nan"][..],
+        &["ism", "--case", "2", "--samples", "0"][..],
+        &["uq", "--case", "2", "--order", "0"][..],
+        &["uq", "--case", "2", "--order", "50"][..],
+        &["uq", "--uncertain", "e1=200%"][..],
+        &["uq", "--uncertain", "nonsense"][..],
+        &["uq", "--case", "2", "--origins", "a,b"][..],
+        &["simulate", "--omega", "600", "--rtol", "1e-14"][..],
+    ] {
+        let d = scratch("item10");
+        let o = dualrub()
+            .args(argv)
+            .arg("--out")
+            .arg(d.join("o"))
+            .output()
+            .unwrap();
+        // `simulate` has no --out: clap's own usage error is 2 as well, so
+        // run it without.
+        let o = if argv[0] == "simulate" {
+            dualrub().args(argv).output().unwrap()
+        } else {
+            o
+        };
+        assert_eq!(o.status.code(), Some(2), "{argv:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).starts_with("dualrub: error: invalid")
+                || stderr(&o).contains("uncertain parameter"),
+            "{argv:?}: {}",
+            stderr(&o)
+        );
+        assert!(!d.join("o").exists(), "{argv:?}");
+    }
+}
+
+#[test]
+fn item10_broken_pipe_exits_quietly() {
+    let mut child = dualrub()
+        .args(["campbell", "--to", "3500"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the reading end before the child writes.
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(stderr(&o), "", "a message on a broken pipe");
+    assert_eq!(o.status.code(), Some(141));
+}
+
+#[test]
+fn item10_envelope_check_fail_on() {
+    let d = scratch("item10-fail-on");
+    let env = d.join("env.bin");
+    let o = dualrub()
+        .args(["envelope", "export", "--from-sweep", "--out"])
+        .arg(&env)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = env.to_str().unwrap();
+    let check = |amp: &str, fail_on: Option<&str>| {
+        let mut argv = vec![
+            "envelope", "check", e, "--omega", "1080", "--amp", amp, "--json",
+        ];
+        if let Some(f) = fail_on {
+            argv.extend(["--fail-on", f]);
+        }
+        let o = dualrub().args(&argv).output().unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        (
+            o.status.code(),
+            v["condition"].as_str().unwrap().to_string(),
+        )
+    };
+    // The HBM r_h at 1080 rad/s (rubbing; the no-rub band is elsewhere
+    // there): `rub`; far above: `anomalous`.
+    let r_h = {
+        let o = dualrub()
+            .args(["solve", "--omega", "1080", "--json"])
+            .output()
+            .unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v["r_h"].as_f64().unwrap().to_string()
+    };
+    let (c, cond) = check(&r_h, None);
+    assert_eq!((c, cond.as_str()), (Some(0), "rub"));
+    assert_eq!(check(&r_h, Some("rub")).0, Some(3));
+    assert_eq!(check(&r_h, Some("anomalous")).0, Some(0));
+    let (c, cond) = check("0.01", Some("anomalous"));
+    assert_eq!((c, cond.as_str()), (Some(3), "anomalous"));
+    assert_eq!(check("0.01", Some("rub")).0, Some(3));
+    assert_eq!(check("0.01", None).0, Some(0));
 }

@@ -153,7 +153,7 @@ fn spectrum_bounds(model: &RotorModel, omega1: f64) -> Option<(f64, f64)> {
 /// The default transient at LP speed `omega1` \[s\]: [`DEFAULT_TRANSIENT`],
 /// or longer where the slowest mode of the linear system decays slowly:
 /// max(1 s, [`TRANSIENT_DECAYS`] / min |Re s|). For the reference rotor
-/// this is 1 s up to ≈ 6000 rad/s; at 10⁵ rad/s the slowest (backward)
+/// this is 1 s up to ≈ 16 900 rad/s (measured on the Campbell diagram); at 10⁵ rad/s the slowest (backward)
 /// mode decays at 4.39 s⁻¹, so 6.8 s (1 s left r_l 18 % too high there).
 pub fn default_transient(model: &RotorModel, omega1: f64) -> f64 {
     match spectrum_bounds(model, omega1) {
@@ -684,9 +684,10 @@ impl Simulator {
         let omega1 = self.sys.omega1;
         let limit2 = self.limit * self.limit;
         let grown = |y: &State| {
-            ROTORS
-                .iter()
-                .any(|&[ix, iy]| !(y[ix] * y[ix] + y[iy] * y[iy] <= limit2))
+            ROTORS.iter().any(|&[ix, iy]| {
+                let r2 = y[ix] * y[ix] + y[iy] * y[iy];
+                r2.is_nan() || r2 > limit2
+            })
         };
         let res = match peaks {
             Some(p) => self.ig.integrate_until(
