@@ -637,4 +637,93 @@ mod tests {
         assert_eq!(entries(&dir), ["out.txt"]);
         fs::remove_dir_all(&dir).unwrap();
     }
+
+    /// A pid that no longer runs (a child that has exited).
+    fn dead_pid() -> u32 {
+        let mut c = std::process::Command::new("true").spawn().unwrap();
+        let pid = c.id();
+        c.wait().unwrap();
+        pid
+    }
+
+    #[test]
+    fn set_swaps_in_whole_and_carries_over_foreign_entries() {
+        let root = scratch("set");
+        let dir = root.join("M");
+        fs::create_dir(&dir).unwrap();
+        for (n, v) in [
+            ("a.csv", "old a"),
+            ("a.png", "old plot"),
+            ("mine.txt", "keep"),
+        ] {
+            fs::write(dir.join(n), v).unwrap();
+        }
+        fs::create_dir(dir.join("sub")).unwrap();
+        fs::write(dir.join("sub").join("x"), "x").unwrap();
+        let mut set = OutputSet::new(&dir).unwrap();
+        set.owns(&["a.*"]);
+        set.stage("a.csv", b"new a").unwrap();
+        set.set_prefix("case1");
+        set.stage("b.json", b"{}").unwrap();
+        assert_eq!(set.path("b.json"), dir.join("case1").join("b.json"));
+        // Nothing visible before the commit.
+        assert_eq!(entries(&dir), ["a.csv", "a.png", "mine.txt", "sub"]);
+        let written = set.commit().unwrap();
+        assert_eq!(written, [dir.join("a.csv"), dir.join("case1/b.json")]);
+        // The owned old plot is gone, foreign entries are kept.
+        assert_eq!(entries(&dir), ["a.csv", "case1", "mine.txt", "sub"]);
+        assert_eq!(fs::read(dir.join("a.csv")).unwrap(), b"new a");
+        assert_eq!(fs::read(dir.join("mine.txt")).unwrap(), b"keep");
+        assert_eq!(fs::read(dir.join("sub/x")).unwrap(), b"x");
+        assert_eq!(entries(&root), ["M"], "staging left behind");
+        // Dropped without commit: nothing changes, nothing is left.
+        let mut set = OutputSet::new(&dir).unwrap();
+        set.stage("a.csv", b"newer").unwrap();
+        drop(set);
+        assert_eq!(fs::read(dir.join("a.csv")).unwrap(), b"new a");
+        assert_eq!(entries(&root), ["M"]);
+        fs::remove_dir_all(&root).unwrap();
+    }
+
+    /// A run killed between the swap and the end of the carry-over leaves
+    /// the marker in `DIR` and the old set (with the foreign entries not
+    /// yet moved) in its staging directory: the next run finishes the
+    /// carry-over, so no foreign file is lost.
+    #[test]
+    fn a_run_killed_during_the_carry_over_is_completed_by_the_next() {
+        let root = scratch("recover");
+        let dir = root.join("M");
+        fs::create_dir(&dir).unwrap();
+        fs::write(dir.join("a.csv"), "new").unwrap();
+        fs::write(dir.join(MARKER), "a.csv\na.png\n").unwrap();
+        let old = root.join(format!(".M.dualrub-stage.{}.0", dead_pid()));
+        fs::create_dir(&old).unwrap();
+        fs::write(old.join("a.csv"), "old").unwrap();
+        fs::write(old.join("a.png"), "old plot").unwrap();
+        fs::write(old.join("ism.checkpoint"), "precious").unwrap();
+        // A killed run that had not swapped yet: its staging has a marker.
+        let unswapped = root.join(format!(".M.dualrub-stage.{}.1", dead_pid()));
+        fs::create_dir(&unswapped).unwrap();
+        fs::write(unswapped.join(MARKER), "a.csv\n").unwrap();
+        fs::write(unswapped.join("a.csv"), "never committed").unwrap();
+        let set = OutputSet::new(&dir).unwrap();
+        assert_eq!(entries(&dir), ["a.csv", "ism.checkpoint"]);
+        assert_eq!(fs::read(dir.join("a.csv")).unwrap(), b"new");
+        assert_eq!(fs::read(dir.join("ism.checkpoint")).unwrap(), b"precious");
+        drop(set);
+        assert_eq!(entries(&root), ["M"]);
+        fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn the_current_directory_and_files_are_refused_as_set_directories() {
+        assert!(OutputSet::new(Path::new(".")).is_err());
+        let root = scratch("notdir");
+        let f = root.join("f");
+        fs::write(&f, "x").unwrap();
+        let e = OutputSet::new(&f).err().unwrap().to_string();
+        assert!(e.contains("not a directory"), "{e}");
+        assert_eq!(fs::read(&f).unwrap(), b"x");
+        fs::remove_dir_all(&root).unwrap();
+    }
 }
