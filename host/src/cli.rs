@@ -74,8 +74,9 @@ impl Cli {
 /// Options shared by every subcommand that needs a rotor.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ModelArgs {
-    /// Rotor parameter file (TOML, parameters in the rotor table); default: the
-    /// built-in reference rotor (host/data/rotor.toml).
+    /// Rotor parameter file: TOML with every parameter in a [rotor] table,
+    /// SI units (m, kg, N/m), keys as in host/data/rotor.toml (docs/model.md
+    /// explains them); default: the built-in reference rotor.
     #[arg(long, value_name = "FILE.toml")]
     pub params: Option<PathBuf>,
 }
@@ -84,20 +85,24 @@ impl ModelArgs {
     /// The validated model: from `--params`, or the reference rotor.
     pub fn load(&self) -> Result<RotorModel, HostError> {
         match &self.params {
-            Some(path) => params_file::load_model(path),
+            Some(path) => {
+                let model = params_file::load_model(path)?;
+                for w in params_file::plausibility_warnings(model.params()) {
+                    eprintln!("warning: {}: {w}", path.display());
+                }
+                Ok(model)
+            }
             None => Ok(RotorModel::reference()),
         }
     }
 }
 
-/// Parses an LP speed ω1 [rad/s]: finite and in `[0, OMEGA_MAX]`.
+/// Parses an LP speed ω1 (rad/s, or with a unit: `10000rpm`, `175Hz`, see
+/// [`crate::units::parse_speed`]): finite and in `[0, OMEGA_MAX]` rad/s.
 /// (clap value parser; the message is shown after clap's
 /// "invalid value '…' for '--omega …'").
 pub fn parse_omega(s: &str) -> Result<f64, String> {
-    let omega: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("omega must be a number in rad/s, got `{s}`"))?;
+    let omega = crate::units::speed_arg(s).map_err(|e| format!("omega: {e}"))?;
     if !(omega.is_finite() && (0.0..=OMEGA_MAX).contains(&omega)) {
         return Err(format!(
             "omega must be finite and in [0, {OMEGA_MAX}] rad/s, got {omega}"
@@ -130,9 +135,58 @@ mod tests {
         assert_eq!(parse_omega("1100"), Ok(1100.0));
         assert_eq!(parse_omega("0"), Ok(0.0));
         assert_eq!(parse_omega("1e5"), Ok(OMEGA_MAX));
-        for bad in ["-1", "nan", "NaN", "inf", "1e6", "fast", ""] {
+        // Units: 10000 rpm = 10000·2π/60 rad/s, 175 Hz = 175·2π rad/s.
+        let rpm = parse_omega("10000rpm").unwrap();
+        assert!((rpm - 10000.0 * std::f64::consts::PI / 30.0).abs() < 1e-12);
+        let hz = parse_omega("175Hz").unwrap();
+        assert!((hz - 350.0 * std::f64::consts::PI).abs() < 1e-12);
+        // 1e5 rad/s is the limit in any unit: 1e6 rpm = 104720 rad/s.
+        assert!(parse_omega("1e6rpm").unwrap_err().contains("omega"));
+        for bad in ["-1", "nan", "NaN", "inf", "1e6", "fast", "", "1100 m/s"] {
             let e = parse_omega(bad).unwrap_err();
             assert!(e.contains("omega"), "{bad}: {e}");
+        }
+    }
+
+    /// Every (sub)command's long help, with its command path.
+    fn all_help(cmd: &mut clap::Command, path: &str, out: &mut Vec<(String, String)>) {
+        let path = format!("{path} {}", cmd.get_name());
+        out.push((path.clone(), cmd.render_long_help().to_string()));
+        for sub in cmd.get_subcommands_mut() {
+            all_help(sub, &path, out);
+        }
+    }
+
+    #[test]
+    fn help_texts_are_for_users() {
+        let mut helps = Vec::new();
+        all_help(&mut Cli::command(), "", &mut helps);
+        assert!(helps.len() >= 12, "{}", helps.len());
+        for (path, text) in &helps {
+            // rustdoc escapes leak into clap's text.
+            for esc in ["\\[", "\\]", "\\_", "\\*"] {
+                assert!(!text.contains(esc), "{path}: `{esc}` in\n{text}");
+            }
+            // References to files and notes users do not have.
+            let lower = text.to_lowercase();
+            for (i, _) in lower.match_indices("model.md") {
+                assert!(
+                    lower[..i].ends_with("docs/"),
+                    "{path}: bare model.md in\n{text}"
+                );
+            }
+            for bad in ["issue ", "shared/reference", "../"] {
+                assert!(!lower.contains(bad), "{path}: `{bad}` in\n{text}");
+            }
+        }
+        // Every speed flag says it takes units.
+        for (path, text) in &helps {
+            for flag in ["--omega <SPEED>", "--from <SPEED>", "--to <SPEED>"] {
+                if let Some(i) = text.find(flag) {
+                    let after = &text[i..text.len().min(i + 300)];
+                    assert!(after.contains("rpm"), "{path} {flag}: {after}");
+                }
+            }
         }
     }
 

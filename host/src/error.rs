@@ -54,11 +54,11 @@ pub enum HostError {
         key: String,
     },
     /// A key of `[rotor]` that is not a rotor parameter.
-    #[error("unknown key `{key}` in [rotor]{}", hint.map(|h| format!(" (did you mean `{h}`? keys are case-sensitive)")).unwrap_or_default())]
+    #[error("unknown key `{key}` in [rotor]{}", hint.map(|h| format!(" (did you mean `{h}`?{})", if h.eq_ignore_ascii_case(key) { " keys are case-sensitive" } else { "" })).unwrap_or_default())]
     UnknownKey {
         /// The key.
         key: String,
-        /// A parameter whose name matches case-insensitively.
+        /// The parameter it probably meant ([`crate::params_file::suggest`]).
         hint: Option<&'static str>,
     },
     /// Rotor parameters absent from `[rotor]` (all of them, in file order).

@@ -6,14 +6,18 @@
 //! * every key of [`Field::ALL`] (spelled as [`Field::name`], case-sensitive:
 //!   `ml`, `Jdl`, `Kc`, `delta`, `lam`, …) must be present — all missing
 //!   keys are named in one error;
-//! * a key of `[rotor]` that is not a parameter is an error naming the key
-//!   (with a hint when it only differs in case);
+//! * a key of `[rotor]` that is not a parameter is an error naming the key,
+//!   with a "did you mean" for the nearest parameter name ([`suggest`]:
+//!   same letters in another case, or one or two typing slips away);
 //! * values are TOML floats or integers (integers are converted to `f64`);
 //!   anything else is an error naming the key;
 //! * the assembled parameters must then pass [`RotorModel::new`], whose
 //!   error names the offending field;
 //! * top-level keys outside any table are errors; other top-level tables
-//!   are ignored (reserved for sections read by other tools).
+//!   are ignored (reserved for sections read by other tools);
+//! * values that pass validation but look like a unit mistake (a clearance
+//!   of 0.28 m meant as 0.28 mm) give warnings
+//!   ([`plausibility_warnings`], printed on stderr by the CLI).
 
 use std::path::Path;
 
@@ -64,13 +68,9 @@ pub fn parse_model(text: &str) -> Result<RotorModel, HostError> {
     let mut seen = [false; Field::ALL.len()];
     for (key, value) in table {
         let Some(index) = Field::ALL.iter().position(|f| f.name() == key) else {
-            let hint = Field::ALL
-                .iter()
-                .map(|f| f.name())
-                .find(|name| name.eq_ignore_ascii_case(key));
             return Err(HostError::UnknownKey {
                 key: key.clone(),
-                hint,
+                hint: suggest(key),
             });
         };
         let field = Field::ALL[index];
@@ -97,6 +97,91 @@ pub fn parse_model(text: &str) -> Result<RotorModel, HostError> {
         return Err(HostError::MissingKeys { keys: missing });
     }
     RotorModel::new(params).map_err(HostError::InvalidParams)
+}
+
+/// The parameter name a mistyped `key` probably meant: the name equal to
+/// it up to case, else the nearest name at most one edit away for keys of
+/// up to three letters (two edits for longer ones), counting a swap of
+/// neighbouring letters as one edit; ties go to the first in
+/// [`Field::ALL`]. `None` when nothing is that close.
+pub fn suggest(key: &str) -> Option<&'static str> {
+    let names = Field::ALL.iter().map(|f| f.name());
+    if let Some(n) = names.clone().find(|n| n.eq_ignore_ascii_case(key)) {
+        return Some(n);
+    }
+    let key_l = key.to_ascii_lowercase();
+    let limit = if key.chars().count() <= 3 { 1 } else { 2 };
+    names
+        .map(|n| (edit_distance(&key_l, &n.to_ascii_lowercase()), n))
+        .filter(|&(d, _)| d <= limit)
+        .min_by_key(|&(d, _)| d)
+        .map(|(_, n)| n)
+}
+
+/// Optimal-string-alignment distance: insertions, deletions,
+/// substitutions and swaps of neighbouring characters, each costing one.
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let a: Vec<char> = a.chars().collect();
+    let b: Vec<char> = b.chars().collect();
+    let w = b.len() + 1;
+    let mut d = vec![0usize; (a.len() + 1) * w];
+    for i in 0..=a.len() {
+        for j in 0..=b.len() {
+            d[i * w + j] = if i == 0 || j == 0 {
+                i + j
+            } else {
+                let sub = usize::from(a[i - 1] != b[j - 1]);
+                let mut v = (d[(i - 1) * w + j] + 1)
+                    .min(d[i * w + j - 1] + 1)
+                    .min(d[(i - 1) * w + j - 1] + sub);
+                if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                    v = v.min(d[(i - 2) * w + j - 2] + 1);
+                }
+                v
+            };
+        }
+    }
+    d[a.len() * w + b.len()]
+}
+
+/// Values that are valid but probably a unit mistake (parameters are SI:
+/// m, kg): a clearance or eccentricity of 1 cm or more (0.28 meant as mm
+/// is 0.28 m here), a shaft section of 10 m or more (mm), a rotor of 10 t
+/// or more (g). One message per suspicious field, naming the field, the
+/// value and what it probably should be.
+pub fn plausibility_warnings(p: &RotorParams) -> Vec<String> {
+    use Field::*;
+    let mut out = Vec::new();
+    let checks: [(&[Field], f64, &str, &str); 3] = [
+        (&[Delta, E1, E2], 1e-2, "m", "mm"),
+        (&[L1, L2, L3, L4, L5], 10.0, "m", "mm"),
+        (&[Ml, Mh], 1e4, "kg", "g"),
+    ];
+    for (fields, limit, unit, meant) in checks {
+        for &f in fields {
+            let v = p.get(f);
+            if v >= limit {
+                out.push(format!(
+                    "`{}` = {v} {unit} is implausibly large; parameters are in SI units \
+                     ({unit}): if you meant {v} {meant}, write {}",
+                    f.name(),
+                    thousandth(v)
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// `v / 1000` written exactly as `v` was (`0.28` → `2.8e-4`, not the
+/// rounded quotient 2.8000000000000003e-4): the decimal exponent is
+/// shifted in the text.
+fn thousandth(v: f64) -> String {
+    let t = format!("{v:e}");
+    match t.split_once('e').map(|(m, e)| (m, e.parse::<i32>())) {
+        Some((m, Ok(e))) => format!("{m}e{}", e - 3),
+        _ => t,
+    }
 }
 
 /// Parses parameter-file text into validated [`RotorParams`].
@@ -180,6 +265,62 @@ mod tests {
             m.contains("unknown key `kc`") && m.contains("did you mean `Kc`"),
             "{m}"
         );
+    }
+
+    #[test]
+    fn typos_get_a_did_you_mean() {
+        for (typo, meant) in [
+            ("dleta", "delta"),
+            ("detla", "delta"),
+            ("deltaa", "delta"),
+            ("Delta", "delta"),
+            ("Khi", "Khl"),
+            ("lamda", "lam"),
+            ("Jdll", "Jdl"),
+        ] {
+            let m = message(&edit(
+                "delta = 2.8e-4",
+                &format!("delta = 2.8e-4\n{typo} = 1.0"),
+            ));
+            assert!(
+                m.contains(&format!("unknown key `{typo}`"))
+                    && m.contains(&format!("did you mean `{meant}`?")),
+                "{typo}: {m}"
+            );
+            // Only a case slip is called one.
+            assert_eq!(
+                m.contains("case-sensitive"),
+                typo.eq_ignore_ascii_case(meant),
+                "{m}"
+            );
+        }
+        // Nothing close: no guess.
+        assert_eq!(suggest("clearance"), None);
+        assert_eq!(suggest("rho"), None);
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(edit_distance("ab", "ba"), 1);
+        assert_eq!(edit_distance("", "abc"), 3);
+    }
+
+    #[test]
+    fn unit_slips_warn_but_load() {
+        assert!(plausibility_warnings(&RotorParams::REFERENCE).is_empty());
+        // δ = 0.28 meant as mm: a valid but 28 cm clearance.
+        let p = parse_params(&edit("delta = 2.8e-4", "delta = 0.28")).unwrap();
+        let w = plausibility_warnings(&p);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains("`delta` = 0.28 m") && w[0].contains("2.8e-4"),
+            "{}",
+            w[0]
+        );
+        // A shaft section in mm, a mass in g.
+        let p = parse_params(&edit("L1  = 0.3", "L1  = 300")).unwrap();
+        let w = plausibility_warnings(&p);
+        assert!(w.len() == 1 && w[0].contains("`L1` = 300 m"), "{w:?}");
+        let p = parse_params(&edit("ml  = 40.0", "ml  = 40000")).unwrap();
+        let w = plausibility_warnings(&p);
+        assert!(w.len() == 1 && w[0].contains("`ml` = 40000 kg"), "{w:?}");
     }
 
     #[test]

@@ -28,9 +28,9 @@ use crate::output::OutputSet;
 /// Arguments of `dualrub campbell`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// Upper LP speed of the diagram [rad/s] (finite, in (0, 1e5]); the range
-    /// starts at 0.
-    #[arg(long, value_name = "RAD_PER_S", default_value_t = 3500.0,
+    /// Upper LP speed of the diagram in rad/s, or with a unit (33000rpm,
+    /// 550Hz); the range starts at 0 and ends at most at 1e5 rad/s.
+    #[arg(long, value_name = "SPEED", default_value_t = 3500.0,
           allow_hyphen_values = true, value_parser = parse_to)]
     pub to: f64,
     /// The rotor.
@@ -44,12 +44,10 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
-/// Parses `--to`: a finite LP speed in `(0, OMEGA_MAX]` rad/s.
+/// Parses `--to`: a finite LP speed in `(0, OMEGA_MAX]` rad/s (units as
+/// in [`crate::units::parse_speed`]).
 pub fn parse_to(s: &str) -> Result<f64, String> {
-    let w: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("the upper LP speed must be a number in rad/s, got `{s}`"))?;
+    let w = crate::units::speed_arg(s).map_err(|e| format!("the upper LP speed: {e}"))?;
     check_to(w)
 }
 

@@ -1,4 +1,4 @@
-//! `dualrub cases [--out DIR]`: runs the paper's nine cases (model.md §6)
+//! `dualrub cases [--out DIR]`: runs the paper's nine cases (docs/model.md §6)
 //! and writes one report page summarising each case's band (like the
 //! paper's Section 6.3): `DIR/report.md` with the figures of every case in
 //! `DIR/caseN/` (`bounds.csv`, `uq.json`, `uq_r_h.png`, `uq_r_l.png`, …).

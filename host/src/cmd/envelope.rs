@@ -103,7 +103,7 @@ pub struct ExportArgs {
     #[arg(long, value_name = "DIR")]
     pub from_uq: Option<PathBuf>,
     /// Build the bands from the UQ case N (1..=9) of the paper: the rub
-    /// envelope from the surrogate bounds on the PAI grid (issue 4), the
+    /// envelope from the surrogate bounds on the PAI grid, the
     /// healthy band from the no-rub responses at the interval box's vertices
     /// and centre (`--samples` per sector; `--margin`, `--a-scale`,
     /// `--from/--to` do not apply).
@@ -125,11 +125,13 @@ pub struct ExportArgs {
     /// Which rotors.
     #[arg(long, value_enum, default_value_t = RotorChoice::Both)]
     pub rotor: RotorChoice,
-    /// Sweep start speed \[rad/s\].
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    /// Sweep start speed in rad/s, or with a unit (600rpm, 10Hz).
+    #[arg(long, value_name = "SPEED", default_value_t = 0.0, allow_negative_numbers = true,
+          value_parser = crate::units::speed_arg)]
     pub from: f64,
-    /// Sweep end speed \[rad/s\].
-    #[arg(long, default_value_t = 1500.0, allow_negative_numbers = true)]
+    /// Sweep end speed in rad/s, or with a unit (14000rpm, 230Hz).
+    #[arg(long, value_name = "SPEED", default_value_t = 1500.0, allow_negative_numbers = true,
+          value_parser = crate::units::speed_arg)]
     pub to: f64,
     /// Output file.
     #[arg(short = 'o', long = "out", value_name = "FILE")]
@@ -144,10 +146,11 @@ pub struct ExportArgs {
 pub struct CheckArgs {
     /// The envelope file.
     pub file: PathBuf,
-    /// Measured LP speed omega1 \[rad/s\].
-    #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true, value_parser = parse_finite)]
+    /// Measured LP speed omega1 in rad/s, or with a unit (10000rpm, 175Hz).
+    #[arg(long, value_name = "SPEED", allow_negative_numbers = true,
+          value_parser = crate::units::speed_arg)]
     pub omega: f64,
-    /// Measured amplitude \[m\] of the chosen rotor.
+    /// Measured amplitude of the chosen rotor, in m (2.9e-4 is 290 µm).
     #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = parse_finite)]
     pub amp: f64,
     /// Whose amplitude.

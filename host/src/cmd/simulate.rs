@@ -17,8 +17,9 @@ use crate::simulate::{
 /// Arguments of `dualrub simulate`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// LP speed omega1 in rad/s, finite, in [0, 1e5].
-    #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true, value_parser = parse_omega)]
+    /// LP speed omega1 in rad/s, or with a unit (10000rpm, 175Hz); at most
+    /// 1e5 rad/s.
+    #[arg(long, value_name = "SPEED", allow_negative_numbers = true, value_parser = parse_omega)]
     pub omega: f64,
     /// End of the integration in s (> --transient, ≤ 1e4); default: transient +
     /// max(0.5 s, 50 LP revolutions).
@@ -180,11 +181,14 @@ fn write_text(
             r.phases.len()
         )?;
     }
-    writeln!(out, "  r_l        = {:.6e} m", r.r_l)?;
+    let um = crate::units::micrometres;
+    writeln!(out, "  r_l        = {:.6e} m = {}", r.r_l, um(r.r_l))?;
     writeln!(
         out,
-        "  r_h        = {:.6e} m   (clearance delta = {delta:e} m: {state})",
-        r.r_h
+        "  r_h        = {:.6e} m = {}   (clearance delta = {delta:e} m = {}: {state})",
+        r.r_h,
+        um(r.r_h),
+        um(delta)
     )?;
     writeln!(
         out,

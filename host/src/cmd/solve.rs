@@ -12,8 +12,9 @@ use crate::error::HostError;
 /// Arguments of `dualrub solve`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// LP speed omega1 [rad/s], finite, in [0, 1e5].
-    #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true, value_parser = parse_omega)]
+    /// LP speed omega1 in rad/s, or with a unit (10000rpm, 175Hz); at most
+    /// 1e5 rad/s.
+    #[arg(long, value_name = "SPEED", allow_negative_numbers = true, value_parser = parse_omega)]
     pub omega: f64,
     /// The rotor.
     #[command(flatten)]
@@ -169,11 +170,14 @@ fn write_text(model: &RotorModel, sol: &Solution, out: &mut dyn Write) -> std::i
         sol.contact_points,
         32 * 32
     )?;
-    writeln!(out, "  r_l        = {:.6e} m", sol.r_l)?;
+    let um = crate::units::micrometres;
+    writeln!(out, "  r_l        = {:.6e} m = {}", sol.r_l, um(sol.r_l))?;
     writeln!(
         out,
-        "  r_h        = {:.6e} m   (clearance delta = {delta:e} m: {state})",
-        sol.r_h
+        "  r_h        = {:.6e} m = {}   (clearance delta = {delta:e} m = {}: {state})",
+        sol.r_h,
+        um(sol.r_h),
+        um(delta)
     )?;
     writeln!(out, "  omega2     = {} rad/s", sol.omega2)?;
     writeln!(out, "  iterations = {}", sol.newton.iterations)?;

@@ -24,11 +24,13 @@ use crate::output::OutputSet;
 /// Arguments of `dualrub sweep`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// Start LP speed [rad/s], 0 ≤ from < to.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    /// Start LP speed in rad/s, or with a unit (600rpm, 10Hz); 0 ≤ from < to.
+    #[arg(long, value_name = "SPEED", default_value_t = 0.0, allow_negative_numbers = true,
+          value_parser = crate::units::speed_arg)]
     pub from: f64,
-    /// End LP speed [rad/s], ≤ 1e5.
-    #[arg(long, default_value_t = 1500.0, allow_negative_numbers = true)]
+    /// End LP speed in rad/s, or with a unit (14000rpm, 230Hz); at most 1e5 rad/s.
+    #[arg(long, value_name = "SPEED", default_value_t = 1500.0, allow_negative_numbers = true,
+          value_parser = crate::units::speed_arg)]
     pub to: f64,
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR", default_value = "out")]
@@ -195,19 +197,26 @@ pub fn report(model: &RotorModel, b: &Branch) -> String {
         b.stats.elapsed_s
     );
     s.push_str(&format!(
-        "clearance delta = {:.4e} m\n",
-        model.params().delta
+        "clearance delta = {:.4e} m = {}\n",
+        model.params().delta,
+        crate::units::micrometres(model.params().delta)
     ));
     for band in &b.rub_bands {
         s.push_str(&format!(
-            "rub band: omega1 {:.2} .. {:.2} rad/s (enter {:.2}, exit {:.2}), max r_h = {:.4e} m\n",
-            band.omega_min, band.omega_max, band.omega_enter, band.omega_exit, band.r_h_max
+            "rub band: omega1 {:.2} .. {:.2} rad/s (enter {:.2}, exit {:.2}), max r_h = {:.4e} m = {}\n",
+            band.omega_min, band.omega_max, band.omega_enter, band.omega_exit, band.r_h_max,
+            crate::units::micrometres(band.r_h_max)
         ));
     }
     for f in &b.folds {
         s.push_str(&format!(
-            "fold ({:?}): omega1 = {:.3} rad/s, r_h = {:.4e} m, r_l = {:.4e} m\n",
-            f.kind, f.omega1, f.r_h, f.r_l
+            "fold ({:?}): omega1 = {:.3} rad/s, r_h = {:.4e} m = {}, r_l = {:.4e} m = {}\n",
+            f.kind,
+            f.omega1,
+            f.r_h,
+            crate::units::micrometres(f.r_h),
+            f.r_l,
+            crate::units::micrometres(f.r_l)
         ));
     }
     s.trim_end().to_string()

@@ -25,7 +25,8 @@ use crate::uq::{self, interval, output, IntervalModel, Uncertain, UqResult, UqSe
 /// The uncertain parameters and surrogate options shared by `uq` and `ism`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct UqArgs {
-    /// One of the paper's nine cases (model.md §6), 1..=9.
+    /// One of the paper's nine cases (Table 2; listed in docs/model.md,
+    /// section 6), 1..=9.
     #[arg(
         long,
         value_name = "N",
@@ -44,8 +45,9 @@ pub struct UqArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Polar origins: `paper` (0, 887, 967, 1068, 1500 rad/s, r0 = δ),
-    /// `auto`, or a comma-separated list of speeds. Default: the paper's,
-    /// replaced by automatic ones if a sample's curve does not fit them.
+    /// `auto`, or a comma-separated list of speeds (rad/s, or with a unit:
+    /// 0,8470rpm,…). Default: the paper's, replaced by automatic ones if a
+    /// sample's curve does not fit them.
     #[arg(long, value_name = "paper|auto|W0,W1,…")]
     pub origins: Option<String>,
     /// The rotor.
@@ -97,7 +99,7 @@ pub fn parse_origins(s: &str) -> Result<OriginChoice, HostError> {
         "auto" => Ok(OriginChoice::Auto),
         list => list
             .split(',')
-            .map(|w| w.trim().parse::<f64>())
+            .map(|w| crate::units::parse_speed(w).map(|(v, _)| v))
             .collect::<Result<Vec<_>, _>>()
             .map(OriginChoice::Speeds)
             .map_err(|_| HostError::InvalidOption {

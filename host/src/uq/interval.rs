@@ -80,10 +80,15 @@ impl Uncertain {
             .copied()
             .find(|f| f.name() == name)
             .ok_or_else(|| {
-                let hint = Field::ALL
-                    .iter()
-                    .find(|f| f.name().eq_ignore_ascii_case(name))
-                    .map(|f| format!(" (did you mean `{}`? names are case-sensitive)", f.name()))
+                let hint = crate::params_file::suggest(name)
+                    .map(|h| {
+                        let case = if h.eq_ignore_ascii_case(name) {
+                            " names are case-sensitive"
+                        } else {
+                            ""
+                        };
+                        format!(" (did you mean `{h}`?{case})")
+                    })
                     .unwrap_or_default();
                 err(format!(
                     "unknown parameter `{name}`{hint}; allowed: {}",

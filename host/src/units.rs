@@ -1,0 +1,206 @@
+//! Units at the command line: every speed flag reads rad/s, rpm or Hz
+//! ([`parse_speed`]); text output gives amplitudes in µm as well as m
+//! ([`micrometres`]); likely unit mistakes get a warning on stderr
+//! ([`speed_warning`], and for parameter files
+//! [`crate::params_file::plausibility_warnings`]).
+//!
+//! Internally everything stays SI (rad/s, m): the conversion happens once,
+//! where the text is read.
+//!
+//! ```
+//! use dualrub::units::{parse_speed, SpeedUnit};
+//! let (w, unit) = parse_speed("10000rpm").unwrap();
+//! assert!((w - 1047.1975511965977).abs() < 1e-9);
+//! assert_eq!(unit, Some(SpeedUnit::Rpm));
+//! assert_eq!(parse_speed("1100").unwrap(), (1100.0, None));
+//! assert_eq!(parse_speed("50 Hz").unwrap().0, 100.0 * std::f64::consts::PI);
+//! ```
+
+use std::f64::consts::PI;
+
+/// rad/s per rpm (2π/60).
+pub const RAD_PER_S_PER_RPM: f64 = 2.0 * PI / 60.0;
+/// rad/s per Hz (2π).
+pub const RAD_PER_S_PER_HZ: f64 = 2.0 * PI;
+
+/// A bare speed (no unit written) above this many rad/s is probably meant
+/// in rpm, and gets a warning: 5000 rad/s is 47 746 rpm, above the shaft
+/// speeds of aero-engine rotors; the reference rotor's second critical
+/// speeds are at 2787 and 3349 rad/s.
+pub const SUSPICIOUS_RAD_PER_S: f64 = 5000.0;
+
+/// The unit a speed was written in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SpeedUnit {
+    /// rad/s (also the meaning of a bare number).
+    RadPerS,
+    /// Revolutions per minute.
+    Rpm,
+    /// Revolutions per second.
+    Hz,
+}
+
+impl SpeedUnit {
+    /// rad/s per unit.
+    pub fn factor(self) -> f64 {
+        match self {
+            SpeedUnit::RadPerS => 1.0,
+            SpeedUnit::Rpm => RAD_PER_S_PER_RPM,
+            SpeedUnit::Hz => RAD_PER_S_PER_HZ,
+        }
+    }
+
+    /// The unit's symbol.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            SpeedUnit::RadPerS => "rad/s",
+            SpeedUnit::Rpm => "rpm",
+            SpeedUnit::Hz => "Hz",
+        }
+    }
+
+    /// The unit of a suffix (case-insensitive: `rad/s`, `rads`, `rpm`,
+    /// `r/min`, `hz`); `None` for anything else.
+    pub fn from_suffix(s: &str) -> Option<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "rad/s" | "rads" | "rad/sec" => Some(SpeedUnit::RadPerS),
+            "rpm" | "r/min" | "1/min" => Some(SpeedUnit::Rpm),
+            "hz" | "1/s" => Some(SpeedUnit::Hz),
+            _ => None,
+        }
+    }
+}
+
+/// Parses a speed: a number with an optional unit suffix (`1100`,
+/// `1100rad/s`, `10000rpm`, `10000 rpm`, `175Hz`), returned in rad/s with
+/// the unit written (`None` for a bare number, which means rad/s). Only
+/// the syntax is checked here; the range is the caller's.
+pub fn parse_speed(s: &str) -> Result<(f64, Option<SpeedUnit>), String> {
+    let t = s.trim();
+    // The number is the longest prefix that parses; the rest is the unit.
+    let split = t
+        .char_indices()
+        .map(|(i, _)| i)
+        .chain(std::iter::once(t.len()))
+        .filter(|&i| i > 0)
+        .rev()
+        .find(|&i| t[..i].trim_end().parse::<f64>().is_ok());
+    let Some(i) = split else {
+        return Err(format!(
+            "expected a speed such as 1100, 1100rad/s, 10000rpm or 175Hz, got `{s}`"
+        ));
+    };
+    let value: f64 = t[..i].trim_end().parse().map_err(|_| s.to_string())?;
+    let rest = t[i..].trim();
+    if rest.is_empty() {
+        return Ok((value, None));
+    }
+    match SpeedUnit::from_suffix(rest) {
+        Some(unit) => Ok((value * unit.factor(), Some(unit))),
+        None => Err(format!(
+            "unknown speed unit `{rest}` in `{s}` (use rad/s, rpm or Hz)"
+        )),
+    }
+}
+
+/// The warning for a bare speed that is probably meant in rpm (see
+/// [`SUSPICIOUS_RAD_PER_S`]); `None` when a unit was written or the value
+/// is plausible.
+pub fn speed_warning(text: &str, omega: f64, unit: Option<SpeedUnit>) -> Option<String> {
+    if unit.is_some() || !(omega.abs() > SUSPICIOUS_RAD_PER_S) || !omega.is_finite() {
+        return None;
+    }
+    Some(format!(
+        "warning: speed `{}` is read as {omega} rad/s = {:.0} rpm, an implausibly high shaft speed; \
+         if you meant rpm write `{}rpm`",
+        text.trim(),
+        omega / RAD_PER_S_PER_RPM,
+        text.trim()
+    ))
+}
+
+/// clap value parser for speed flags: [`parse_speed`], and the
+/// [`speed_warning`] (if any) printed on stderr. Returns rad/s.
+pub fn speed_arg(s: &str) -> Result<f64, String> {
+    let (omega, unit) = parse_speed(s)?;
+    if !omega.is_finite() {
+        return Err(format!("the speed must be finite, got `{s}`"));
+    }
+    if let Some(w) = speed_warning(s, omega, unit) {
+        eprintln!("{w}");
+    }
+    Ok(omega)
+}
+
+/// An amplitude in metres as micrometres for text output, e.g.
+/// `297.53 µm` (two decimals: 10 nm, far below the solver's and any
+/// probe's resolution at these amplitudes).
+pub fn micrometres(m: f64) -> String {
+    format!("{:.2} µm", m * 1e6)
+}
+
+/// A speed in rad/s with its rpm value, e.g. `1100 rad/s (10504 rpm)`.
+pub fn speed_with_rpm(omega: f64) -> String {
+    format!("{omega} rad/s ({:.0} rpm)", omega / RAD_PER_S_PER_RPM)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn speeds_in_every_unit() {
+        // Independent conversions: 1 rpm = 2π/60 rad/s, 1 Hz = 2π rad/s.
+        let exact = |v: f64, f: f64| v * f;
+        let cases = [
+            ("1100", 1100.0, None),
+            ("1100rad/s", 1100.0, Some(SpeedUnit::RadPerS)),
+            (" 1100 rad/s ", 1100.0, Some(SpeedUnit::RadPerS)),
+            ("10000rpm", exact(10000.0, PI / 30.0), Some(SpeedUnit::Rpm)),
+            ("10000 RPM", exact(10000.0, PI / 30.0), Some(SpeedUnit::Rpm)),
+            ("1.05e4rpm", exact(10500.0, PI / 30.0), Some(SpeedUnit::Rpm)),
+            ("175Hz", exact(175.0, 2.0 * PI), Some(SpeedUnit::Hz)),
+            ("175 hz", exact(175.0, 2.0 * PI), Some(SpeedUnit::Hz)),
+            ("0rpm", 0.0, Some(SpeedUnit::Rpm)),
+            ("-5", -5.0, None),
+        ];
+        for (text, want, unit) in cases {
+            let (got, u) = parse_speed(text).unwrap();
+            // One multiplication: within one rounding of the exact product.
+            assert!((got - want).abs() <= 1e-15 * want.abs(), "{text}: {got}");
+            assert_eq!(u, unit, "{text}");
+        }
+        // 10 000 rpm is the classic 1047.2 rad/s.
+        assert!((parse_speed("10000rpm").unwrap().0 - 1047.197_551_196_597_7).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bad_speeds_say_what_is_accepted() {
+        for bad in ["", "fast", "rpm", "1100 rad", "1100 m/s", "10000rpmm"] {
+            let e = parse_speed(bad).unwrap_err();
+            assert!(
+                e.contains("rpm") && (e.contains("rad/s") || e.contains("speed")),
+                "{bad}: {e}"
+            );
+        }
+        assert!(speed_arg("infrpm").is_err());
+        assert!(speed_arg("nan").is_err());
+    }
+
+    #[test]
+    fn implausible_bare_speeds_warn() {
+        let w = speed_warning("10000", 10000.0, None).unwrap();
+        assert!(w.contains("10000rpm") && w.contains("95493 rpm"), "{w}");
+        // A unit written means the user knows: no warning.
+        assert!(speed_warning("10000rad/s", 10000.0, Some(SpeedUnit::RadPerS)).is_none());
+        assert!(speed_warning("1500", 1500.0, None).is_none());
+        assert!(speed_warning("5000", 5000.0, None).is_none());
+    }
+
+    #[test]
+    fn micrometre_text() {
+        assert_eq!(micrometres(2.9753e-4), "297.53 µm");
+        assert_eq!(micrometres(0.0), "0.00 µm");
+        assert_eq!(speed_with_rpm(1100.0), "1100 rad/s (10504 rpm)");
+    }
+}
