@@ -144,6 +144,25 @@ pub fn speed_with_rpm(omega: f64) -> String {
     format!("{omega} rad/s ({:.0} rpm)", omega / RAD_PER_S_PER_RPM)
 }
 
+/// A duration for people: `0.42 s`, `12.3 s`, `4 min 05 s`, `2 h 03 min`.
+pub fn duration(seconds: f64) -> String {
+    if !seconds.is_finite() || seconds < 0.0 {
+        return "unknown".into();
+    }
+    if seconds < 10.0 {
+        return format!("{seconds:.2} s");
+    }
+    if seconds < 60.0 {
+        return format!("{seconds:.1} s");
+    }
+    let s = seconds.round() as u64;
+    if s < 3600 {
+        return format!("{} min {:02} s", s / 60, s % 60);
+    }
+    let m = (seconds / 60.0).round() as u64;
+    format!("{} h {:02} min", m / 60, m % 60)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -195,6 +214,15 @@ mod tests {
         assert!(speed_warning("10000rad/s", 10000.0, Some(SpeedUnit::RadPerS)).is_none());
         assert!(speed_warning("1500", 1500.0, None).is_none());
         assert!(speed_warning("5000", 5000.0, None).is_none());
+    }
+
+    #[test]
+    fn durations() {
+        assert_eq!(duration(0.421), "0.42 s");
+        assert_eq!(duration(12.34), "12.3 s");
+        assert_eq!(duration(245.0), "4 min 05 s");
+        assert_eq!(duration(7380.0), "2 h 03 min");
+        assert_eq!(duration(f64::NAN), "unknown");
     }
 
     #[test]

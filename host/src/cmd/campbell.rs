@@ -20,7 +20,9 @@ use std::path::PathBuf;
 use dualrub_core::{RotorModel, OMEGA_MAX};
 use serde_json::{json, Value};
 
-use crate::campbell::{campbell, plot, Campbell, CampbellOptions, CriticalSpeed, Track};
+use crate::campbell::{
+    campbell, plot_in, Campbell, CampbellOptions, CriticalSpeed, PlotUnits, Track,
+};
 use crate::cli::ModelArgs;
 use crate::error::HostError;
 use crate::output::OutputSet;
@@ -42,6 +44,9 @@ pub struct Args {
     /// Also write campbell.json, campbell.svg and campbell.png into DIR.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Axis units of the plot: rad/s, or rpm (speed) and Hz (frequency).
+    #[arg(long, value_enum, default_value_t = PlotUnits::RadPerS)]
+    pub plot_units: PlotUnits,
 }
 
 /// Parses `--to`: a finite LP speed in `(0, OMEGA_MAX]` rad/s (units as
@@ -130,7 +135,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
 
     if let Some(mut files) = files {
         let text = serde_json::to_string(&full_json(&diagram)?).map_err(HostError::Json)?;
-        let figure = plot(&diagram);
+        let figure = plot_in(&diagram, args.plot_units);
         let svg = figure.svg_string()?;
         let png = figure.png_bytes()?;
         files.stage("campbell.json", format!("{text}\n").as_bytes())?;
@@ -251,6 +256,7 @@ mod tests {
             model: ModelArgs { params: None },
             json: true,
             out: None,
+            plot_units: PlotUnits::RadPerS,
         };
         let mut out = Vec::new();
         let e = run(&args, &mut out).unwrap_err();

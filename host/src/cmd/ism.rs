@@ -15,7 +15,8 @@
 //! * `ism_r_h`, `ism_r_l` (.svg, .png) — ISM sample curves overlaid on the
 //!   surrogate bounds (Figs. 11/22; for n > 1 the samples whose every γ is
 //!   −1, 0 or 1);
-//! * `eta` (.svg, .png) — η against the angle sample, LB and UB (Fig. 12).
+//! * `eta` (.svg, .png) — η of the lower and upper bound against the LP
+//!   speed of each angle sample (Fig. 12).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -77,6 +78,25 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
         checkpoint: checkpoint.clone(),
         max_new: args.max_new,
     };
+    // Expected duration from the surrogate's collocation sweeps (same
+    // sweep, same parallel pool), before the long part starts.
+    let total = u32::try_from(space.dim())
+        .ok()
+        .and_then(|n| args.samples.checked_pow(n));
+    if let Some(total) = total {
+        let per = res.timings.samples_s / res.points.len().max(1) as f64;
+        writeln!(
+            out,
+            "ism: {total} sweeps ({}^{}); expected about {} (the {} collocation sweeps took {}; less when resuming a checkpoint)",
+            args.samples,
+            space.dim(),
+            crate::units::duration(per * total as f64),
+            res.points.len(),
+            crate::units::duration(res.timings.samples_s)
+        )
+        .map_err(HostError::Output)?;
+        out.flush().map_err(HostError::Output)?;
+    }
     let bar = progress_bar("ISM sweeps");
     let ir = ism::run_ism(
         &space,
@@ -145,7 +165,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
                 ),
             )?;
         }
-        output::stage_plot(&mut files, "eta", &output::eta_plot(&eta))?;
+        output::stage_plot(&mut files, "eta", &output::eta_plot(&res, &eta))?;
     }
     let written = files.commit()?;
     for e in &eta {

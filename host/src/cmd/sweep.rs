@@ -130,7 +130,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     let mut files = OutputSet::new(&args.out)?;
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = indicatif::ProgressBar::new(1000);
-        if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {msg}") {
+        if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} ETA {eta} {msg}") {
             b.set_style(style);
         }
         b

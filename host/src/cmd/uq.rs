@@ -130,7 +130,7 @@ pub fn progress_bar(what: &str) -> Option<indicatif::ProgressBar> {
     std::io::stderr().is_terminal().then(|| {
         let b = indicatif::ProgressBar::new(1);
         if let Ok(style) = indicatif::ProgressStyle::with_template(&format!(
-            "{what} {{bar:40}} {{pos}}/{{len}} {{elapsed}}"
+            "{what} {{bar:40}} {{pos}}/{{len}} {{elapsed}} elapsed, ETA {{eta}}"
         )) {
             b.set_style(style);
         }

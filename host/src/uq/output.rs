@@ -17,6 +17,10 @@ const MM: f64 = 1e3;
 
 /// Light red of the surrogate band.
 const BAND: Color = Color::rgb(240, 130, 130);
+/// The ρ-min bound (and the lower envelope): dark blue.
+const RHO_MIN: Color = Color::rgb(20, 40, 150);
+/// The ρ-max bound (and the upper envelope): red.
+const RHO_MAX: Color = Color::rgb(214, 39, 40);
 
 /// The `bounds.csv` text: one row per rotor and angle sample. Columns (a
 /// public interface: add, never rename):
@@ -271,18 +275,38 @@ fn mm(pts: &[(f64, f64)]) -> Vec<(f64, f64)> {
     pts.iter().map(|p| (p.0, p.1 * MM)).collect()
 }
 
-/// The band as short segments lower→upper at every angle sample
-/// (NaN-separated), drawn thick enough to read as a filled area.
-fn band_series(lo: &[(f64, f64)], hi: &[(f64, f64)]) -> Series {
-    let mut pts = Vec::with_capacity(3 * lo.len());
-    for (a, b) in lo.iter().zip(hi) {
-        pts.push((a.0, a.1 * MM));
-        pts.push((b.0, b.1 * MM));
+/// The band as filled polygons, one per polar sector: the lower bound
+/// (ρ min) forward and the upper bound (ρ max) back, in mm. Between the two
+/// radii of one sector the region is star-shaped about the sector's
+/// origin, so the polygon is simple and steep flanks fill solidly.
+pub fn band_series(l: &PaiLayout, lo: &[(f64, f64)], hi: &[(f64, f64)]) -> Series {
+    let mut pts = Vec::with_capacity(2 * lo.len() + l.parts.len());
+    for p in &l.parts {
+        let r = p.offset..p.offset + p.samples;
+        pts.extend(lo[r.clone()].iter().map(|q| (q.0, q.1 * MM)));
+        pts.extend(hi[r].iter().rev().map(|q| (q.0, q.1 * MM)));
         pts.push((f64::NAN, f64::NAN));
     }
-    let mut s = Series::line("surrogate range", pts, BAND);
-    s.size = 3;
-    s
+    Series::fill("surrogate range", pts, BAND)
+}
+
+/// The bounds as lower and upper envelopes in the (ω, r) plane: at angle
+/// samples below the origin line (sin α < 0) the larger polar radius is
+/// the *lower* amplitude, so the two are swapped there and "upper" stays
+/// above "lower" in every sector.
+pub fn envelopes(l: &PaiLayout, b: &Bounds) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+    let (lo, hi) = b.cartesian(l);
+    lo.into_iter()
+        .zip(hi)
+        .enumerate()
+        .map(|(j, (a, c))| {
+            if l.angle(j).1.sin() < 0.0 {
+                (c, a)
+            } else {
+                (a, c)
+            }
+        })
+        .unzip()
 }
 
 /// Fig. 13–21 style: red band = surrogate range, blue = deterministic
@@ -296,7 +320,7 @@ pub fn band_plot(res: &UqResult, k: usize, title: &str) -> LinePlot {
         "LP speed omega1 [rad/s]",
         &format!("{} [mm]", rotor.name()),
     );
-    p.series.push(band_series(&lo, &hi));
+    p.series.push(band_series(l, &lo, &hi));
     let det: Vec<(f64, f64)> = res
         .nominal
         .branch
@@ -309,12 +333,15 @@ pub fn band_plot(res: &UqResult, k: usize, title: &str) -> LinePlot {
         mm(&det),
         Color::BLUE,
     ));
-    let delta = res.nominal.model.params().delta;
-    p.hlines.push(RefLine::new(
-        delta * MM,
-        &format!("clearance {:.3} mm", delta * MM),
-        Color::GREY,
-    ));
+    // The rub is on the HP rotor: the clearance belongs on its plot only.
+    if rotor == Rotor::Hp {
+        let delta = res.nominal.model.params().delta;
+        p.hlines.push(RefLine::new(
+            delta * MM,
+            &format!("clearance {:.3} mm", delta * MM),
+            Color::GREY,
+        ));
+    }
     p.legend = LegendPosition::UpperLeft;
     p
 }
@@ -348,13 +375,18 @@ pub fn polar_plot(res: &UqResult, k: usize, part: usize) -> LinePlot {
         plot.series.push(ser);
     }
     let b = &res.bounds[k];
-    for (name, v) in [("bound, rho min", &b.rho_lo), ("bound, rho max", &b.rho_hi)] {
+    for (name, v, color) in [
+        ("bound, rho min", &b.rho_lo, RHO_MIN),
+        ("bound, rho max", &b.rho_hi, RHO_MAX),
+    ] {
         let pts: Vec<(f64, f64)> = alpha
             .iter()
             .zip(&v[range.clone()])
             .map(|(a, r)| (*a, *r))
             .collect();
-        plot.series.push(Series::dashed(name, pts, Color::RED));
+        let mut s = Series::dashed(name, pts, color);
+        s.size = 3;
+        plot.series.push(s);
     }
     plot.legend = LegendPosition::LowerRight;
     plot
@@ -377,36 +409,44 @@ pub fn ism_plot(res: &UqResult, ism: &IsmResult, k: usize, title: &str) -> LineP
         ser.size = 1;
         p.series.push(ser);
     }
-    let (lo, hi) = res.bounds[k].cartesian(l);
-    p.series.push(Series::dashed(
-        "surrogate bound, rho min",
-        mm(&lo),
-        Color::BLACK,
-    ));
-    p.series.push(Series::dashed(
-        "surrogate bound, rho max",
-        mm(&hi),
-        Color::RED,
-    ));
-    let delta = res.nominal.model.params().delta;
-    p.hlines
-        .push(RefLine::new(delta * MM, "clearance", Color::GREY));
+    let (lower, upper) = envelopes(l, &res.bounds[k]);
+    for (name, pts, color) in [
+        ("surrogate lower bound", lower, RHO_MIN),
+        ("surrogate upper bound", upper, RHO_MAX),
+    ] {
+        let mut s = Series::dashed(name, mm(&pts), color);
+        s.size = 3;
+        p.series.push(s);
+    }
+    if l.rotor == Rotor::Hp {
+        let delta = res.nominal.model.params().delta;
+        p.hlines
+            .push(RefLine::new(delta * MM, "clearance", Color::GREY));
+    }
     p
 }
 
-/// Fig. 12 style: η against the angle-sample index.
-pub fn eta_plot(eta: &[EtaReport; 2]) -> LinePlot {
+/// Fig. 12 style: η of both bounds against the LP speed of each angle
+/// sample (the ω of the nominal response there), in sample order, so the
+/// curve follows the response through its folds.
+pub fn eta_plot(res: &UqResult, eta: &[EtaReport; 2]) -> LinePlot {
     let mut p = LinePlot::new(
         "Error ratio of the surrogate bounds vs ISM (Eq. 53)",
-        "angle sample",
+        "LP speed omega1 of the angle sample (nominal response) [rad/s]",
         "eta [%]",
     );
     for (i, e) in eta.iter().enumerate() {
-        for (j, (name, v)) in [("LB", &e.eta_lo), ("UB", &e.eta_hi)]
+        let l = &res.nominal.layouts[i];
+        let omega: Vec<f64> = l
+            .curve_points(&res.nominal.rho[i])
+            .into_iter()
+            .map(|q| q.0)
+            .collect();
+        for (j, (name, v)) in [("lower bound", &e.eta_lo), ("upper bound", &e.eta_hi)]
             .into_iter()
             .enumerate()
         {
-            let pts: Vec<(f64, f64)> = v.iter().enumerate().map(|(x, y)| (x as f64, *y)).collect();
+            let pts: Vec<(f64, f64)> = omega.iter().zip(v).map(|(x, y)| (*x, *y)).collect();
             let mut s = Series::line(
                 &format!("{} {name}", e.rotor),
                 pts,
@@ -416,7 +456,7 @@ pub fn eta_plot(eta: &[EtaReport; 2]) -> LinePlot {
             p.series.push(s);
         }
     }
-    p.legend = LegendPosition::UpperRight;
+    p.legend = LegendPosition::UpperLeft;
     p
 }
 

@@ -11,6 +11,13 @@
 //! [`LinePlot::png_bytes`]) and then written with [`write_atomic`], so a
 //! failed render never leaves a partial file.
 //!
+//! The PNG is rendered at [`SUPERSAMPLE`] times its size and averaged down,
+//! so lines and fills are anti-aliased. The legend and the point labels are
+//! placed where they cover no data ([`Layout`]): the legend takes the first
+//! free corner (the plot's [`LegendPosition`] first), and when every corner
+//! is taken the y range grows at the top until one is free. [`Figure`]
+//! stacks a main plot over a grid of panels (zooms of details).
+//!
 //! ```no_run
 //! use dualrub::plot::{Color, LinePlot, RefLine, Series};
 //! let mut p = LinePlot::new("HP response", "omega1 [rad/s]", "r_h [mm]");
@@ -25,6 +32,7 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -33,8 +41,18 @@ use plotters::style::{register_font, Color as _, FontStyle, RGBColor};
 use crate::error::HostError;
 use crate::output::write_atomic;
 
+mod figure;
+mod layout;
+
+pub use figure::Figure;
+pub use layout::{Layout, PixelBox};
+
+/// PNG output is drawn at this many times its size and box-filtered down
+/// (anti-aliasing).
+pub const SUPERSAMPLE: u32 = 3;
+
 /// DejaVu Sans (Bitstream Vera licence, see `host/assets/DejaVuSans-LICENSE.txt`).
-pub static FONT_TTF: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+pub static FONT_TTF: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 /// The font family every text element of a [`LinePlot`] uses.
 pub const FONT_FAMILY: &str = "sans-serif";
@@ -114,6 +132,9 @@ pub enum Style {
     Dashed,
     /// A filled circle at every point, not joined.
     Markers,
+    /// Filled polygons: the points are the vertices, NaN points separate
+    /// polygons (e.g. one per band sector).
+    Fill,
 }
 
 /// One data series. Non-finite points are skipped; for lines they break the
@@ -160,6 +181,37 @@ impl Series {
             ..Series::line(name, points, color)
         }
     }
+
+    /// Filled polygons (vertices; NaN separates polygons).
+    pub fn fill(name: &str, points: Vec<(f64, f64)>, color: Color) -> Self {
+        Series {
+            style: Style::Fill,
+            size: 0,
+            ..Series::line(name, points, color)
+        }
+    }
+
+    /// The polygons of a [`Style::Fill`] series (NaN-separated runs of
+    /// finite vertices, at least three each).
+    pub fn polygons(&self) -> Vec<Vec<(f64, f64)>> {
+        self.points
+            .split(|p| !(p.0.is_finite() && p.1.is_finite()))
+            .filter(|r| r.len() >= 3)
+            .map(|r| r.to_vec())
+            .collect()
+    }
+}
+
+/// A rectangle of the data plane marked on the plot (thin solid outline,
+/// label above its top-left corner): the region a zoom panel shows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ZoomBox {
+    /// The marked region (x range, y range).
+    pub rect: Rect,
+    /// Label (e.g. "A").
+    pub label: String,
+    /// Colour of the outline and label.
+    pub color: Color,
 }
 
 /// A horizontal (y = value) or vertical (x = value) reference line across
@@ -244,16 +296,25 @@ pub struct LinePlot {
     pub hlines: Vec<RefLine>,
     /// Vertical reference lines (e.g. critical speeds).
     pub vlines: Vec<RefLine>,
-    /// Text labels at data points.
+    /// Text labels at data points (each moved off the curves if its own
+    /// offset would cover one, see [`Layout`]).
     pub annotations: Vec<Annotation>,
+    /// Regions marked as shown enlarged elsewhere.
+    pub zoom_boxes: Vec<ZoomBox>,
     /// x range; `None`: the data range (series, vlines) with 2 % padding.
     pub x_range: Option<(f64, f64)>,
     /// y range; `None`: the data range (series, hlines) with 5 % padding.
     pub y_range: Option<(f64, f64)>,
     /// Image size in pixels (width, height); also the SVG's size.
     pub size: (u32, u32),
-    /// Legend placement.
+    /// Preferred legend corner (another corner is used when this one
+    /// would cover data).
     pub legend: LegendPosition,
+    /// Caption font size [px] (24; smaller for panels).
+    pub title_size: u32,
+    /// Whether the top of the y range may grow to free a legend corner
+    /// (default true; also for a given `y_range`).
+    pub headroom: bool,
 }
 
 impl LinePlot {
@@ -267,14 +328,18 @@ impl LinePlot {
             hlines: Vec::new(),
             vlines: Vec::new(),
             annotations: Vec::new(),
+            zoom_boxes: Vec::new(),
             x_range: None,
             y_range: None,
             size: (1000, 700),
             legend: LegendPosition::default(),
+            title_size: 24,
+            headroom: true,
         }
     }
 
-    /// The axis ranges actually used.
+    /// The axis ranges from the data (before any headroom for the
+    /// legend; [`Layout::ranges`] has the ranges drawn).
     pub fn ranges(&self) -> Result<Rect, HostError> {
         let xs = self
             .series
@@ -304,49 +369,36 @@ impl LinePlot {
         Ok((x, y))
     }
 
+    /// Where the plot area, the legend and the labels go when the plot is
+    /// drawn in an area of `size` pixels (see [`Layout`]).
+    pub fn layout_in(&self, size: (u32, u32)) -> Result<Layout, HostError> {
+        register_bundled_font()?;
+        layout::compute(self, size)
+    }
+
+    /// [`LinePlot::layout_in`] at the plot's own size.
+    pub fn layout(&self) -> Result<Layout, HostError> {
+        self.layout_in(self.size)
+    }
+
     /// The plot as an SVG document.
     pub fn svg_string(&self) -> Result<String, HostError> {
-        register_bundled_font()?;
+        let lay = self.layout()?;
         let mut text = String::new();
         {
             let root = SVGBackend::with_string(&mut text, self.size).into_drawing_area();
-            self.draw(&root)?;
+            root.fill(&WHITE).map_err(plot_error)?;
+            self.draw(&root, 1, &lay)?;
             root.present().map_err(plot_error)?;
         }
         Ok(text)
     }
 
-    /// The plot as a PNG image (8-bit RGB).
+    /// The plot as a PNG image (8-bit RGB, anti-aliased).
     pub fn png_bytes(&self) -> Result<Vec<u8>, HostError> {
-        register_bundled_font()?;
-        let (w, h) = self.size;
-        if w == 0 || h == 0 || w > 20_000 || h > 20_000 {
-            return Err(HostError::Plot(format!(
-                "invalid image size {w}×{h} (1..=20000 pixels per side)"
-            )));
-        }
-        let mut rgb = vec![255u8; w as usize * h as usize * 3];
-        {
-            let root = BitMapBackend::with_buffer(&mut rgb, self.size).into_drawing_area();
-            self.draw(&root)?;
-            root.present().map_err(plot_error)?;
-        }
-        let mut png_data = Vec::new();
-        {
-            let mut enc = png::Encoder::new(&mut png_data, w, h);
-            enc.set_color(png::ColorType::Rgb);
-            enc.set_depth(png::BitDepth::Eight);
-            let mut writer = enc
-                .write_header()
-                .map_err(|e| HostError::Plot(format!("PNG encoding: {e}")))?;
-            writer
-                .write_image_data(&rgb)
-                .map_err(|e| HostError::Plot(format!("PNG encoding: {e}")))?;
-            writer
-                .finish()
-                .map_err(|e| HostError::Plot(format!("PNG encoding: {e}")))?;
-        }
-        Ok(png_data)
+        let lay = self.layout()?;
+        let rgb = render_rgb(self.size, |root, s| self.draw(root, s, &lay))?;
+        encode_png(self.size, &rgb)
     }
 
     /// Renders to SVG and writes `path` atomically.
@@ -361,16 +413,36 @@ impl LinePlot {
         write_atomic(path, &bytes)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), HostError> {
-        let ((x0, x1), (y0, y1)) = self.ranges()?;
-        root.fill(&WHITE).map_err(plot_error)?;
-        let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, (FONT_FAMILY, 24))
-            .margin(18)
-            .x_label_area_size(50)
-            .y_label_area_size(80)
+    /// The chart (caption, label areas) on `area` at pixel scale `s`.
+    fn chart<'a, DB: DrawingBackend>(
+        &self,
+        area: &'a DrawingArea<DB, Shift>,
+        s: u32,
+        ((x0, x1), (y0, y1)): Rect,
+    ) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, HostError> {
+        let s = s as i32;
+        ChartBuilder::on(area)
+            .caption(&self.title, (FONT_FAMILY, self.title_size as i32 * s))
+            .margin(18 * s)
+            .x_label_area_size(50 * s)
+            .y_label_area_size(80 * s)
             .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(plot_error)?;
+            .map_err(plot_error)
+    }
+
+    /// Draws the plot on `root` (already filled white) at pixel scale `s`
+    /// (1 for SVG, [`SUPERSAMPLE`] for PNG) with the layout `lay`
+    /// computed at scale 1.
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        s: u32,
+        lay: &Layout,
+    ) -> Result<(), HostError> {
+        let rect = lay.ranges;
+        let ((x0, x1), (y0, y1)) = rect;
+        let si = s as i32;
+        let mut chart = self.chart(root, s, rect)?;
         let xfmt = |v: &f64| tick_label(*v, x1 - x0);
         let yfmt = |v: &f64| tick_label(*v, y1 - y0);
         chart
@@ -379,15 +451,29 @@ impl LinePlot {
             .y_desc(self.y_label.as_str())
             .x_label_formatter(&xfmt)
             .y_label_formatter(&yfmt)
-            .label_style((FONT_FAMILY, 15))
-            .axis_desc_style((FONT_FAMILY, 17))
-            .light_line_style(RGBColor(235, 235, 235))
-            .bold_line_style(RGBColor(205, 205, 205))
+            .label_style((FONT_FAMILY, 15 * si))
+            .axis_desc_style((FONT_FAMILY, 17 * si))
+            .light_line_style(RGBColor(235, 235, 235).stroke_width(s))
+            .bold_line_style(RGBColor(205, 205, 205).stroke_width(s))
+            .axis_style(BLACK.stroke_width(s))
+            .set_all_tick_mark_size(5 * si)
             .draw()
             .map_err(plot_error)?;
 
-        let rect = ((x0, x1), (y0, y1));
-        let label_font = (FONT_FAMILY, 14).into_font();
+        let label_font = (FONT_FAMILY, 14 * si).into_font();
+        // Fills first (under everything), then reference lines, then the
+        // other series in order.
+        for ser in self.series.iter().filter(|x| x.style == Style::Fill) {
+            let c = ser.color.to_plotters();
+            for poly in ser.polygons() {
+                let clipped = layout::clip_polygon(&poly, rect);
+                if clipped.len() >= 3 {
+                    chart
+                        .draw_series(std::iter::once(Polygon::new(clipped, c.filled())))
+                        .map_err(plot_error)?;
+                }
+            }
+        }
         for l in &self.hlines {
             if !(l.value.is_finite() && l.value >= y0 && l.value <= y1) {
                 continue;
@@ -396,19 +482,22 @@ impl LinePlot {
             chart
                 .draw_series(DashedLineSeries::new(
                     [(x0, l.value), (x1, l.value)],
-                    10,
-                    6,
-                    c.stroke_width(2),
+                    10 * s,
+                    6 * s,
+                    c.stroke_width(2 * s),
                 ))
                 .map_err(plot_error)?;
-            if !l.label.is_empty() {
-                let style = label_font
-                    .color(&c)
-                    .pos(Pos::new(HPos::Right, VPos::Bottom));
+        }
+        for (l, place) in self.hlines.iter().zip(&lay.hline_labels) {
+            if let Some((anchor_x, place)) = place {
+                let (dx, dy) = place.offset;
+                let h = if dx < 0 { HPos::Right } else { HPos::Left };
+                let v = if dy > 0 { VPos::Top } else { VPos::Bottom };
+                let style = label_font.color(&l.color.to_plotters()).pos(Pos::new(h, v));
                 chart
                     .draw_series(std::iter::once(
-                        EmptyElement::at((x1, l.value))
-                            + Text::new(l.label.clone(), (-6, -4), style),
+                        EmptyElement::at((*anchor_x, l.value))
+                            + Text::new(l.label.clone(), (dx * si, dy * si), style),
                     ))
                     .map_err(plot_error)?;
             }
@@ -421,110 +510,215 @@ impl LinePlot {
             chart
                 .draw_series(DashedLineSeries::new(
                     [(l.value, y0), (l.value, y1)],
-                    10,
-                    6,
-                    c.stroke_width(2),
+                    10 * s,
+                    6 * s,
+                    c.stroke_width(2 * s),
                 ))
                 .map_err(plot_error)?;
             if !l.label.is_empty() {
                 let style = label_font.color(&c).pos(Pos::new(HPos::Left, VPos::Top));
                 chart
                     .draw_series(std::iter::once(
-                        EmptyElement::at((l.value, y1)) + Text::new(l.label.clone(), (5, 5), style),
+                        EmptyElement::at((l.value, y1))
+                            + Text::new(l.label.clone(), (5 * si, 5 * si), style),
+                    ))
+                    .map_err(plot_error)?;
+            }
+        }
+        for z in &self.zoom_boxes {
+            let c = z.color.to_plotters();
+            let ((a0, a1), (b0, b1)) = z.rect;
+            let outline = vec![(a0, b0), (a1, b0), (a1, b1), (a0, b1), (a0, b0)];
+            for run in clip_polyline(&outline, rect) {
+                chart
+                    .draw_series(LineSeries::new(run, c.stroke_width(s)))
+                    .map_err(plot_error)?;
+            }
+            if !z.label.is_empty() && inside((a0, b1), rect) {
+                let style = label_font.color(&c).pos(Pos::new(HPos::Left, VPos::Bottom));
+                chart
+                    .draw_series(std::iter::once(
+                        EmptyElement::at((a0, b1))
+                            + Text::new(z.label.clone(), (0, -3 * si), style),
                     ))
                     .map_err(plot_error)?;
             }
         }
 
-        let mut any_legend = false;
-        for s in &self.series {
-            let c = s.color.to_plotters();
-            let size = s.size.max(1);
+        for ser in &self.series {
+            let c = ser.color.to_plotters();
+            let size = ser.size.max(1) * s;
             let line_style = c.stroke_width(size);
-            let anno = match s.style {
+            match ser.style {
+                Style::Fill => {}
                 Style::Line | Style::Dashed => {
-                    // The legend entry goes with the last run (or an empty
-                    // one when nothing is visible).
-                    let mut runs = clip_polyline(&s.points, rect);
-                    let last = runs.pop().unwrap_or_default();
-                    let dashed = s.style == Style::Dashed;
-                    for run in runs {
-                        if dashed {
-                            chart.draw_series(DashedLineSeries::new(run, 9, 6, line_style))
+                    for run in clip_polyline(&ser.points, rect) {
+                        if ser.style == Style::Dashed {
+                            chart.draw_series(DashedLineSeries::new(run, 9 * s, 6 * s, line_style))
                         } else {
                             chart.draw_series(LineSeries::new(run, line_style))
                         }
                         .map_err(plot_error)?;
                     }
-                    if dashed {
-                        chart.draw_series(DashedLineSeries::new(last, 9, 6, line_style))
-                    } else {
-                        chart.draw_series(LineSeries::new(last, line_style))
-                    }
-                    .map_err(plot_error)?
                 }
-                Style::Markers => chart
-                    .draw_series(
-                        s.points
-                            .iter()
-                            .copied()
-                            .filter(|&p| inside(p, rect))
-                            .map(|p| Circle::new(p, size, c.filled())),
-                    )
-                    .map_err(plot_error)?,
-            };
-            if !s.name.is_empty() {
-                any_legend = true;
-                let anno = anno.label(s.name.clone());
-                match s.style {
-                    Style::Line => anno.legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(size))
-                    }),
-                    Style::Dashed => anno.legend(move |(x, y)| {
-                        EmptyElement::at((x, y))
-                            + PathElement::new(vec![(0, 0), (9, 0)], c.stroke_width(size))
-                            + PathElement::new(vec![(15, 0), (24, 0)], c.stroke_width(size))
-                    }),
-                    Style::Markers => {
-                        anno.legend(move |(x, y)| Circle::new((x + 12, y), size, c.filled()))
-                    }
-                };
+                Style::Markers => {
+                    chart
+                        .draw_series(
+                            ser.points
+                                .iter()
+                                .copied()
+                                .filter(|&p| inside(p, rect))
+                                .map(|p| Circle::new(p, size, c.filled())),
+                        )
+                        .map_err(plot_error)?;
+                }
             }
         }
 
-        for a in &self.annotations {
-            if !inside((a.x, a.y), rect) {
-                continue;
-            }
-            let (dx, dy) = a.offset;
+        // Annotations and the legend, at the layout's (scale-1) positions.
+        for (a, place) in self.annotations.iter().zip(&lay.labels) {
+            let Some(place) = place else { continue };
+            let (dx, dy) = place.offset;
             let h = if dx < 0 { HPos::Right } else { HPos::Left };
             let v = if dy > 0 { VPos::Top } else { VPos::Bottom };
             let style = label_font.color(&a.color.to_plotters()).pos(Pos::new(h, v));
             chart
                 .draw_series(std::iter::once(
-                    EmptyElement::at((a.x, a.y)) + Text::new(a.text.clone(), (dx, dy), style),
+                    EmptyElement::at((a.x, a.y))
+                        + Text::new(a.text.clone(), (dx * si, dy * si), style),
                 ))
                 .map_err(plot_error)?;
         }
-
-        if any_legend {
-            let pos = match self.legend {
-                LegendPosition::UpperLeft => SeriesLabelPosition::UpperLeft,
-                LegendPosition::UpperRight => SeriesLabelPosition::UpperRight,
-                LegendPosition::LowerLeft => SeriesLabelPosition::LowerLeft,
-                LegendPosition::LowerRight => SeriesLabelPosition::LowerRight,
-            };
-            chart
-                .configure_series_labels()
-                .position(pos)
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(150, 150, 150))
-                .label_font((FONT_FAMILY, 15))
-                .draw()
+        if let Some(lb) = &lay.legend {
+            // Scale-1 pixel positions → this area at scale s, relative to
+            // the plot area's top-left corner.
+            let (px, py) = chart.plotting_area().get_pixel_range();
+            let (bx, by) = root.get_base_pixel();
+            let (ox, oy) = (px.start - bx, py.start - by);
+            let (ux, uy) = (lay.plot_area.x0, lay.plot_area.y0);
+            let map = |x: i32, y: i32| (ox + (x - ux) * si, oy + (y - uy) * si);
+            let (a, b) = (map(lb.x0, lb.y0), map(lb.x1, lb.y1));
+            root.draw(&Rectangle::new([a, b], WHITE.filled()))
                 .map_err(plot_error)?;
+            root.draw(&Rectangle::new(
+                [a, b],
+                RGBColor(150, 150, 150).stroke_width(s),
+            ))
+            .map_err(plot_error)?;
+            let font = (FONT_FAMILY, layout::LEGEND_FONT * si).into_font();
+            for (i, ser) in self
+                .series
+                .iter()
+                .filter(|x| !x.name.is_empty())
+                .enumerate()
+            {
+                let (ex, ey) = map(
+                    lb.x0 + layout::LEGEND_PAD,
+                    lb.y0
+                        + layout::LEGEND_PAD
+                        + i as i32 * layout::LEGEND_ROW
+                        + layout::LEGEND_ROW / 2,
+                );
+                let c = ser.color.to_plotters();
+                let w = layout::LEGEND_SWATCH * si;
+                let size = ser.size.max(1) * s;
+                match ser.style {
+                    Style::Line => root.draw(&PathElement::new(
+                        vec![(ex, ey), (ex + w, ey)],
+                        c.stroke_width(size),
+                    )),
+                    Style::Dashed => root
+                        .draw(&PathElement::new(
+                            vec![(ex, ey), (ex + w * 3 / 8, ey)],
+                            c.stroke_width(size),
+                        ))
+                        .and_then(|_| {
+                            root.draw(&PathElement::new(
+                                vec![(ex + w * 5 / 8, ey), (ex + w, ey)],
+                                c.stroke_width(size),
+                            ))
+                        }),
+                    Style::Markers => root.draw(&Circle::new((ex + w / 2, ey), size, c.filled())),
+                    Style::Fill => root.draw(&Rectangle::new(
+                        [(ex, ey - 6 * si), (ex + w, ey + 6 * si)],
+                        c.filled(),
+                    )),
+                }
+                .map_err(plot_error)?;
+                root.draw(&Text::new(
+                    ser.name.clone(),
+                    (ex + w + layout::LEGEND_GAP * si, ey),
+                    font.color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center)),
+                ))
+                .map_err(plot_error)?;
+            }
         }
         Ok(())
     }
+}
+
+/// Draws with `draw(area, SUPERSAMPLE)` on a white bitmap of
+/// `SUPERSAMPLE × size` and averages it down to `size` (8-bit RGB).
+pub(crate) fn render_rgb(
+    size: (u32, u32),
+    draw: impl Fn(&DrawingArea<BitMapBackend, Shift>, u32) -> Result<(), HostError>,
+) -> Result<Vec<u8>, HostError> {
+    register_bundled_font()?;
+    let (w, h) = size;
+    if w == 0 || h == 0 || w > 20_000 || h > 20_000 {
+        return Err(HostError::Plot(format!(
+            "invalid image size {w}×{h} (1..=20000 pixels per side)"
+        )));
+    }
+    let k = SUPERSAMPLE as usize;
+    let (bw, bh) = (w as usize * k, h as usize * k);
+    let mut big = vec![255u8; bw * bh * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut big, (bw as u32, bh as u32)).into_drawing_area();
+        draw(&root, SUPERSAMPLE)?;
+        root.present().map_err(plot_error)?;
+    }
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
+    for y in 0..h as usize {
+        for x in 0..w as usize {
+            let mut acc = [0u32; 3];
+            for yy in 0..k {
+                let row = (y * k + yy) * bw;
+                for xx in 0..k {
+                    let i = 3 * (row + x * k + xx);
+                    for c in 0..3 {
+                        acc[c] += u32::from(big[i + c]);
+                    }
+                }
+            }
+            let n = (k * k) as u32;
+            let o = 3 * (y * w as usize + x);
+            for c in 0..3 {
+                rgb[o + c] = ((acc[c] + n / 2) / n) as u8;
+            }
+        }
+    }
+    Ok(rgb)
+}
+
+/// PNG encoding of an 8-bit RGB buffer.
+pub(crate) fn encode_png((w, h): (u32, u32), rgb: &[u8]) -> Result<Vec<u8>, HostError> {
+    let mut png_data = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut png_data, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc
+            .write_header()
+            .map_err(|e| HostError::Plot(format!("PNG encoding: {e}")))?;
+        writer
+            .write_image_data(rgb)
+            .map_err(|e| HostError::Plot(format!("PNG encoding: {e}")))?;
+        writer
+            .finish()
+            .map_err(|e| HostError::Plot(format!("PNG encoding: {e}")))?;
+    }
+    Ok(png_data)
 }
 
 fn plot_error<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> HostError {
@@ -656,7 +850,7 @@ pub fn clip_polyline(points: &[(f64, f64)], rect: Rect) -> Vec<Vec<(f64, f64)>> 
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn decode(png_data: &[u8]) -> (u32, u32, Vec<u8>) {
@@ -827,5 +1021,203 @@ mod tests {
         assert_eq!(tick_label(2.5e-4, 3e-4), "2.5e-4");
         assert_eq!(tick_label(1e-20, 3e-4), "0");
         assert_eq!(tick_label(2e6, 5e6), "2.0e6");
+    }
+
+    /// Pixels in `b` (shrunk by `inset`) that are neither white nor a light
+    /// neutral grey (the grid): curve, marker, fill or text ink.
+    pub(crate) fn ink_in_box(png_data: &[u8], b: &PixelBox, inset: i32) -> usize {
+        let (w, h, rgb) = decode(png_data);
+        let mut n = 0;
+        for y in (b.y0 + inset).max(0)..(b.y1 - inset).min(h as i32) {
+            for x in (b.x0 + inset).max(0)..(b.x1 - inset).min(w as i32) {
+                let i = 3 * (y as usize * w as usize + x as usize);
+                let (r, g, bl) = (rgb[i], rgb[i + 1], rgb[i + 2]);
+                let grey = r.abs_diff(g) <= 2 && g.abs_diff(bl) <= 2 && r >= 195;
+                if !grey {
+                    n += 1;
+                }
+            }
+        }
+        n
+    }
+
+    /// The plot drawn without its legend and labels, on the ranges of
+    /// `lay`: what the legend and labels would cover.
+    fn data_only(p: &LinePlot, lay: &Layout) -> Vec<u8> {
+        let mut q = p.clone();
+        for s in &mut q.series {
+            s.name.clear();
+        }
+        q.annotations.clear();
+        // Reference-line labels are placed around the legend; without one
+        // they would take its place.
+        for l in &mut q.hlines {
+            l.label.clear();
+        }
+        q.x_range = Some(lay.ranges.0);
+        q.y_range = Some(lay.ranges.1);
+        assert_eq!(q.layout().unwrap().plot_area, lay.plot_area);
+        q.png_bytes().unwrap()
+    }
+
+    #[test]
+    fn legend_and_labels_cover_no_data() {
+        let p = sample();
+        let lay = p.layout().unwrap();
+        let legend = lay.legend.expect("named series give a legend");
+        assert!(lay.plot_area.contains_box(&legend));
+        let bare = data_only(&p, &lay);
+        // Independent of the layout's geometry: the rendered data under
+        // the legend box and under every label box is blank (2 px inset
+        // for anti-aliased neighbours).
+        assert_eq!(ink_in_box(&bare, &legend, 2), 0, "{legend:?}");
+        for place in lay.labels.iter().flatten() {
+            assert_eq!(ink_in_box(&bare, &place.bbox, 1), 0, "{place:?}");
+        }
+        // The legend itself is drawn where the layout says.
+        let full = p.png_bytes().unwrap();
+        assert!(ink_in_box(&full, &legend, 2) > 200);
+    }
+
+    #[test]
+    fn legend_moves_and_makes_room_when_corners_are_taken() {
+        // Horizontal lines every 0.5 from 0 to 11: every corner of the
+        // data range is covered, so the range must grow at the top until
+        // an upper corner is free.
+        let mut p = LinePlot::new("crowded", "x", "y");
+        let mut hatch = Vec::new();
+        for k in 0..=22 {
+            hatch.extend([
+                (0.0, 0.5 * k as f64),
+                (100.0, 0.5 * k as f64),
+                (f64::NAN, 0.0),
+            ]);
+        }
+        p.series
+            .push(Series::line("hatch", hatch, Color::palette(4)));
+        let xs: Vec<f64> = (0..=100).map(|i| i as f64).collect();
+        p.series.push(Series::line(
+            "top",
+            xs.iter().map(|&x| (x, 10.0 + 0.01 * x)).collect(),
+            Color::palette(0),
+        ));
+        p.series.push(Series::line(
+            "bottom",
+            xs.iter().map(|&x| (x, 0.01 * x)).collect(),
+            Color::palette(1),
+        ));
+        p.series.push(Series::line(
+            "middle",
+            xs.iter().map(|&x| (x, 5.0)).collect(),
+            Color::palette(2),
+        ));
+        let lay = p.layout().unwrap();
+        assert_eq!(lay.legend_hits, 0);
+        assert!(
+            lay.ranges.1 .1 > p.ranges().unwrap().1 .1,
+            "{:?}",
+            lay.ranges
+        );
+        let legend = lay.legend.unwrap();
+        assert_eq!(ink_in_box(&data_only(&p, &lay), &legend, 2), 0);
+        // Without headroom the range stays: the least-covered corner is
+        // used and the count of what it covers is reported.
+        p.y_range = Some((0.0, 11.0));
+        p.headroom = false;
+        let fixed = p.layout().unwrap();
+        assert_eq!(fixed.ranges.1, (0.0, 11.0));
+        assert!(fixed.legend_hits > 0);
+        assert!(matches!(
+            lay.legend_corner,
+            Some(LegendPosition::UpperLeft | LegendPosition::UpperRight)
+        ));
+    }
+
+    #[test]
+    fn png_lines_are_anti_aliased() {
+        // One black diagonal: a supersampled line has intermediate greys
+        // along its edges, an aliased one only black and white.
+        let mut p = LinePlot::new("", "", "");
+        p.series.push(Series::line(
+            "",
+            vec![(0.0, 0.0), (1.0, 0.37)],
+            Color::BLACK,
+        ));
+        p.x_range = Some((0.0, 1.0));
+        p.y_range = Some((0.0, 1.0));
+        let lay = p.layout().unwrap();
+        let (w, _, rgb) = decode(&p.png_bytes().unwrap());
+        let a = lay.plot_area;
+        let mut levels = std::collections::BTreeSet::new();
+        for y in a.y0 + 5..a.y1 - 5 {
+            for x in a.x0 + 5..a.x1 - 5 {
+                let i = 3 * (y as usize * w as usize + x as usize);
+                if rgb[i] < 150 {
+                    levels.insert(rgb[i]);
+                }
+            }
+        }
+        assert!(levels.len() >= 8, "{levels:?}");
+    }
+
+    #[test]
+    fn fills_are_polygons_clipped_to_the_plot() {
+        let mut p = LinePlot::new("", "", "");
+        // A steep band (a flank): one polygon, drawn solid.
+        p.series.push(Series::fill(
+            "band",
+            vec![
+                (0.4, 0.0),
+                (0.45, 1.0),
+                (0.55, 1.0),
+                (0.5, 0.0),
+                (f64::NAN, 0.0),
+            ],
+            Color::RED,
+        ));
+        p.x_range = Some((0.0, 1.0));
+        p.y_range = Some((0.0, 0.5));
+        assert_eq!(p.series[0].polygons().len(), 1);
+        let lay = p.layout().unwrap();
+        // The centre of the flank at y = 0.25 (edges at x = 0.4125 and
+        // 0.5125) is solid red.
+        let (px, py) = lay.to_pixel((0.4625, 0.25));
+        let (w, _, rgb) = decode(&p.png_bytes().unwrap());
+        let i = 3 * (py as usize * w as usize + px as usize);
+        assert_eq!(&rgb[i..i + 3], &[214, 39, 40]);
+        // Sutherland–Hodgman: a square half outside keeps the inside half.
+        let c = layout::clip_polygon(
+            &[(0.5, 0.5), (1.5, 0.5), (1.5, 1.5), (0.5, 1.5)],
+            ((0.0, 1.0), (0.0, 1.0)),
+        );
+        let area: f64 = (0..c.len())
+            .map(|i| {
+                let (a, b) = (c[i], c[(i + 1) % c.len()]);
+                a.0 * b.1 - b.0 * a.1
+            })
+            .sum::<f64>()
+            / 2.0;
+        assert!((area.abs() - 0.25).abs() < 1e-12, "{c:?}");
+    }
+
+    #[test]
+    fn figure_stacks_panels() {
+        let mut f = Figure::new(sample());
+        f.panels.push(sample());
+        f.panels.push(sample());
+        f.panels.push(sample());
+        assert_eq!(f.size(), (1000, 700 + 2 * 460));
+        let areas = f.areas();
+        assert_eq!(areas.len(), 4);
+        assert_eq!(areas[3], ((0, 700 + 460), (500, 460)));
+        let (w, h, _) = decode(&f.png_bytes().unwrap());
+        assert_eq!((w, h), f.size());
+        assert!(
+            f.svg_string()
+                .unwrap()
+                .matches("Sweep: HP amplitude")
+                .count()
+                == 4
+        );
     }
 }
