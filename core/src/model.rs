@@ -1,4 +1,4 @@
-//! Model assembly (paper Appendix A; `model.md` §1): static 8×8 matrices.
+//! Model assembly (paper Appendix A; `docs/model.md` §1): static 8×8 matrices.
 
 use crate::error::Error;
 use crate::layout::{NDOF, TXH, TXL, TYH, TYL, XH, XL, YH, YL};
@@ -173,7 +173,7 @@ mod tests {
         assert_eq!(m.g1, -m.g1.transpose());
         // Hand-computed entries (rounding of L̃, L̂ sums: 1e-14 relative)
         let close = |a: f64, b: f64| assert!((a - b).abs() <= 1e-14 * b.abs(), "{a} vs {b}");
-        // from model.md §1 (L̃ = 0.5, L̂ = 0.3).
+        // from docs/model.md §1 (L̃ = 0.5, L̂ = 0.3).
         let p = RotorParams::REFERENCE;
         close(m.k[(0, 3)], p.k3 * 0.5 - p.k1 * 0.3);
         close(m.k[(2, 2)], p.k1 * 0.09 + p.k3 * 0.25);

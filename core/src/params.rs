@@ -3,7 +3,7 @@
 use crate::error::{Error, Field, Requirement};
 
 /// Physical parameters of the dual rotor, one field per key of the `[rotor]`
-/// table of `rotor.toml` (SI units; see `model.md` §1 for the geometry).
+/// table of `rotor.toml` (SI units; see `docs/model.md` §1 for the geometry).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RotorParams {
     /// LP rotor mass [kg].

@@ -765,7 +765,7 @@ pub fn from_sweep(
 }
 
 // ---------------------------------------------------------------------------
-// From a UQ run (issue 4: PAI + Chebyshev surrogate)
+// From a UQ run (PAI + Chebyshev surrogate, docs/model.md §4–5)
 // ---------------------------------------------------------------------------
 
 /// One PAI sector from its angle samples (uniform, in path order, α_end

@@ -1,4 +1,4 @@
-//! Polar angle interpolation (PAI), paper Eq. 27–31 (model.md §4).
+//! Polar angle interpolation (PAI), paper Eq. 27–31 (docs/model.md §4).
 //!
 //! A response curve (ω̃_i, r̃_i) of a sweep is multi-valued in ω1 near the
 //! folds, and every parameter sample of a UQ study has its own, unevenly

@@ -1,4 +1,4 @@
-//! Time integration of the full 8-DOF equation of motion (`model.md` §1),
+//! Time integration of the full 8-DOF equation of motion (`docs/model.md` §1),
 //! as an independent check of the harmonic-balance steady states:
 //!
 //! ```text
@@ -103,7 +103,7 @@ use dopri::{Counters, Dopri5, Step, StepError, System, Tolerances};
 /// Number of first-order states: (U, U̇).
 pub const NSTATE: usize = 2 * NDOF;
 
-/// A state y = (U, U̇): displacements first (DOF order of `model.md` §1),
+/// A state y = (U, U̇): displacements first (DOF order of `docs/model.md` §1),
 /// then velocities.
 pub type State = [f64; NSTATE];
 

@@ -1,6 +1,6 @@
 //! Interval parameters [p] = p_c (1 + β [−1, 1]) and their standard
 //! variables γ = ([p] − p_c)/(β p_c) ∈ [−1, 1] (paper Eq. 32–35), and the
-//! nine cases of model.md §6 (Table 2, labels as in the figure captions).
+//! nine cases of docs/model.md §6 (Table 2, labels as in the figure captions).
 
 use dualrub_core::{Field, RotorModel, RotorParams};
 
@@ -134,7 +134,7 @@ fn check_beta(spec: &str, beta: f64) -> Result<(), HostError> {
     Ok(())
 }
 
-/// The uncertain parameters of case `n` (1..=9), model.md §6.
+/// The uncertain parameters of case `n` (1..=9), docs/model.md §6.
 pub fn case(n: u32) -> Result<Vec<Uncertain>, HostError> {
     use Field::*;
     let list: &[(Field, f64)] = match n {

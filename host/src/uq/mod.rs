@@ -1,5 +1,5 @@
 //! Interval uncertainty quantification of the response curves (paper
-//! Sections 5–6, model.md §5–§6).
+//! Sections 5–6, docs/model.md §5–§6).
 //!
 //! Pipeline ([`run_uq`]):
 //! 1. the nominal sweep and its [`Curve`]; one [`PaiLayout`] per rotor
