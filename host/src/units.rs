@@ -107,7 +107,7 @@ pub fn parse_speed(s: &str) -> Result<(f64, Option<SpeedUnit>), String> {
 /// [`SUSPICIOUS_RAD_PER_S`]); `None` when a unit was written or the value
 /// is plausible.
 pub fn speed_warning(text: &str, omega: f64, unit: Option<SpeedUnit>) -> Option<String> {
-    if unit.is_some() || !(omega.abs() > SUSPICIOUS_RAD_PER_S) || !omega.is_finite() {
+    if unit.is_some() || !omega.is_finite() || omega.abs() <= SUSPICIOUS_RAD_PER_S {
         return None;
     }
     Some(format!(
@@ -190,7 +190,7 @@ mod tests {
             assert_eq!(u, unit, "{text}");
         }
         // 10 000 rpm is the classic 1047.2 rad/s.
-        assert!((parse_speed("10000rpm").unwrap().0 - 1047.197_551_196_597_7).abs() < 1e-9);
+        assert!((parse_speed("10000rpm").unwrap().0 - 1_047.197_551_196_597_7).abs() < 1e-9);
     }
 
     #[test]

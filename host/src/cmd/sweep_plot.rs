@@ -120,7 +120,7 @@ fn zoom_y(branch: &Branch, rotor: Rotor, (a, b): (f64, f64)) -> (f64, f64) {
     let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), y| {
         (l.min(y), h.max(y))
     });
-    if !(lo < hi) {
+    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
         return (lo - 1e-3, hi + 1e-3);
     }
     let d = 0.08 * (hi - lo);

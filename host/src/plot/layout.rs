@@ -114,11 +114,14 @@ impl Layout {
     }
 }
 
+/// A pixel segment (from, to) with its half width.
+type Segment = ((f64, f64), (f64, f64), f64);
+
 /// What a box must not cover, in pixels.
 #[derive(Default)]
 struct Obstacles {
     /// Segments with their half width.
-    segments: Vec<((f64, f64), (f64, f64), f64)>,
+    segments: Vec<Segment>,
     /// Discs (centre, radius).
     discs: Vec<((f64, f64), f64)>,
     /// Filled polygons.

@@ -294,7 +294,7 @@ pub fn band_series(l: &PaiLayout, lo: &[(f64, f64)], hi: &[(f64, f64)]) -> Serie
 /// samples below the origin line (sin α < 0) the larger polar radius is
 /// the *lower* amplitude, so the two are swapped there and "upper" stays
 /// above "lower" in every sector.
-pub fn envelopes(l: &PaiLayout, b: &Bounds) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+pub fn envelopes(l: &PaiLayout, b: &Bounds) -> (super::Polyline, super::Polyline) {
     let (lo, hi) = b.cartesian(l);
     lo.into_iter()
         .zip(hi)
