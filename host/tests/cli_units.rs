@@ -132,3 +132,28 @@ fn uncertain_name_typo_gets_a_did_you_mean() {
     let err = text(&o.stderr);
     assert!(err.contains("did you mean `delta`?"), "{err}");
 }
+
+#[test]
+fn ism_prints_the_expected_duration_first() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("units-ism");
+    let _ = std::fs::remove_dir_all(&dir);
+    let o = dualrub(&[
+        "ism",
+        "--case",
+        "2",
+        "--samples",
+        "2",
+        "--no-checkpoint",
+        "--no-plots",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    let first = out.lines().next().unwrap();
+    assert!(
+        first.starts_with("ism: 2 sweeps (2^1); expected about ") && first.contains(" s"),
+        "{out}"
+    );
+    assert!(out.lines().nth(1).unwrap().contains("2 of 2 done"), "{out}");
+}
