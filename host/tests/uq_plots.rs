@@ -153,3 +153,35 @@ fn eta_is_plotted_against_speed() {
         );
     }
 }
+
+#[test]
+fn ism_plots_name_bounds_by_amplitude_and_keep_legends_clear() {
+    let res = case2();
+    let ir = ism::run_ism(
+        &res.space,
+        &res.nominal,
+        &UqSettings::default().sweep,
+        &ism::IsmSettings {
+            samples: 3,
+            checkpoint: None,
+            max_new: None,
+        },
+        &|_, _| {},
+    )
+    .unwrap();
+    for k in 0..2 {
+        let p = output::ism_plot(res, &ir, k, "case 2: ISM");
+        let names: Vec<&str> = p.series.iter().map(|s| s.name.as_str()).collect();
+        assert!(
+            names.contains(&"surrogate lower bound") && names.contains(&"surrogate upper bound")
+        );
+        // Distinct styles: the two bounds differ in colour.
+        let colour = |n: &str| p.series.iter().find(|s| s.name == n).unwrap().color;
+        assert_ne!(
+            colour("surrogate lower bound"),
+            colour("surrogate upper bound")
+        );
+        assert_eq!(p.hlines.len(), usize::from(k == 0), "clearance on r_h only");
+        assert_legend_clear(&p);
+    }
+}
