@@ -76,22 +76,11 @@ impl SpeedUnit {
 /// the unit written (`None` for a bare number, which means rad/s). Only
 /// the syntax is checked here; the range is the caller's.
 pub fn parse_speed(s: &str) -> Result<(f64, Option<SpeedUnit>), String> {
-    let t = s.trim();
-    // The number is the longest prefix that parses; the rest is the unit.
-    let split = t
-        .char_indices()
-        .map(|(i, _)| i)
-        .chain(std::iter::once(t.len()))
-        .filter(|&i| i > 0)
-        .rev()
-        .find(|&i| t[..i].trim_end().parse::<f64>().is_ok());
-    let Some(i) = split else {
+    let Some((value, rest)) = split_number(s) else {
         return Err(format!(
             "expected a speed such as 1100, 1100rad/s, 10000rpm or 175Hz, got `{s}`"
         ));
     };
-    let value: f64 = t[..i].trim_end().parse().map_err(|_| s.to_string())?;
-    let rest = t[i..].trim();
     if rest.is_empty() {
         return Ok((value, None));
     }
@@ -101,6 +90,21 @@ pub fn parse_speed(s: &str) -> Result<(f64, Option<SpeedUnit>), String> {
             "unknown speed unit `{rest}` in `{s}` (use rad/s, rpm or Hz)"
         )),
     }
+}
+
+/// Splits `s` into its number (the longest prefix that parses as f64) and
+/// the trimmed rest (the unit); `None` when no prefix is a number.
+fn split_number(s: &str) -> Option<(f64, &str)> {
+    let t = s.trim();
+    t.char_indices()
+        .map(|(i, _)| i)
+        .chain(std::iter::once(t.len()))
+        .filter(|&i| i > 0)
+        .rev()
+        .find_map(|i| {
+            let v: f64 = t[..i].trim_end().parse().ok()?;
+            Some((v, t[i..].trim()))
+        })
 }
 
 /// The warning for a bare speed that is probably meant in rpm (see
@@ -130,6 +134,29 @@ pub fn speed_arg(s: &str) -> Result<f64, String> {
         eprintln!("{w}");
     }
     Ok(omega)
+}
+
+/// clap value parser for amplitudes: a number in m, or with a unit
+/// (`290um`, `290µm`, `0.29mm`, `2.9e-4m`). Returns metres (finite).
+pub fn length_arg(s: &str) -> Result<f64, String> {
+    let (v, unit) = split_number(s).ok_or_else(|| {
+        format!("expected an amplitude such as 2.9e-4, 290um or 0.29mm, got `{s}`")
+    })?;
+    let factor = match unit {
+        "" | "m" => 1.0,
+        "mm" => 1e-3,
+        "um" | "µm" | "μm" => 1e-6,
+        other => {
+            return Err(format!(
+                "unknown length unit `{other}` in `{s}` (use m, mm or um)"
+            ))
+        }
+    };
+    let m = v * factor;
+    if !m.is_finite() {
+        return Err(format!("the amplitude must be finite, got `{s}`"));
+    }
+    Ok(m)
 }
 
 /// An amplitude in metres as micrometres for text output, e.g.
@@ -214,6 +241,20 @@ mod tests {
         assert!(speed_warning("10000rad/s", 10000.0, Some(SpeedUnit::RadPerS)).is_none());
         assert!(speed_warning("1500", 1500.0, None).is_none());
         assert!(speed_warning("5000", 5000.0, None).is_none());
+    }
+
+    #[test]
+    fn lengths_in_every_unit() {
+        assert_eq!(length_arg("2.9e-4").unwrap(), 2.9e-4);
+        assert_eq!(length_arg("2.9e-4m").unwrap(), 2.9e-4);
+        // One multiplication: within one rounding of the exact value.
+        for (t, want) in [("290um", 2.9e-4), ("290 µm", 2.9e-4), ("0.29mm", 2.9e-4)] {
+            let got = length_arg(t).unwrap();
+            assert!((got - want).abs() <= 1e-16 * want, "{t}: {got}");
+        }
+        for bad in ["", "big", "290 in", "infmm", "nan"] {
+            assert!(length_arg(bad).is_err(), "{bad}");
+        }
     }
 
     #[test]

@@ -150,8 +150,10 @@ pub struct CheckArgs {
     #[arg(long, value_name = "SPEED", allow_negative_numbers = true,
           value_parser = crate::units::speed_arg)]
     pub omega: f64,
-    /// Measured amplitude of the chosen rotor, in m (2.9e-4 is 290 µm).
-    #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = parse_finite)]
+    /// Measured amplitude of the chosen rotor in m, or with a unit (290um,
+    /// 0.29mm).
+    #[arg(long, value_name = "LENGTH", allow_negative_numbers = true,
+          value_parser = crate::units::length_arg)]
     pub amp: f64,
     /// Whose amplitude.
     #[arg(long, value_enum, default_value_t = RotorArg::Hp)]
