@@ -1056,5 +1056,7 @@ mod tests {
         assert!(q.x_label.contains("rpm") && q.y_label.contains("Hz"));
         let lay = p.layout().unwrap();
         assert_eq!(lay.legend_hits, 0);
+        crate::plot::tests::assert_legend_clear(&p);
+        crate::plot::tests::assert_legend_clear(&q);
     }
 }

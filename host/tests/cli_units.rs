@@ -157,3 +157,28 @@ fn ism_prints_the_expected_duration_first() {
     );
     assert!(out.lines().nth(1).unwrap().contains("2 of 2 done"), "{out}");
 }
+
+#[test]
+fn campbell_plot_in_rpm_and_hz() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("units-campbell");
+    let _ = std::fs::remove_dir_all(&dir);
+    let o = dualrub(&[
+        "campbell",
+        "--to",
+        "14000rpm",
+        "--plot-units",
+        "rpm-hz",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    // 14000 rpm = 1466.08 rad/s is the diagram's end.
+    assert!(
+        text(&o.stdout).contains("omega1 = 0 .. 1466.07"),
+        "{}",
+        text(&o.stdout)
+    );
+    let svg = std::fs::read_to_string(dir.join("campbell.svg")).unwrap();
+    assert!(svg.contains("[rpm]") && svg.contains("[Hz]"));
+    assert!(dir.join("campbell.png").exists());
+}

@@ -1060,6 +1060,24 @@ pub(crate) mod tests {
         q.png_bytes().unwrap()
     }
 
+    /// Asserts, on rendered pixels, that the legend and labels of `p`
+    /// cover no data.
+    pub(crate) fn assert_legend_clear(p: &LinePlot) {
+        let lay = p.layout().unwrap();
+        let bare = data_only(p, &lay);
+        if let Some(legend) = lay.legend {
+            assert_eq!(ink_in_box(&bare, &legend, 2), 0, "{}: {legend:?}", p.title);
+        }
+        for place in lay.labels.iter().flatten() {
+            assert_eq!(
+                ink_in_box(&bare, &place.bbox, 1),
+                0,
+                "{}: {place:?}",
+                p.title
+            );
+        }
+    }
+
     #[test]
     fn legend_and_labels_cover_no_data() {
         let p = sample();
