@@ -20,7 +20,9 @@ use std::path::PathBuf;
 use dualrub_core::{RotorModel, OMEGA_MAX};
 use serde_json::{json, Value};
 
-use crate::campbell::{campbell, plot, Campbell, CampbellOptions, CriticalSpeed, Track};
+use crate::campbell::{
+    campbell, plot_in, Campbell, CampbellOptions, CriticalSpeed, PlotUnits, Track,
+};
 use crate::cli::ModelArgs;
 use crate::error::HostError;
 use crate::output::OutputSet;
@@ -28,9 +30,9 @@ use crate::output::OutputSet;
 /// Arguments of `dualrub campbell`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// Upper LP speed of the diagram [rad/s] (finite, in (0, 1e5]); the range
-    /// starts at 0.
-    #[arg(long, value_name = "RAD_PER_S", default_value_t = 3500.0,
+    /// Upper LP speed of the diagram in rad/s, or with a unit (33000rpm,
+    /// 550Hz); the range starts at 0 and ends at most at 1e5 rad/s.
+    #[arg(long, value_name = "SPEED", default_value_t = 3500.0,
           allow_hyphen_values = true, value_parser = parse_to)]
     pub to: f64,
     /// The rotor.
@@ -42,14 +44,15 @@ pub struct Args {
     /// Also write campbell.json, campbell.svg and campbell.png into DIR.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Axis units of the plot: rad/s, or rpm (speed) and Hz (frequency).
+    #[arg(long, value_enum, default_value_t = PlotUnits::RadPerS)]
+    pub plot_units: PlotUnits,
 }
 
-/// Parses `--to`: a finite LP speed in `(0, OMEGA_MAX]` rad/s.
+/// Parses `--to`: a finite LP speed in `(0, OMEGA_MAX]` rad/s (units as
+/// in [`crate::units::parse_speed`]).
 pub fn parse_to(s: &str) -> Result<f64, String> {
-    let w: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("the upper LP speed must be a number in rad/s, got `{s}`"))?;
+    let w = crate::units::speed_arg(s).map_err(|e| format!("the upper LP speed: {e}"))?;
     check_to(w)
 }
 
@@ -132,7 +135,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
 
     if let Some(mut files) = files {
         let text = serde_json::to_string(&full_json(&diagram)?).map_err(HostError::Json)?;
-        let figure = plot(&diagram);
+        let figure = plot_in(&diagram, args.plot_units);
         let svg = figure.svg_string()?;
         let png = figure.png_bytes()?;
         files.stage("campbell.json", format!("{text}\n").as_bytes())?;
@@ -253,6 +256,7 @@ mod tests {
             model: ModelArgs { params: None },
             json: true,
             out: None,
+            plot_units: PlotUnits::RadPerS,
         };
         let mut out = Vec::new();
         let e = run(&args, &mut out).unwrap_err();
