@@ -16,7 +16,8 @@
 //!     [`params_file::REFERENCE_TOML`]);
 //!   * [`cli`] and [`cmd`]: the `dualrub` command-line tool
 //!     (`dualrub solve --omega <rad/s> [--params FILE.toml] [--json]`);
-//!   * [`output`]: atomic output files;
+//!   * [`output`]: atomic output files and all-or-nothing output sets;
+//!   * [`input`]: input files read with a size cap;
 //!   * [`envelope`]: response envelopes for condition monitoring — band
 //!     files for the firmware (`dualrub envelope export/check/info`), built
 //!     from a sweep ± a margin or from the UQ bounds, and the host's check;
