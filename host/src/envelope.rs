@@ -1069,6 +1069,19 @@ pub fn from_uq_case(
 ) -> Result<EnvelopeSet, HostError> {
     let space = crate::uq::IntervalModel::new(*model.params(), crate::uq::case(case)?)?;
     let res = crate::uq::run_uq(&space, &crate::uq::UqSettings::default(), &|_, _| {})?;
+    from_uq_result(&res, opts)
+}
+
+/// Envelopes of a finished UQ run: per rotor the rub envelope from its
+/// surrogate bounds ([`band_from_uq`]) and the healthy band
+/// ([`healthy_band_for_uq`]) of its interval model (what [`from_uq_case`]
+/// does after running the case).
+pub fn from_uq_result(
+    res: &crate::uq::UqResult,
+    opts: &UqEnvelopeOptions,
+) -> Result<EnvelopeSet, HostError> {
+    let space = &res.space;
+    let model = &res.nominal.model;
     let mut bands = Vec::new();
     for &rotor in &opts.rotors {
         let rub = band_from_uq(&res, rotor)?;
@@ -1079,7 +1092,7 @@ pub fn from_uq_case(
                 (s.r0, s.a_scale)
             });
         bands.push(rub);
-        bands.push(healthy_band_for_uq(&space, rotor, r0, a, opts.samples)?);
+        bands.push(healthy_band_for_uq(space, rotor, r0, a, opts.samples)?);
     }
     EnvelopeSet::new(opts.precision, bands)
 }

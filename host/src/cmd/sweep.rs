@@ -161,7 +161,22 @@ pub fn write_outputs(
     plots: bool,
 ) -> Result<(), HostError> {
     files.stage("sweep.csv", csv(&branch.points).as_bytes())?;
-    let summary = Summary {
+    let json =
+        serde_json::to_string_pretty(&summary(model, settings, branch)).map_err(HostError::Json)?;
+    files.stage("sweep.json", json.as_bytes())?;
+    if plots {
+        crate::cmd::sweep_plot::stage_plots(files, model, branch)?;
+    }
+    Ok(())
+}
+
+/// The `sweep.json` document of a branch.
+pub fn summary<'a>(
+    model: &RotorModel,
+    settings: &SweepSettings,
+    branch: &'a Branch,
+) -> Summary<'a> {
+    Summary {
         termination: branch.termination.to_string(),
         complete: branch.termination.is_success(),
         points: branch.points.len(),
@@ -173,13 +188,7 @@ pub fn write_outputs(
         parameters: parameter_map(model),
         harmonics: 5,
         aft_grid: 32,
-    };
-    let json = serde_json::to_string_pretty(&summary).map_err(HostError::Json)?;
-    files.stage("sweep.json", json.as_bytes())?;
-    if plots {
-        crate::cmd::sweep_plot::stage_plots(files, model, branch)?;
     }
-    Ok(())
 }
 
 /// A short human-readable summary.

@@ -16,6 +16,8 @@
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
+use dualrub_core::RotorModel;
+
 use crate::cli::ModelArgs;
 use crate::error::HostError;
 use crate::output::OutputSet;
@@ -56,15 +58,30 @@ pub struct UqArgs {
 impl UqArgs {
     /// The interval model and settings.
     pub fn load(&self) -> Result<(IntervalModel, UqSettings), HostError> {
-        let vars = match self.case {
-            Some(n) => interval::case(n)?,
-            None => self
-                .uncertain
-                .iter()
-                .map(|s| Uncertain::parse(s))
-                .collect::<Result<Vec<_>, _>>()?,
-        };
+        let vars = self.variables()?;
         let model = self.model.load()?;
+        self.with_model(vars, &model)
+    }
+
+    /// The interval model and settings for a given rotor (`self.model` is
+    /// ignored): for library callers that hold a validated model.
+    pub fn load_for(&self, model: &RotorModel) -> Result<(IntervalModel, UqSettings), HostError> {
+        self.with_model(self.variables()?, model)
+    }
+
+    /// The uncertain parameters: the case's, or the parsed `--uncertain`s.
+    pub fn variables(&self) -> Result<Vec<Uncertain>, HostError> {
+        match self.case {
+            Some(n) => interval::case(n),
+            None => self.uncertain.iter().map(|s| Uncertain::parse(s)).collect(),
+        }
+    }
+
+    fn with_model(
+        &self,
+        vars: Vec<Uncertain>,
+        model: &RotorModel,
+    ) -> Result<(IntervalModel, UqSettings), HostError> {
         let space = IntervalModel::new(*model.params(), vars)?;
         let mut settings = UqSettings {
             order: self.order,

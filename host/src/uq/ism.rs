@@ -172,7 +172,10 @@ pub fn run_key(space: &IntervalModel, nom: &Nominal, sweep: &SweepSettings, m: u
     .to_string()
 }
 
-fn encode(res: &SampleResult, shared: bool) -> Vec<f64> {
+/// The checkpoint payload of a sample: its rub bands and its curve
+/// ([`Curve::encode`]; the linear part is left out when `shared`).
+/// [`decode_sample`] inverts it exactly.
+pub fn encode(res: &SampleResult, shared: bool) -> Vec<f64> {
     let mut v = vec![res.rub_bands.len() as f64];
     for b in &res.rub_bands {
         v.extend([b.0, b.1]);
@@ -182,6 +185,13 @@ fn encode(res: &SampleResult, shared: bool) -> Vec<f64> {
 }
 
 fn decode(nom: &Nominal, payload: &[f64]) -> Result<SampleResult, HostError> {
+    let s = decode_sample(nom, payload)?;
+    sample_curve(nom, s.curve, s.rub_bands)
+}
+
+/// Inverse of [`encode`]: the sample's curve and rub bands, ρ left empty
+/// (see [`sample_curve`]).
+pub fn decode_sample(nom: &Nominal, payload: &[f64]) -> Result<SampleResult, HostError> {
     let nb = payload.first().copied().unwrap_or(-1.0);
     if nb.is_nan() || nb < 0.0 || payload.len() < 1 + 2 * nb as usize {
         return Err(HostError::Pai {
@@ -193,7 +203,31 @@ fn decode(nom: &Nominal, payload: &[f64]) -> Result<SampleResult, HostError> {
         .map(|i| (payload[1 + 2 * i], payload[2 + 2 * i]))
         .collect();
     let curve = Curve::decode(&payload[1 + 2 * nb..], nom.shared_linear.as_ref())?;
-    sample_curve(nom, curve, bands)
+    Ok(SampleResult {
+        rho: [Vec::new(), Vec::new()],
+        rub_bands: bands,
+        curve,
+    })
+}
+
+/// Computes grid sample `index` of an ISM run with `m` samples per variable
+/// and returns it as the checkpoint record [`run_ism`] would append. This is
+/// the unit of work for running the grid elsewhere (another process or
+/// machine, e.g. the Python package's Dask driver): records appended to the
+/// run's checkpoint (key [`run_key`]) count as done for [`run_ism`].
+pub fn sample_record(
+    space: &IntervalModel,
+    nom: &Nominal,
+    sweep: &SweepSettings,
+    m: usize,
+    index: usize,
+) -> Result<Record, HostError> {
+    let g = gamma_of(index, space.dim(), m);
+    let res = sample_rho(space, nom, sweep, &g)?;
+    Ok(Record {
+        index: index as u64,
+        payload: encode(&res, nom.shared_linear.is_some()),
+    })
 }
 
 fn keep(gamma: &[f64]) -> bool {

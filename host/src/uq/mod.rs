@@ -386,6 +386,30 @@ pub fn run_uq(
     settings: &UqSettings,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<UqResult, HostError> {
+    run_uq_with(space, settings, &|nom, points| {
+        let total = points.len();
+        let done = AtomicUsize::new(0);
+        points
+            .par_iter()
+            .map(|g| {
+                let r = sample_sweep(space, nom, &settings.sweep, g);
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                r
+            })
+            .collect()
+    })
+}
+
+/// [`run_uq`] with the collocation sweeps left to `sweeps(nominal, points)`,
+/// which must return, in the order of `points`, what [`sample_sweep`]
+/// returns for each (e.g. computed on other machines and decoded with
+/// [`ism::decode_sample`]). Everything else (nominal, origin fallback, fit,
+/// bounds) is as in [`run_uq`], so equal sweeps give equal bounds.
+pub fn run_uq_with(
+    space: &IntervalModel,
+    settings: &UqSettings,
+    sweeps: &dyn Fn(&Nominal, &[Vec<f64>]) -> Result<Vec<SampleResult>, HostError>,
+) -> Result<UqResult, HostError> {
     let t0 = Instant::now();
     let mut nom = nominal(space, settings)?;
     let t_nom = t0.elapsed().as_secs_f64();
@@ -393,17 +417,17 @@ pub fn run_uq(
     let q = settings.order.unwrap_or_else(|| default_order(n));
     let basis = Basis::new(n, q)?;
     let points = chebyshev::collocation_points(&basis, settings.seed);
-    let total = points.len();
     let t1 = Instant::now();
-    let done = AtomicUsize::new(0);
-    let curves: Vec<SampleResult> = points
-        .par_iter()
-        .map(|g| {
-            let r = sample_sweep(space, &nom, &settings.sweep, g);
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-            r
-        })
-        .collect::<Result<_, _>>()?;
+    let curves: Vec<SampleResult> = sweeps(&nom, &points)?;
+    if curves.len() != points.len() {
+        return Err(HostError::Pai {
+            message: format!(
+                "{} collocation sweeps returned for {} points",
+                curves.len(),
+                points.len()
+            ),
+        });
+    }
     let samples = match resample(space, &nom, &points, curves.clone()) {
         Ok(s) => s,
         Err(e) => match fallback(settings, &e) {

@@ -1,0 +1,200 @@
+"""UQ and ISM on a Dask cluster (``dask.distributed``).
+
+The per-sample sweeps — the collocation sweeps of the surrogate and the
+samples^n sweeps of the ISM grid — run as batched tasks on the workers of
+any :class:`distributed.Client` (a ``LocalCluster`` on a laptop, Slurm/PBS
+through dask-jobqueue, Kubernetes, …); the client does the rest (fit,
+bounds, η) and writes the same files as the CLI.
+
+Fault tolerance:
+
+* a worker that dies has its tasks rerun by Dask (its results are just
+  data: a sample computed twice is identical);
+* only the client writes the checkpoint (the CLI's format and run key),
+  one record per sample index: a record whose index is already there is
+  dropped, so no sample is counted twice;
+* a client that dies loses at most the batches in flight; rerun with the
+  same arguments, it reads the checkpoint back and submits only the samples
+  without a record (none lost).
+
+Every worker computes the nominal response itself, once per process (it
+is cached), and returns the run key it used; the client checks the key
+against its own, so workers on other machines cannot silently mix
+different runs.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+import uuid
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+from . import IsmResult, PathLike, Rotor, Uncertain, UqResult, _core, _spec
+from .errors import RunError
+
+__all__ = ["ism", "uq"]
+
+
+def _client(client):
+    if client is not None:
+        return client
+    from distributed import get_client
+
+    return get_client()
+
+
+def _threads(client) -> int:
+    try:
+        n = sum(client.nthreads().values())
+    except Exception:  # pragma: no cover - a client without workers yet
+        n = 0
+    return max(1, n)
+
+
+def _batches(items: Sequence[Any], size: int) -> List[List[Any]]:
+    return [list(items[i : i + size]) for i in range(0, len(items), size)]
+
+
+def _batch_size(n: int, threads: int, batch_size: Optional[int]) -> int:
+    if batch_size is not None:
+        if int(batch_size) < 1:
+            raise _core_invalid("batch_size", f"must be >= 1, got {batch_size}")
+        return int(batch_size)
+    # About 4 tasks per worker thread (load balance, small loss on a
+    # client kill), at most 16 samples per task.
+    return max(1, min(16, math.ceil(n / (4 * threads))))
+
+
+def _core_invalid(option: str, message: str):
+    from .errors import InvalidInput
+
+    return InvalidInput(f"invalid {option}: {message}")
+
+
+# Worker-side task functions (module level, so that they pickle by name).
+
+
+def _uq_batch(rotor: Rotor, auto: bool, gammas: List[List[float]], spec: Dict[str, Any]) -> Tuple[str, List[List[float]]]:
+    return _core.sample_payloads(rotor, auto, gammas, **spec)
+
+
+def _ism_batch(rotor: Rotor, auto: bool, samples: int, indices: List[int], spec: Dict[str, Any]) -> Tuple[str, List[Tuple[int, List[float]]]]:
+    return _core.ism_records(rotor, auto, samples, indices, **spec)
+
+
+def _surrogate(client, rotor: Rotor, spec: Dict[str, Any], batch_size: Optional[int]) -> "_core.UqRun":
+    tag = uuid.uuid4().hex[:8]
+
+    def sweeper(auto: bool, key: str, gammas: List[List[float]]) -> List[List[float]]:
+        size = _batch_size(len(gammas), _threads(client), batch_size)
+        futures = [
+            client.submit(_uq_batch, rotor, auto, b, spec, pure=False, key=f"dualrub-uq-{tag}-{i}")
+            for i, b in enumerate(_batches(gammas, size))
+        ]
+        payloads: List[List[float]] = []
+        for wkey, part in client.gather(futures):
+            if wkey != key:
+                raise RunError("a worker computed a different nominal response (run key mismatch): are all workers on the same dualrub version?")
+            payloads.extend(part)
+        return payloads
+
+    return _core.uq_with(rotor, sweeper, **spec)
+
+
+def uq(
+    rotor: Rotor,
+    case: Optional[int] = None,
+    uncertain: Uncertain = None,
+    order: Optional[int] = None,
+    *,
+    client=None,
+    out: Optional[PathLike] = None,
+    seed: int = 0,
+    origins: Optional[str] = None,
+    plots: bool = True,
+    batch_size: Optional[int] = None,
+) -> UqResult:
+    """Interval UQ (as :func:`dualrub.uq` and ``dualrub uq``) with the
+    collocation sweeps on the Dask ``client``'s workers (default: the
+    current client). With ``out``, writes ``bounds.csv``, ``uq.json`` (and
+    the plots) there, identical to the CLI's."""
+    client = _client(client)
+    spec = _spec(case, uncertain, order, seed, origins)
+    res = UqResult(_surrogate(client, rotor, spec, batch_size))
+    if out is not None:
+        res.save(out, plots)
+    return res
+
+
+def ism(
+    rotor: Rotor,
+    case: Optional[int] = None,
+    uncertain: Uncertain = None,
+    samples: int = 21,
+    order: Optional[int] = None,
+    *,
+    client=None,
+    out: PathLike = "out",
+    checkpoint: Optional[PathLike] = None,
+    seed: int = 0,
+    origins: Optional[str] = None,
+    plots: bool = True,
+    batch_size: Optional[int] = None,
+) -> IsmResult:
+    """ISM on the tensor grid of ``samples`` per variable (as ``dualrub
+    ism``) with the sample sweeps as batched tasks on the Dask ``client``'s
+    workers (the surrogate's collocation sweeps too).
+
+    Writes ``ism.json`` (and the plots) into ``out`` and the checkpoint to
+    ``checkpoint`` (default ``out/ism.checkpoint``, the CLI's format: a CLI
+    run can resume a distributed one and vice versa). ``ism.json`` equals the
+    CLI's except for the counts and timings (``computed``, ``resumed``,
+    ``ism_elapsed_s``, ``surrogate_elapsed_s``) and ``checkpoint``."""
+    t0 = time.perf_counter()
+    client = _client(client)
+    spec = _spec(case, uncertain, order, seed, origins)
+    run = _surrogate(client, rotor, spec, batch_size)
+    res = UqResult(run)
+    key, total = _core.ism_key(run, int(samples))
+    auto = run.auto_origins()
+    out = os.fspath(out)
+    os.makedirs(out, exist_ok=True)
+    path = os.fspath(checkpoint) if checkpoint is not None else os.path.join(out, "ism.checkpoint")
+    ck = _core.IsmCheckpoint(path, key)
+    computed = 0
+    try:
+        done = set(ck.done())
+        resumed = len(done)
+        todo = [i for i in range(total) if i not in done]
+        size = _batch_size(len(todo), _threads(client), batch_size)
+        tag = uuid.uuid4().hex[:8]
+        futures = [
+            client.submit(_ism_batch, rotor, auto, int(samples), b, spec, pure=False, key=f"dualrub-ism-{tag}-{b[0]}")
+            for b in _batches(todo, size)
+        ]
+        from distributed import as_completed
+
+        for fut in as_completed(futures):
+            wkey, records = fut.result()
+            if wkey != key:
+                raise RunError("a worker computed a different ISM run (run key mismatch): are all workers on the same dualrub version?")
+            for index, payload in records:
+                if ck.append(index, payload):
+                    computed += 1
+            fut.release()
+    finally:
+        ck.close()
+    text = _core.ism_run(
+        run,
+        int(samples),
+        path,
+        out,
+        plots,
+        0,
+        (computed, resumed, time.perf_counter() - t0),
+    )
+    if not text:
+        raise RunError(f"checkpoint `{path}`: the grid is incomplete after the run")
+    return IsmResult(text, res)
