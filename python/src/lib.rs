@@ -84,55 +84,42 @@ pub struct PyRotor {
     model: RotorModel,
 }
 
-fn type_of(v: &Bound<'_, PyAny>) -> &'static str {
-    if v.is_instance_of::<PyString>() {
-        "a string"
-    } else if v.is_none() {
-        "None"
-    } else if v.is_instance_of::<pyo3::types::PyList>() || v.is_instance_of::<PyTuple>() {
-        "an array"
-    } else if v.is_instance_of::<PyDict>() {
-        "a table"
-    } else {
-        "an object that is not a number"
-    }
-}
-
-/// The TOML value of one Python parameter value (numbers only; anything
-/// else keeps its TOML type so that the parser's error names it).
-fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> Result<toml::Value, HostError> {
-    let wrong = |found: &'static str| match Field::ALL.iter().find(|f| f.name() == key) {
-        Some(f) => HostError::WrongType {
-            key: f.name(),
-            found,
-        },
-        None => HostError::UnknownKey {
-            key: key.to_string(),
-            hint: None,
-        },
-    };
+/// The TOML value of a Python parameter value, so that the parameter-file
+/// parser judges it (numbers pass; strings, booleans, lists, dicts keep
+/// their TOML type and get the parser's error). `None` for values with no
+/// TOML equivalent (None, arbitrary objects, integers beyond i64).
+fn toml_value(v: &Bound<'_, PyAny>) -> Option<toml::Value> {
     if v.is_instance_of::<PyBool>() {
-        return Ok(toml::Value::Boolean(v.extract::<bool>().unwrap_or(false)));
+        return v.extract::<bool>().ok().map(toml::Value::Boolean);
     }
     if v.is_instance_of::<PyInt>() {
-        return match v.extract::<i64>() {
-            Ok(i) => Ok(toml::Value::Integer(i)),
-            Err(_) => Err(wrong("an integer out of range")),
-        };
+        return v.extract::<i64>().ok().map(toml::Value::Integer);
     }
     if v.is_instance_of::<PyFloat>() {
-        return Ok(toml::Value::Float(v.extract::<f64>().unwrap_or(f64::NAN)));
+        return v.extract::<f64>().ok().map(toml::Value::Float);
     }
-    if let Ok(s) = v.extract::<String>() {
-        return Ok(toml::Value::String(s));
+    if v.is_instance_of::<PyString>() {
+        return v.extract::<String>().ok().map(toml::Value::String);
     }
-    // numpy scalars and other numbers: via __float__.
-    if !v.is_instance_of::<PyTuple>() && !v.is_none() {
-        if let Ok(x) = v.call_method0("__float__").and_then(|f| f.extract::<f64>()) {
-            return Ok(toml::Value::Float(x));
-        }
+    if v.is_instance_of::<pyo3::types::PyList>() || v.is_instance_of::<PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = v.try_iter().ok()?.filter_map(Result::ok).collect();
+        return items
+            .iter()
+            .map(toml_value)
+            .collect::<Option<Vec<_>>>()
+            .map(toml::Value::Array);
     }
-    Err(wrong(type_of(v)))
+    if v.is_instance_of::<PyDict>() {
+        return Some(toml::Value::Table(toml::Table::new()));
+    }
+    if v.is_none() {
+        return None;
+    }
+    // numpy scalars and other numbers: via __float__ (not complex).
+    v.call_method0("__float__")
+        .and_then(|f| f.extract::<f64>())
+        .ok()
+        .map(toml::Value::Float)
 }
 
 impl PyRotor {
@@ -166,25 +153,40 @@ impl PyRotor {
                 toml::Value::Float(reference.params().get(f)),
             );
         }
+        // Values with no TOML form are judged after the rest (the parser's
+        // errors come first, in its key order, as for a file).
+        let mut unrepresentable: Option<&'static str> = None;
         if let Some(d) = params {
             for (k, v) in d.iter() {
                 let key: String = k.extract()?;
-                if !Field::ALL.iter().any(|f| f.name() == key) {
-                    // The parser names the key (with a case hint).
-                    table.insert(key, toml::Value::Float(0.0));
-                    continue;
+                match toml_value(&v) {
+                    Some(value) => {
+                        table.insert(key, value);
+                    }
+                    None => match Field::ALL.iter().find(|f| f.name() == key) {
+                        Some(f) => {
+                            unrepresentable.get_or_insert(f.name());
+                        }
+                        // The parser names the unknown key (with a hint).
+                        None => {
+                            table.insert(key, toml::Value::Float(0.0));
+                        }
+                    },
                 }
-                let value = toml_value(&key, &v).map_err(py_err)?;
-                table.insert(key, value);
             }
         }
         let mut doc = toml::Table::new();
         doc.insert("rotor".into(), toml::Value::Table(table));
         let text = toml::to_string(&doc)
             .map_err(|e| invalid("params", format!("cannot encode the parameters: {e}")))?;
-        dualrub::params_file::parse_model(&text)
-            .map(|model| PyRotor { model })
-            .map_err(py_err)
+        let model = dualrub::params_file::parse_model(&text).map_err(py_err)?;
+        if let Some(key) = unrepresentable {
+            return Err(py_err(HostError::WrongType {
+                key,
+                found: "a value that is not a number",
+            }));
+        }
+        Ok(PyRotor { model })
     }
 
     /// The built-in reference rotor (`host/data/rotor.toml`).

@@ -1,0 +1,62 @@
+"""Distributed ISM on a Dask LocalCluster against the CLI's own parallel run
+on the same cores (BENCHMARKS.md, "Python / Dask").
+
+    python benches/dask_ism.py --case 2 --samples 21 --repeat 3
+    python benches/dask_ism.py --case 9 --samples 7 --repeat 1
+
+Needs the package (`pip install ./python`, with dask and distributed) and
+the release CLI (`cargo build --release -p dualrub`, or DUALRUB_CLI). Both
+runs do the whole job: nominal sweep, surrogate (collocation sweeps), the
+samples^n ISM sweeps, η, ism.json, with no plots and a fresh checkpoint
+(the CLI with --no-checkpoint would skip the per-sample fsync: it keeps
+its default checkpoint here as the distributed run does). The cluster
+(2 worker processes x 1 thread, TCP on loopback) is started before the
+clock starts; the wall time of each run is the median of --repeat runs.
+"""
+
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--case", type=int, default=2)
+    ap.add_argument("--samples", type=int, default=21)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--workers", type=int, default=2)
+    a = ap.parse_args()
+    cli = os.environ.get("DUALRUB_CLI", str(REPO / "target" / "release" / "dualrub"))
+
+    import dualrub
+    import dualrub.distributed as dd
+    from distributed import Client, LocalCluster
+
+    t_cli, t_dask = [], []
+    with LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None) as cluster, Client(cluster) as client:
+        for _ in range(a.repeat):
+            d = Path(tempfile.mkdtemp())
+            t = time.perf_counter()
+            subprocess.run([cli, "ism", "--case", str(a.case), "--samples", str(a.samples), "--no-plots", "--out", str(d / "cli")], check=True, capture_output=True)
+            t_cli.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            r = dd.ism(dualrub.Rotor.reference(), case=a.case, samples=a.samples, client=client, out=d / "dask", plots=False)
+            t_dask.append(time.perf_counter() - t)
+            assert r.info["computed"] == r.info["total_samples"]
+            shutil.rmtree(d)
+    mc, md = statistics.median(t_cli), statistics.median(t_dask)
+    print(f"case {a.case}, {a.samples} samples per variable, {a.repeat} runs")
+    print(f"CLI (rayon, {os.cpu_count()} cores): " + ", ".join(f"{x:.2f}" for x in t_cli) + f" s; median {mc:.2f} s")
+    print(f"Dask LocalCluster({a.workers}):     " + ", ".join(f"{x:.2f}" for x in t_dask) + f" s; median {md:.2f} s")
+    print(f"overhead: {100 * (md / mc - 1):+.1f} %")
+
+
+if __name__ == "__main__":
+    main()
