@@ -1084,7 +1084,7 @@ pub fn from_uq_result(
     let model = &res.nominal.model;
     let mut bands = Vec::new();
     for &rotor in &opts.rotors {
-        let rub = band_from_uq(&res, rotor)?;
+        let rub = band_from_uq(res, rotor)?;
         let (r0, a) = rub
             .sectors
             .first()

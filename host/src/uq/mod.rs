@@ -400,6 +400,11 @@ pub fn run_uq(
     })
 }
 
+/// Who computes the collocation sweeps of [`run_uq_with`]: given the nominal
+/// response and the collocation points, one [`sample_sweep`] result per
+/// point, in order.
+pub type SweepsFn<'a> = dyn Fn(&Nominal, &[Vec<f64>]) -> Result<Vec<SampleResult>, HostError> + 'a;
+
 /// [`run_uq`] with the collocation sweeps left to `sweeps(nominal, points)`,
 /// which must return, in the order of `points`, what [`sample_sweep`]
 /// returns for each (e.g. computed on other machines and decoded with
@@ -408,7 +413,7 @@ pub fn run_uq(
 pub fn run_uq_with(
     space: &IntervalModel,
     settings: &UqSettings,
-    sweeps: &dyn Fn(&Nominal, &[Vec<f64>]) -> Result<Vec<SampleResult>, HostError>,
+    sweeps: &SweepsFn<'_>,
 ) -> Result<UqResult, HostError> {
     let t0 = Instant::now();
     let mut nom = nominal(space, settings)?;
