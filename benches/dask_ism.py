@@ -16,6 +16,7 @@ clock starts; the wall time of each run is the median of --repeat runs.
 
 import argparse
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -39,23 +40,41 @@ def main():
     import dualrub.distributed as dd
     from distributed import Client, LocalCluster
 
-    t_cli, t_dask = [], []
+    t_cli, t_dask, c_cli, c_dask = [], [], [], []
+
+    def children_cpu():
+        u = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return u.ru_utime + u.ru_stime
+
+    def cluster_cpu(client):
+        # This process (client and the LocalCluster's scheduler) plus every
+        # worker process.
+        return time.process_time() + sum(client.run(time.process_time).values())
+
     with LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None) as cluster, Client(cluster) as client:
         for _ in range(a.repeat):
             d = Path(tempfile.mkdtemp())
+            c0 = children_cpu()
             t = time.perf_counter()
             subprocess.run([cli, "ism", "--case", str(a.case), "--samples", str(a.samples), "--no-plots", "--out", str(d / "cli")], check=True, capture_output=True)
             t_cli.append(time.perf_counter() - t)
+            c_cli.append(children_cpu() - c0)
+            c0 = cluster_cpu(client)
             t = time.perf_counter()
             r = dd.ism(dualrub.Rotor.reference(), case=a.case, samples=a.samples, client=client, out=d / "dask", plots=False)
             t_dask.append(time.perf_counter() - t)
+            c_dask.append(cluster_cpu(client) - c0)
             assert r.info["computed"] == r.info["total_samples"]
             shutil.rmtree(d)
     mc, md = statistics.median(t_cli), statistics.median(t_dask)
     print(f"case {a.case}, {a.samples} samples per variable, {a.repeat} runs")
     print(f"CLI (rayon, {os.cpu_count()} cores): " + ", ".join(f"{x:.2f}" for x in t_cli) + f" s; median {mc:.2f} s")
     print(f"Dask LocalCluster({a.workers}):     " + ", ".join(f"{x:.2f}" for x in t_dask) + f" s; median {md:.2f} s")
-    print(f"overhead: {100 * (md / mc - 1):+.1f} %")
+    print(f"overhead (wall, medians): {100 * (md / mc - 1):+.1f} %")
+    cc, cd = statistics.median(c_cli), statistics.median(c_dask)
+    print(f"CPU time (user+sys, all processes): CLI " + ", ".join(f"{x:.2f}" for x in c_cli) + f" s; Dask " + ", ".join(f"{x:.2f}" for x in c_dask) + " s")
+    print(f"overhead (CPU, medians): {100 * (cd / cc - 1):+.1f} %")
+    print(f"load average at the end: {os.getloadavg()}")
 
 
 if __name__ == "__main__":
