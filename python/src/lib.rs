@@ -258,16 +258,15 @@ impl PyRotor {
 
 // ---------------------------------------------------------------- solve, sweep, campbell
 
+/// `solve`'s result: the JSON record, the harmonic set (k1, k2), the
+/// coefficients per DOF.
+type SolveOut = (String, Vec<(i32, i32)>, Vec<Vec<f64>>);
+
 /// One steady state from the linear guess: the CLI's `solve --json` record
 /// plus the harmonic set and the coefficients of all 8 DOFs.
 #[pyfunction]
 #[pyo3(signature = (rotor, omega1, max_iterations = 50))]
-fn solve(
-    py: Python<'_>,
-    rotor: &PyRotor,
-    omega1: f64,
-    max_iterations: i64,
-) -> PyResult<(String, Vec<(i32, i32)>, Vec<Vec<f64>>)> {
+fn solve(py: Python<'_>, rotor: &PyRotor, omega1: f64, max_iterations: i64) -> PyResult<SolveOut> {
     // The CLI's value parser, on the shortest round-trip text of the value.
     let omega1 =
         dualrub::cli::parse_omega(&omega1.to_string()).map_err(|m| invalid("--omega", m))?;
@@ -370,7 +369,6 @@ fn campbell(py: Python<'_>, rotor: &PyRotor, to: f64) -> PyResult<String> {
 // ---------------------------------------------------------------- UQ
 
 /// The UQ specification as the CLI's `UqArgs`.
-#[allow(clippy::type_complexity)]
 fn uq_args(
     case: Option<i64>,
     uncertain: Vec<String>,
@@ -670,6 +668,9 @@ fn ism_key(uq: &PyUq, samples: i64) -> PyResult<(String, usize)> {
     ))
 }
 
+/// Checkpoint records (sample index, payload).
+type Records = Vec<(u64, Vec<f64>)>;
+
 /// Worker side of the distributed ISM: the records of grid samples
 /// `indices` (index, payload), with the run key of the nominal used.
 #[pyfunction]
@@ -686,7 +687,7 @@ fn ism_records(
     order: Option<i64>,
     seed: u64,
     origins: Option<String>,
-) -> PyResult<(String, Vec<(u64, Vec<f64>)>)> {
+) -> PyResult<(String, Records)> {
     let m = check_samples(samples)?;
     let args = uq_args(case, uncertain, order, seed, origins)?;
     let rotor = rotor.clone();
