@@ -26,6 +26,15 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 
+# Dask's housekeeping at lower rates: an idle LocalCluster(2) then costs
+# 0.21 instead of 0.80 CPU-s per 10 s (client + 2 workers, measured).
+QUIET_DASK = {
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.admin.tick.interval": "200ms",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.worker.profile.enabled": False,
+}
+
 
 def main():
     ap = argparse.ArgumentParser()
@@ -33,11 +42,22 @@ def main():
     ap.add_argument("--samples", type=int, default=21)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--quiet-dask",
+        action="store_true",
+        help="slower Dask housekeeping (README, Python section): system monitor 5 s, "
+        "tick 200 ms, memory monitor 1 s, no worker profiler",
+    )
     a = ap.parse_args()
     cli = os.environ.get("DUALRUB_CLI", str(REPO / "target" / "release" / "dualrub"))
 
+    import dask
+
     import dualrub
     import dualrub.distributed as dd
+
+    if a.quiet_dask:
+        dask.config.set(QUIET_DASK)
     from distributed import Client, LocalCluster
 
     t_cli, t_dask, c_cli, c_dask = [], [], [], []
@@ -67,7 +87,7 @@ def main():
             assert r.info["computed"] == r.info["total_samples"]
             shutil.rmtree(d)
     mc, md = statistics.median(t_cli), statistics.median(t_dask)
-    print(f"case {a.case}, {a.samples} samples per variable, {a.repeat} runs")
+    print(f"case {a.case}, {a.samples} samples per variable, {a.repeat} runs, quiet dask: {a.quiet_dask}")
     print(f"CLI (rayon, {os.cpu_count()} cores): " + ", ".join(f"{x:.2f}" for x in t_cli) + f" s; median {mc:.2f} s")
     print(f"Dask LocalCluster({a.workers}):     " + ", ".join(f"{x:.2f}" for x in t_dask) + f" s; median {md:.2f} s")
     print(f"overhead (wall, medians): {100 * (md / mc - 1):+.1f} %")
