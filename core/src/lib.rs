@@ -24,6 +24,9 @@
 //! 7. **Solve** — [`solve()`](solve::solve) with a caller-owned
 //!    [`Workspace`]: this is the layer a user calls. [`amplitude`] gives
 //!    r_l, r_h (Eq. 26).
+//! 8. **Measure** — [`measure`]: the device side, from sampled probe signals
+//!    to orbit maxima, the coefficients of every harmonic of the set and the
+//!    rub indicator (streaming, one sample at a time).
 //!
 //! ```
 //! use dualrub_core::{solve, Guess, NewtonOptions, RotorModel, Workspace64};
@@ -52,6 +55,7 @@ pub mod envelope;
 pub mod error;
 pub mod layout;
 pub mod lu;
+pub mod measure;
 pub mod model;
 pub mod newton;
 pub mod params;
