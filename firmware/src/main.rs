@@ -61,6 +61,11 @@ use dualrub_core::{Error, Solution, Workspace32, Workspace64};
 /// The contact speed of the check [rad/s].
 const OMEGA1: f64 = 1065.0;
 
+/// Clearance δ of the reference rotor \[m\]: the HP healthy band is clipped
+/// there.
+#[cfg(envelope)]
+const DELTA: f64 = dualrub_core::RotorParams::REFERENCE.delta;
+
 // ---------------------------------------------------------------------------
 // Workspaces
 // ---------------------------------------------------------------------------
@@ -410,6 +415,9 @@ fn check_probes(
         };
         let (rub, a) = verdict(Kind::Rub);
         let (healthy, b) = verdict(Kind::Healthy);
+        // The HP healthy band is clipped at the clearance: r_h > δ is never
+        // healthy (the host's `envelope check` does the same).
+        let healthy = env::clip_healthy(healthy, p.rotor, p.amp, DELTA);
         *o = Outcome {
             rub,
             healthy,

@@ -288,8 +288,38 @@ impl EnvelopeSet {
         self.bands.iter().find(|b| b.id == id)
     }
 
+    /// [`EnvelopeSet::check`] with the HP healthy band clipped at the
+    /// clearance `delta` \[m\] ([`env::clip_healthy`]): an HP amplitude above
+    /// δ is never `healthy`. The report's `healthy` is the clipped verdict
+    /// and `delta` is set.
+    pub fn check_with_clearance(
+        &self,
+        rotor: Rotor,
+        omega1: f64,
+        amplitude: f64,
+        delta: f64,
+    ) -> CheckReport {
+        let mut report = self.check(rotor, omega1, amplitude);
+        let band = |kind| self.band(BandId { rotor, kind });
+        let rub = band(Kind::Rub).map_or(Verdict::OutOfRange, |b| b.check(omega1, amplitude));
+        let healthy = band(Kind::Healthy).map(|b| {
+            let v = env::clip_healthy(b.check(omega1, amplitude), rotor, amplitude, delta);
+            let loc = (v == Verdict::Inside)
+                .then(|| env::locate(b, omega1, amplitude))
+                .flatten();
+            (v, loc)
+        });
+        let condition = env::assess(rub, healthy.map_or(Verdict::OutOfRange, |h| h.0));
+        report.healthy = healthy.map(|(v, l)| VerdictRecord::new(v, l));
+        report.condition = condition.code().to_string();
+        report.condition_text = condition.to_string();
+        report.delta = Some(delta);
+        report
+    }
+
     /// The host's check of (ω1, amplitude) against the rub envelope and the
-    /// healthy band of `rotor` (a missing band counts as `OutOfRange`).
+    /// healthy band of `rotor` (a missing band counts as `OutOfRange`),
+    /// without the clearance (see [`EnvelopeSet::check_with_clearance`]).
     pub fn check(&self, rotor: Rotor, omega1: f64, amplitude: f64) -> CheckReport {
         let one = |kind| {
             self.band(BandId { rotor, kind }).map(|b| {
@@ -313,6 +343,7 @@ impl EnvelopeSet {
             healthy: healthy.map(|(v, l)| VerdictRecord::new(v, l)),
             condition: condition.code().to_string(),
             condition_text: condition.to_string(),
+            delta: None,
         }
     }
 }
@@ -364,6 +395,10 @@ pub struct CheckReport {
     pub condition: String,
     /// The condition in words.
     pub condition_text: String,
+    /// The clearance δ \[m\] the HP healthy band was clipped at (`null`:
+    /// not clipped).
+    #[serde(default)]
+    pub delta: Option<f64>,
 }
 
 /// Parses a [`Condition::code`].

@@ -90,6 +90,9 @@
 //! "consistent with rub at this clearance" ([`Condition::Rub`]), outside both
 //! is [`Condition::Anomalous`]. Outside the rub bands the two coincide (no
 //! contact, the response is the linear one), which gives [`Condition::Both`].
+//! The healthy band comes from no-rub responses that ignore the clearance;
+//! [`assess_with_clearance`] clips it at δ for the HP rotor, so an HP
+//! amplitude above δ is never [`Condition::Healthy`] ([`clearance`]).
 //!
 //! ## Storage and sources
 //!
@@ -114,8 +117,11 @@
 //! assert_eq!(check(&band, 1100.0, 1.5e-4), Verdict::OutOfRange);
 //! ```
 
+pub mod clearance;
 pub mod crc;
 pub mod format;
+
+pub use clearance::{assess_with_clearance, clip_healthy};
 
 pub use format::{Count, EnvelopeFile, FileBand, FileSector, FormatError, ValueError};
 

@@ -153,8 +153,16 @@ pub struct CheckArgs {
     /// Whose amplitude.
     #[arg(long, value_enum, default_value_t = RotorArg::Hp)]
     pub rotor: RotorArg,
+    /// Clearance δ \[m\] at which the HP healthy band is clipped (an HP
+    /// amplitude above δ is never healthy); default: δ of the rotor
+    /// (`--params`, or the reference rotor).
+    #[arg(long, value_name = "M", value_parser = parse_positive)]
+    pub delta: Option<f64>,
+    /// The rotor whose clearance applies (when `--delta` is not given).
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Print one JSON object (keys: omega1, amplitude, rotor, rub, healthy,
-    /// condition, condition_text; rub/healthy: verdict, above, below,
+    /// condition, condition_text, delta; rub/healthy: verdict, above, below,
     /// sector, alpha).
     #[arg(long)]
     pub json: bool,
@@ -261,7 +269,11 @@ fn export(args: &ExportArgs, out: &mut dyn Write) -> Result<(), HostError> {
 
 fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
     let set = EnvelopeSet::read(&args.file)?;
-    let report = set.check(args.rotor.into(), args.omega, args.amp);
+    let delta = match args.delta {
+        Some(d) => d,
+        None => args.model.load()?.params().delta,
+    };
+    let report = set.check_with_clearance(args.rotor.into(), args.omega, args.amp, delta);
     if args.json {
         let text = serde_json::to_string(&report).map_err(HostError::Json)?;
         writeln!(out, "{text}").map_err(HostError::Output)?;
@@ -297,6 +309,12 @@ fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
             }
         };
         w(out, format!("  {name}: {line}"))?;
+    }
+    if rotor == Rotor::Hp && args.amp > delta {
+        w(
+            out,
+            format!("  clearance: r_h > delta = {delta:e} m: the healthy band is clipped at delta"),
+        )?;
     }
     w(out, format!("  condition: {}", report.condition_text))
 }
