@@ -77,6 +77,22 @@ fn rub_like(omega1: f64, lambda: f64, rng: &mut Rng, combination: bool) -> Signa
     }
 }
 
+/// The rub indicator of the known amplitudes.
+fn known_indicator(sig: &Signal) -> f64 {
+    let (mut fund, mut comb) = (0.0, 0.0);
+    for (j, h) in <Nh5 as Dims>::SET.iter().enumerate().skip(1) {
+        for ch in 2..4 {
+            let (a, b) = sig.coef[j][ch];
+            if matches!((h.k1, h.k2), (1, 0) | (0, 1)) {
+                fund += a * a + b * b;
+            } else {
+                comb += a * a + b * b;
+            }
+        }
+    }
+    comb / fund
+}
+
 fn run(sig: &Signal, cfg: Config, noise: f64, rng: &mut Rng) -> Box<Measure<Nh5>> {
     let mut m = Box::new(Measure::<Nh5>::new());
     m.start(cfg).unwrap();
@@ -144,18 +160,7 @@ fn off_bin_tones_within_1e_6_relative_without_noise() {
             }
         }
         // The rub indicator from the known amplitudes.
-        let (mut fund, mut comb) = (0.0, 0.0);
-        for (j, h) in <Nh5 as Dims>::SET.iter().enumerate().skip(1) {
-            for ch in 2..4 {
-                let (a, b) = sig.coef[j][ch];
-                if matches!((h.k1, h.k2), (1, 0) | (0, 1)) {
-                    fund += a * a + b * b;
-                } else {
-                    comb += a * a + b * b;
-                }
-            }
-        }
-        assert!((s.rub_indicator / (comb / fund) - 1.0).abs() < 2e-6);
+        assert!((s.rub_indicator / known_indicator(&sig) - 1.0).abs() < 2e-6);
         assert!(s.min_separation_bins >= window::MIN_SEPARATION_BINS);
         println!(
             "omega1 {omega1} lambda {lambda:.5}: worst rel error {worst:.2e}, min separation {:.1} bins, leakage bound {:.1e}, indicator {:.3e}",
@@ -201,6 +206,22 @@ fn noise_stays_within_the_stated_bound() {
     // standard error; 3 of them allowed).
     let ratio = (sum2 / count as f64).sqrt() / sd;
     assert!((0.85..1.15).contains(&ratio), "{ratio}");
+    // The residual variance estimates σ (16 384 samples: ±0.6 % standard
+    // error), and the noise-corrected indicator is nearer the truth.
+    for ch in 0..CHANNELS {
+        assert!(
+            (s.noise_sigma[ch] / sigma - 1.0).abs() < 0.03,
+            "{:?}",
+            s.noise_sigma
+        );
+    }
+    let truth = known_indicator(&sig);
+    assert!(
+        (s.rub_indicator - truth).abs() < (s.rub_indicator_raw - truth).abs(),
+        "corrected {:e}, raw {:e}, truth {truth:e}",
+        s.rub_indicator,
+        s.rub_indicator_raw
+    );
     println!("noise sigma {sigma:e}: predicted sd {sd:.3e}, measured/predicted {ratio:.3}");
 }
 

@@ -41,6 +41,7 @@ pub mod cmd;
 pub mod continuation;
 pub mod envelope;
 pub mod error;
+pub mod measure;
 pub mod output;
 pub mod pai;
 pub mod params_file;

@@ -15,9 +15,12 @@
 //! * the **rub indicator** ([`Summary::rub_indicator`]): the energy of the
 //!   HP combination tones — every harmonic other than (0, 0), (1, 0),
 //!   (0, 1) — relative to the HP fundamentals,
-//!   I = Σ_comb (A_xh² + A_yh²) / Σ_fund (A_xh² + A_yh²). A linear (healthy)
-//!   rotor responds only at ω1 and ω2, so I ≈ 0 (leakage and noise); rub
-//!   puts energy into the combination tones.
+//!   I = Σ_comb (A_xh² + A_yh²) / Σ_fund (A_xh² + A_yh²), each sum less the
+//!   energy that white noise of the measured residual variance puts into
+//!   its tones (2 g² (σ_xh² + σ_yh²) per tone, g = [`Summary::noise_gain`]).
+//!   A linear (healthy) rotor responds only at ω1 and ω2, so I ≈ 0 (leakage
+//!   and the scatter of the noise); rub puts energy into the combination
+//!   tones.
 //!
 //! It is **streaming**: [`Measure::push`] takes one sample of the four
 //! channels, so RAM does not grow with the window (the state is the
@@ -174,9 +177,18 @@ pub struct Summary {
     pub r_h: f64,
     /// Upper bound of the under-estimate of `[r_l, r_h]` by sampling \[m\].
     pub r_bias: [f64; 2],
-    /// HP combination-tone energy over HP fundamental energy \[-\] (0 if
-    /// both are zero, +∞ if only the fundamentals are).
+    /// The rub indicator \[-\]: HP combination-tone energy over HP
+    /// fundamental energy, each less its expected noise energy (from
+    /// `noise_sigma`), so that white noise does not bias it; it can be
+    /// slightly negative on a healthy rotor with noise (0 if both energies
+    /// are zero, +∞ if only the fundamentals are).
     pub rub_indicator: f64,
+    /// The same ratio without the noise correction \[-\].
+    pub rub_indicator_raw: f64,
+    /// Standard deviation of what is not in the harmonic set, per channel
+    /// \[m\]: √(windowed mean square − power of the tones) (white noise and
+    /// harmonics outside the set).
+    pub noise_sigma: [f64; CHANNELS],
     /// Samples in the window.
     pub samples: u32,
     /// Smallest separation of two tones or images \[bins\].
@@ -200,6 +212,7 @@ pub struct Measure<D: Dims> {
     wsum: f64,
     w2sum: f64,
     r2max: [f64; 2],
+    power: [f64; CHANNELS],
     min_sep: f64,
     acc: [D::PerHarmonic<Cplx<f64>>; CHANNELS],
 }
@@ -232,6 +245,7 @@ impl<D: Dims> Measure<D> {
             wsum: 0.0,
             w2sum: 0.0,
             r2max: [0.0; 2],
+            power: [0.0; CHANNELS],
             min_sep: 0.0,
             acc: [<D::PerHarmonic<Cplx<f64>> as Buf<Cplx<f64>>>::ZEROED; CHANNELS],
         }
@@ -312,6 +326,7 @@ impl<D: Dims> Measure<D> {
         self.wsum = 0.0;
         self.w2sum = 0.0;
         self.r2max = [0.0; 2];
+        self.power = [0.0; CHANNELS];
         for ch in self.acc.iter_mut() {
             for c in ch.as_mut() {
                 *c = Cplx::new(0.0, 0.0);
@@ -363,6 +378,9 @@ impl<D: Dims> Measure<D> {
             }
         };
         let ws = [w * s[0], w * s[1], w * s[2], w * s[3]];
+        for ch in 0..CHANNELS {
+            self.power[ch] += ws[ch] * s[ch];
+        }
         for (j, h) in D::SET.iter().enumerate() {
             let e = pow(&p1, h.k1) * pow(&p2, h.k2);
             for (ch, acc) in self.acc.iter_mut().enumerate() {
@@ -416,15 +434,26 @@ impl<D: Dims> Measure<D> {
         }
         let mut fund = 0.0;
         let mut comb = 0.0;
+        let mut n_comb = 0u32;
         let mut curv = [0.0f64; 2];
+        // Windowed mean square minus the tones' power: the noise variance.
+        let mut resid = [0.0f64; CHANNELS];
+        for ch in 0..CHANNELS {
+            resid[ch] = self.power[ch] / self.wsum;
+        }
         for (j, h) in D::SET.iter().enumerate() {
             let w = self.frequency(*h);
+            let is_fund = (h.k1, h.k2) == (1, 0) || (h.k1, h.k2) == (0, 1);
+            if j > 0 && !is_fund {
+                n_comb += 1;
+            }
             for ch in 0..CHANNELS {
                 let (a, b) = self.coefficients(j, ch).unwrap_or((0.0, 0.0));
                 let amp2 = a * a + b * b;
+                resid[ch] -= if j == 0 { amp2 } else { 0.5 * amp2 };
                 curv[ch / 2] += w * w * libm::sqrt(amp2);
                 if ch >= 2 && j > 0 {
-                    if (h.k1, h.k2) == (1, 0) || (h.k1, h.k2) == (0, 1) {
+                    if is_fund {
                         fund += amp2;
                     } else {
                         comb += amp2;
@@ -432,23 +461,39 @@ impl<D: Dims> Measure<D> {
                 }
             }
         }
-        let rub_indicator = if fund > 0.0 {
-            comb / fund
-        } else if comb > 0.0 {
-            f64::INFINITY
-        } else {
-            0.0
+        let noise_gain = libm::sqrt(2.0 * self.w2sum) / self.wsum;
+        let mut noise_sigma = [0.0f64; CHANNELS];
+        for ch in 0..CHANNELS {
+            noise_sigma[ch] = libm::sqrt(resid[ch].max(0.0));
+        }
+        // Expected noise energy a² + b² of one tone on both HP channels.
+        let per_tone = 2.0
+            * noise_gain
+            * noise_gain
+            * (noise_sigma[2] * noise_sigma[2] + noise_sigma[3] * noise_sigma[3]);
+        let ratio = |c: f64, f: f64| {
+            if f > 0.0 {
+                c / f
+            } else if c > 0.0 {
+                f64::INFINITY
+            } else {
+                0.0
+            }
         };
+        let rub_indicator_raw = ratio(comb, fund);
+        let rub_indicator = ratio(comb - n_comb as f64 * per_tone, fund - 2.0 * per_tone);
         let fs2 = self.cfg.fs * self.cfg.fs;
         Ok(Summary {
             r_l: libm::sqrt(self.r2max[0]),
             r_h: libm::sqrt(self.r2max[1]),
             r_bias: [curv[0] / (8.0 * fs2), curv[1] / (8.0 * fs2)],
             rub_indicator,
+            rub_indicator_raw,
+            noise_sigma,
             samples: self.n,
             min_separation_bins: self.min_sep,
             leakage: window::leakage_bound(self.min_sep),
-            noise_gain: libm::sqrt(2.0 * self.w2sum) / self.wsum,
+            noise_gain,
         })
     }
 }

@@ -91,6 +91,7 @@
 //! * initial state: rest (zero displacement and velocity).
 
 pub mod dopri;
+pub mod record;
 
 use std::f64::consts::PI;
 
