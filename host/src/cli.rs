@@ -52,6 +52,9 @@ pub enum Command {
     Ism(cmd::ism::Args),
     /// All nine cases of the paper: one report page with every case's band.
     Cases(cmd::cases::Args),
+    /// Measure a recorded probe signal (x/y of both rotors): orbit maxima,
+    /// every harmonic k1 omega1 + k2 omega2 of the set, rub indicator.
+    Measure(cmd::measure::Args),
 }
 
 impl Cli {
@@ -67,6 +70,7 @@ impl Cli {
             Command::Uq(args) => cmd::uq::run(args, out),
             Command::Ism(args) => cmd::ism::run(args, out),
             Command::Cases(args) => cmd::cases::run(args, out),
+            Command::Measure(args) => cmd::measure::run(args, out),
         }
     }
 }

@@ -39,6 +39,12 @@ pub fn hb_coefficients(
     Ok(recover(&mut ws))
 }
 
+/// The probe-DOF coefficients of the current iterate of `ws` (e.g. after a
+/// converged `solve`).
+pub fn recover_probe_coefficients(ws: &mut Workspace64) -> ProbeCoefficients {
+    recover(ws)
+}
+
 /// The linear (no-contact) response of `model` at `omega1`: the same rotor
 /// with the clearance moved out of reach (δ = 1 m), i.e. a healthy rotor.
 pub fn linear_coefficients(

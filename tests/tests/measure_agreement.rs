@@ -142,8 +142,8 @@ fn rub_indicator_separates_rub_from_healthy_in_both_rub_bands() {
                 }
                 min_rub[n] = min_rub[n].min(ir);
                 max_healthy[n] = max_healthy[n].max(ih);
-                eprint!(
-                    "band {bi} omega1 {:.3} penetration {:.4} noise {noisy}: rub {ir:.3e} healthy {ih:.3e}\n",
+                eprintln!(
+                    "band {bi} omega1 {:.3} penetration {:.4} noise {noisy}: rub {ir:.3e} healthy {ih:.3e}",
                     p.omega1,
                     p.r_h / model.params().delta - 1.0
                 );

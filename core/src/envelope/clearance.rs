@@ -14,9 +14,9 @@ use super::{assess, Condition, Rotor, Verdict};
 
 /// The verdict of `amplitude` against the healthy band clipped at `delta`
 /// (amplitudes above `delta` removed from the band), from the verdict
-/// `healthy` against the unclipped band. HP only; `delta` must be finite and
-/// > 0 (else [`Verdict::InvalidInput`]). Margins of `Above` are measured to
-/// the clipped band's top, min(band top, δ).
+/// `healthy` against the unclipped band. HP only; `delta` must be finite
+/// and positive (else [`Verdict::InvalidInput`]). Margins of `Above` are
+/// measured to the clipped band's top, min(band top, δ).
 pub fn clip_healthy(healthy: Verdict, rotor: Rotor, amplitude: f64, delta: f64) -> Verdict {
     if rotor != Rotor::Hp {
         return healthy;

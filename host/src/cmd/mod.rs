@@ -6,6 +6,7 @@ pub mod campbell;
 pub mod cases;
 pub mod envelope;
 pub mod ism;
+pub mod measure;
 pub mod simulate;
 pub mod solve;
 pub mod sweep;

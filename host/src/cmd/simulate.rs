@@ -48,6 +48,13 @@ pub struct Args {
     /// transient, steps) instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Also write the time history of the window (first HP phase) to
+    /// DIR/timehistory.csv (columns t,x_l,y_l,x_h,y_h), sampled at --fs.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<std::path::PathBuf>,
+    /// Sample rate of the time history \[Hz\] (with --out).
+    #[arg(long, value_name = "HZ", default_value_t = 40_000.0)]
+    pub fs: f64,
 }
 
 /// Parses a time \[s\]: a finite number ≥ 0.
@@ -139,6 +146,31 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     let model = args.model.load()?;
     let opts = options(args)?;
     let res = simulate(&model, args.omega, &opts)?;
+    if let Some(dir) = &args.out {
+        let mut set = crate::output::OutputSet::new(dir)?;
+        let one = SimulateOptions {
+            hp_phases: 1,
+            ..opts.clone()
+        };
+        let rec = crate::simulate::record::record(&model, args.omega, &one, args.fs).map_err(
+            |e| match e {
+                SimulateError::InvalidOption {
+                    name: "fs",
+                    value,
+                    requirement,
+                } => HostError::InvalidOption {
+                    option: "--fs",
+                    message: format!("{value}: {requirement}"),
+                },
+                other => HostError::Simulate(other),
+            },
+        )?;
+        set.stage(
+            "timehistory.csv",
+            crate::measure::signal_csv(&rec.t, &rec.x).as_bytes(),
+        )?;
+        set.commit()?;
+    }
     if args.json {
         let text = serde_json::to_string(&SimulateRecord::from(&res)).map_err(HostError::Json)?;
         writeln!(out, "{text}").map_err(HostError::Output)?;

@@ -26,6 +26,11 @@ pub struct Args {
     #[arg(long, value_name = "N", default_value_t = 50,
           value_parser = clap::value_parser!(u16).range(1..=1000))]
     pub max_iterations: u16,
+    /// Also write the harmonic coefficients of the probe DOFs to
+    /// DIR/coefficients.csv (columns k1,k2,dof,cos,sin; dof one of
+    /// x_l, y_l, x_h, y_h).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<std::path::PathBuf>,
 }
 
 /// The JSON record of one solve (`--json`). The field names are a public
@@ -131,8 +136,21 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     let model = args.model.load()?;
     let opts = newton_options(args.max_iterations);
     let omega1 = args.omega;
-    match solve_linear(&model, omega1, &opts) {
+    let mut set = match &args.out {
+        Some(dir) => Some(crate::output::OutputSet::new(dir)?),
+        None => None,
+    };
+    let mut ws = Box::new(Workspace64::new());
+    match solve(&model, &mut ws, omega1, Guess::Linear, &opts) {
         Ok(sol) => {
+            if let Some(mut set) = set.take() {
+                let c = crate::measure::recover_probe_coefficients(&mut ws);
+                set.stage(
+                    "coefficients.csv",
+                    crate::measure::coefficients_csv(&c).as_bytes(),
+                )?;
+                set.commit()?;
+            }
             if args.json {
                 let record = SolveRecord::converged(&sol);
                 let text = serde_json::to_string(&record).map_err(HostError::Json)?;
