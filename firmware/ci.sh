@@ -55,6 +55,11 @@ if [ "${FIRMWARE_ENVELOPE:-1}" != 0 ]; then
   # the host build for the Cortex-M7).
   (cd .. && cargo run --release -q -p dualrub -- envelope export --from-sweep \
      --margin 5% --samples 64 --precision f32 -o firmware/data/envelope.bin)
+  say "probe records: dualrub simulate --probe-record (host, release)"
+  for w in 800 885 1065; do
+    (cd .. && cargo run --release -q -p dualrub -- simulate --omega "$w" --fs 2300 \
+       --probe-record "firmware/data/probe-$w.bin" >/dev/null)
+  done
   if command -v git >/dev/null && git rev-parse --git-dir >/dev/null 2>&1 &&
      ! git diff --quiet -- data/envelope.bin; then
     say "note: data/envelope.bin differs from the committed file (host numerics changed); using the new one"
@@ -90,7 +95,8 @@ if [ "$rc" != 0 ]; then
   say "FAIL: firmware exited with status $rc"; exit 1
 fi
 for key in r_h_f64 r_l_f64 iterations_f64 stack_f64 r_h_f32 stack_f32 \
-           envelope_bytes stack_env_load stack_env_check verdict_0; do
+           envelope_bytes stack_env_load stack_env_check verdict_0 \
+           measure_0 stack_measure clearance_grid_healthy_above_delta; do
   if ! grep -q "^$key " "$log"; then
     say "FAIL: no '$key' line in the output"; exit 1
   fi

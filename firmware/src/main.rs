@@ -53,6 +53,13 @@ use cortex_m_semihosting::{debug, hprintln};
 use dualrub_core::envelope::{
     self as env, Band, BandId, Condition, EnvelopeFile, FormatError, Kind, Rotor, Verdict,
 };
+#[cfg(envelope)]
+use dualrub_core::measure::{
+    record::{measure_record, ProbeRecord},
+    Measure, Summary,
+};
+#[cfg(envelope)]
+use dualrub_core::Nh5;
 use dualrub_core::RotorModel;
 #[cfg(not(feature = "baseline"))]
 use dualrub_core::{solve, Guess, NewtonOptions};
@@ -79,6 +86,10 @@ union Arena {
     /// The envelope bands, loaded after the solves (see `EnvStore`).
     #[cfg(envelope)]
     env: ManuallyDrop<EnvStore>,
+    /// The streaming `measure` state, used after the solves and before the
+    /// envelope is loaded.
+    #[cfg(envelope)]
+    meas: ManuallyDrop<Measure<Nh5>>,
 }
 
 // ---------------------------------------------------------------------------
@@ -356,9 +367,30 @@ const FIXED: [(Rotor, f64, f64); 9] = [
     (Rotor::Hp, 1600.0, 1.0e-4),
 ];
 
-/// Number of probes: r_h f64, r_h f32, r_l f64 of the solves, then `FIXED`.
+/// Stored probe records written by the host (`dualrub simulate --omega W
+/// --fs 2300 --probe-record data/probe-W.bin`, 1024 samples of x_l, y_l,
+/// x_h, y_h as i16 counts of 2e-8 m, after a 1 s transient): a healthy rotor
+/// (800 rad/s, no contact) and one rubbing in each rub band.
 #[cfg(envelope)]
-const PROBES: usize = 3 + FIXED.len();
+static PROBE_RECORDS: [(&str, &[u8]); RECORDS] = [
+    ("healthy_800", include_bytes!("../data/probe-800.bin")),
+    ("rub_885", include_bytes!("../data/probe-885.bin")),
+    ("rub_1065", include_bytes!("../data/probe-1065.bin")),
+];
+
+/// Number of probe records.
+#[cfg(envelope)]
+const RECORDS: usize = 3;
+
+/// Rub-indicator threshold (README, `measure`): above it the spectrum says
+/// "rub".
+#[cfg(envelope)]
+const RUB_THRESHOLD: f64 = 3e-7;
+
+/// Number of probes: r_h f64, r_h f32, r_l f64 of the solves, r_h measured
+/// from each probe record, then `FIXED`.
+#[cfg(envelope)]
+const PROBES: usize = 3 + RECORDS + FIXED.len();
 
 /// The result of one probe.
 #[cfg(envelope)]
@@ -427,6 +459,88 @@ fn check_probes(
     }
 }
 
+/// Every HP point of a grid above the clearance (ω1 = 0 … 1600 rad/s every
+/// 10 rad/s, r_h = δ + 1 µm … 0.6 mm every 5 µm) against the loaded bands:
+/// (points, how many were called healthy or both — must be 0).
+#[cfg(envelope)]
+#[inline(never)]
+fn clearance_grid(store: &EnvStore) -> (u32, u32) {
+    let (mut points, mut healthy) = (0u32, 0u32);
+    let band = |kind| store.band(BandId::new(Rotor::Hp, kind));
+    let (Some(rub), Some(hb)) = (band(Kind::Rub), band(Kind::Healthy)) else {
+        return (0, 1);
+    };
+    for i in 0..=160 {
+        let w = 10.0 * i as f64;
+        let mut r = DELTA + 1e-6;
+        while r <= 6e-4 {
+            let c = env::assess(
+                rub.check(w, r),
+                env::clip_healthy(hb.check(w, r), Rotor::Hp, r, DELTA),
+            );
+            points += 1;
+            if c == Condition::Healthy || c == Condition::Both {
+                healthy += 1;
+            }
+            r += 5e-6;
+        }
+    }
+    (points, healthy)
+}
+
+/// Runs `measure` on one stored record. `#[inline(never)]`: measured.
+#[cfg(envelope)]
+#[inline(never)]
+fn measure_one(m: &mut Measure<Nh5>, bytes: &'static [u8]) -> Result<Summary, &'static str> {
+    let rec = ProbeRecord::parse(bytes).map_err(|_| "probe record rejected")?;
+    measure_record(m, &rec).map_err(|_| "measure failed on a probe record")
+}
+
+/// Measures every probe record in the arena, prints one `measure_<i>` line
+/// each and the stack; returns (ω1, r_h) of each for the envelope checks.
+#[cfg(envelope)]
+#[inline(never)]
+fn measure_records(arena: &mut Arena) -> Result<[(f64, f64); RECORDS], &'static str> {
+    // SAFETY: writing a union field is always sound; then we borrow the
+    // field we wrote.
+    let m: &mut Measure<Nh5> = unsafe {
+        ptr::write(
+            ptr::addr_of_mut!(arena.meas),
+            ManuallyDrop::new(Measure::new()),
+        );
+        &mut arena.meas
+    };
+    hprintln!("measure_state_bytes {}", size_of::<Measure<Nh5>>());
+    let mut out = [(0.0, 0.0); RECORDS];
+    let mut stack_max = 0;
+    for (i, (name, bytes)) in PROBE_RECORDS.iter().enumerate() {
+        let (res, stack) = measure(|| measure_one(m, bytes));
+        if stack.overflow {
+            return Err("stack overflow in measure");
+        }
+        stack_max = stack_max.max(stack.bytes);
+        let s = res?;
+        let cfg = *m.config();
+        hprintln!(
+            "measure_{} record={} samples={} fs={:e} omega1={:e} omega2={:e} r_l={:e} r_h={:e} indicator={:e} indicator_raw={:e} spectrum={}",
+            i,
+            name,
+            s.samples,
+            cfg.fs,
+            cfg.omega1,
+            cfg.omega2,
+            s.r_l,
+            s.r_h,
+            s.rub_indicator,
+            s.rub_indicator_raw,
+            if s.rub_indicator > RUB_THRESHOLD { "rub" } else { "healthy" }
+        );
+        out[i] = (cfg.omega1, s.r_h);
+    }
+    hprintln!("stack_measure {}", stack_max);
+    Ok(out)
+}
+
 /// Switches the arena to the envelope storage (after the solves). Out of
 /// line so that a temporary, if any, is not part of `main`'s frame.
 #[cfg(envelope)]
@@ -468,6 +582,7 @@ fn check_envelope(
         .map_or(0, |c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]));
     hprintln!("envelope_crc {:#010x}", crc);
     hprintln!("envelope_store_bytes {}", size_of::<EnvStore>());
+    let measured = measure_records(&mut *arena)?;
     let store = env_store(arena);
     let (loaded, stack) = measure(|| load_envelopes(store));
     hprintln!("stack_env_load {}", stack.bytes);
@@ -501,7 +616,14 @@ fn check_envelope(
         omega1: s64.omega1,
         amp: s64.r_l,
     };
-    for (p, &(rotor, omega1, amp)) in probes[3..].iter_mut().zip(FIXED.iter()) {
+    for (p, m) in probes[3..3 + RECORDS].iter_mut().zip(measured.iter()) {
+        *p = Probe {
+            rotor: Rotor::Hp,
+            omega1: m.0,
+            amp: m.1,
+        };
+    }
+    for (p, &(rotor, omega1, amp)) in probes[3 + RECORDS..].iter_mut().zip(FIXED.iter()) {
         *p = Probe { rotor, omega1, amp };
     }
     let mut out = [NO_OUTCOME; PROBES];
@@ -533,6 +655,12 @@ fn check_envelope(
         if !o.agree {
             result = Err("RAM and in-place (flash) checks disagree");
         }
+    }
+    let (points, healthy) = clearance_grid(store);
+    hprintln!("clearance_grid_points {}", points);
+    hprintln!("clearance_grid_healthy_above_delta {}", healthy);
+    if healthy != 0 {
+        result = Err("an HP amplitude above delta was called healthy");
     }
     if !out[..3].iter().all(|o| o.rub.is_inside()) {
         return Err("a solved amplitude is outside its rub envelope");

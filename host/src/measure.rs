@@ -318,6 +318,56 @@ pub fn read_signal(path: &Path) -> Result<SignalFile, HostError> {
     })
 }
 
+/// Metres per count of the probe records the host writes (±655 µm range).
+pub const RECORD_SCALE: f64 = 2e-8;
+
+/// A probe record (`dualrub_core::measure::record`) of the first `n`
+/// samples, quantised to i16 counts of `scale` metres.
+pub fn probe_record_bytes(
+    t: &[f64],
+    x: &[[f64; CHANNELS]],
+    fs: f64,
+    omega1: f64,
+    omega2: f64,
+    n: usize,
+    scale: f64,
+) -> Result<Vec<u8>, String> {
+    use dualrub_core::measure::record::{record_len, write_record};
+    if n > x.len() || n > t.len() {
+        return Err(format!(
+            "only {} samples in the window, {n} requested",
+            x.len()
+        ));
+    }
+    let mut counts = Vec::with_capacity(n);
+    for (k, v) in x[..n].iter().enumerate() {
+        let mut c = [0i16; CHANNELS];
+        for ch in 0..CHANNELS {
+            let q = (v[ch] / scale).round();
+            if q.is_nan() || q.abs() > i16::MAX as f64 {
+                return Err(format!(
+                    "sample {k} of {} = {:e} m exceeds the record range ±{:e} m",
+                    CHANNEL_NAMES[ch],
+                    v[ch],
+                    scale * i16::MAX as f64
+                ));
+            }
+            c[ch] = q as i16;
+        }
+        counts.push(c);
+    }
+    let cfg = Config {
+        fs,
+        omega1,
+        omega2,
+        len: u32::try_from(n).map_err(|_| "too many samples".to_string())?,
+        t0: t[0],
+    };
+    let mut out = vec![0u8; record_len(n)];
+    write_record(&cfg, scale, &counts, &mut out).map_err(|e| e.to_string())?;
+    Ok(out)
+}
+
 /// The `t,x_l,y_l,x_h,y_h` CSV text of samples.
 pub fn signal_csv(t: &[f64], x: &[[f64; CHANNELS]]) -> String {
     let mut s = String::with_capacity(x.len() * 96);

@@ -60,6 +60,48 @@ fn firmware_envelope_fits_the_firmware_storage() {
     assert_eq!(set.bands.len(), 4);
 }
 
+/// The rub-indicator threshold of the README and the firmware.
+const MEASURE_THRESHOLD: f64 = 3e-7;
+
+/// The host's `measure` of the committed probe record `name`
+/// (`healthy_800` → `firmware/data/probe-800.bin`).
+fn host_measure(name: &str) -> dualrub_core::measure::Summary {
+    let speed = name.rsplit('_').next().unwrap();
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join(format!("../firmware/data/probe-{speed}.bin"));
+    let bytes = std::fs::read(path).unwrap();
+    let rec = dualrub_core::measure::record::ProbeRecord::parse(&bytes).unwrap();
+    let mut m = Box::new(dualrub_core::measure::Measure::<dualrub_core::Nh5>::new());
+    dualrub_core::measure::record::measure_record(&mut m, &rec).unwrap()
+}
+
+/// The committed probe records: the healthy one is below the threshold,
+/// the rubbing ones (one per rub band) above it, by the documented margins.
+#[test]
+fn probe_records_give_the_expected_spectral_verdicts() {
+    let h = host_measure("healthy_800");
+    assert!(
+        h.rub_indicator < 0.5 * MEASURE_THRESHOLD,
+        "{:e}",
+        h.rub_indicator
+    );
+    assert!(h.r_h < dualrub_core::RotorParams::REFERENCE.delta);
+    for name in ["rub_885", "rub_1065"] {
+        let s = host_measure(name);
+        assert!(
+            s.rub_indicator > 2.0 * MEASURE_THRESHOLD,
+            "{name}: {:e}",
+            s.rub_indicator
+        );
+        assert!(s.r_h > dualrub_core::RotorParams::REFERENCE.delta, "{name}");
+        eprintln!("{name}: r_h {:e}, indicator {:e}", s.r_h, s.rub_indicator);
+    }
+    eprintln!(
+        "healthy_800: r_h {:e}, indicator {:e}",
+        h.r_h, h.rub_indicator
+    );
+}
+
 #[test]
 #[ignore = "needs the firmware's output: DUALRUB_FIRMWARE_OUT=firmware-out.txt (see .ci/run)"]
 fn firmware_output_matches_host() {
@@ -68,11 +110,14 @@ fn firmware_output_matches_host() {
     let text = std::fs::read_to_string(&path).unwrap();
     let mut kv: BTreeMap<&str, &str> = BTreeMap::new();
     let mut verdicts = Vec::new();
+    let mut measures = Vec::new();
     for line in text.lines() {
         let Some((key, rest)) = line.split_once(' ') else {
             continue;
         };
-        if key.starts_with("verdict_") {
+        if key.starts_with("measure_") && rest.starts_with("record=") {
+            measures.push((key, rest));
+        } else if key.starts_with("verdict_") {
             verdicts.push((key, rest));
         } else {
             kv.insert(key, rest.trim());
@@ -128,6 +173,39 @@ fn firmware_output_matches_host() {
         ));
         assert!(e <= 1e-9, "{fw}: {} vs host f32 {hv}", num(fw));
     }
+
+    // `measure` on the stored probe records vs the host's core on the same
+    // files (f64: ≤ 1e-9 relative; the indicator of the healthy record is
+    // a noise-level number, compared to 1e-9 of the fundamentals' scale).
+    assert_eq!(measures.len(), 3, "measure lines");
+    for (key, rest) in &measures {
+        let f: BTreeMap<&str, &str> = rest
+            .split_whitespace()
+            .filter_map(|t| t.split_once('='))
+            .collect();
+        let getf = |k: &str| -> f64 { f[k].parse().unwrap() };
+        let host = host_measure(f["record"]);
+        for (k, hv, floor) in [
+            ("r_l", host.r_l, 0.0),
+            ("r_h", host.r_h, 0.0),
+            ("indicator", host.rub_indicator, 1e-9),
+            ("indicator_raw", host.rub_indicator_raw, 1e-9),
+        ] {
+            let fv = getf(k);
+            let e = (fv - hv).abs() / (fv.abs().max(hv.abs()) + floor);
+            assert!(e <= 1e-9, "{key} {k}: firmware {fv:e}, host {hv:e}");
+            rows.push(format!(
+                "{key} {k}: firmware {fv:e}, host {hv:e}, rel {e:.1e}"
+            ));
+        }
+        let spectrum = if host.rub_indicator > MEASURE_THRESHOLD {
+            "rub"
+        } else {
+            "healthy"
+        };
+        assert_eq!(f["spectrum"], spectrum, "{key}");
+    }
+    assert!(num("stack_measure") <= 4096.0, "measure stack");
 
     // Envelope verdicts vs `dualrub envelope check … --json`.
     assert!(verdicts.len() >= 8, "only {} verdict lines", verdicts.len());

@@ -47,6 +47,7 @@
 //!   the torus: the window maximum can stay below the torus maximum of
 //!   Eq. 26 (see `dualrub::simulate`, "phase envelope").
 
+pub mod record;
 pub mod window;
 
 use core::f64::consts::PI;

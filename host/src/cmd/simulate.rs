@@ -52,9 +52,17 @@ pub struct Args {
     /// DIR/timehistory.csv (columns t,x_l,y_l,x_h,y_h), sampled at --fs.
     #[arg(long, value_name = "DIR")]
     pub out: Option<std::path::PathBuf>,
-    /// Sample rate of the time history \[Hz\] (with --out).
+    /// Sample rate of the time history \[Hz\] (with --out or --probe-record).
     #[arg(long, value_name = "HZ", default_value_t = 40_000.0)]
     pub fs: f64,
+    /// Also write the first --probe-samples samples of the time history as
+    /// a probe record (binary, i16 counts of 2e-8 m; the firmware's input
+    /// format, `dualrub_core::measure::record`).
+    #[arg(long, value_name = "FILE.bin")]
+    pub probe_record: Option<std::path::PathBuf>,
+    /// Samples per channel of the probe record.
+    #[arg(long, value_name = "N", default_value_t = 1024)]
+    pub probe_samples: usize,
 }
 
 /// Parses a time \[s\]: a finite number ≥ 0.
@@ -146,8 +154,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     let model = args.model.load()?;
     let opts = options(args)?;
     let res = simulate(&model, args.omega, &opts)?;
-    if let Some(dir) = &args.out {
-        let mut set = crate::output::OutputSet::new(dir)?;
+    if args.out.is_some() || args.probe_record.is_some() {
         let one = SimulateOptions {
             hp_phases: 1,
             ..opts.clone()
@@ -165,11 +172,30 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
                 other => HostError::Simulate(other),
             },
         )?;
-        set.stage(
-            "timehistory.csv",
-            crate::measure::signal_csv(&rec.t, &rec.x).as_bytes(),
-        )?;
-        set.commit()?;
+        if let Some(path) = &args.probe_record {
+            let bytes = crate::measure::probe_record_bytes(
+                &rec.t,
+                &rec.x,
+                rec.fs,
+                rec.omega1,
+                rec.omega2,
+                args.probe_samples,
+                crate::measure::RECORD_SCALE,
+            )
+            .map_err(|message| HostError::InvalidOption {
+                option: "--probe-samples",
+                message,
+            })?;
+            crate::output::write_atomic(path, &bytes)?;
+        }
+        if let Some(dir) = &args.out {
+            let mut set = crate::output::OutputSet::new(dir)?;
+            set.stage(
+                "timehistory.csv",
+                crate::measure::signal_csv(&rec.t, &rec.x).as_bytes(),
+            )?;
+            set.commit()?;
+        }
     }
     if args.json {
         let text = serde_json::to_string(&SimulateRecord::from(&res)).map_err(HostError::Json)?;
