@@ -145,11 +145,22 @@ pub struct CheckArgs {
     /// The envelope file.
     pub file: PathBuf,
     /// Measured LP speed omega1 \[rad/s\].
-    #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true, value_parser = parse_finite)]
-    pub omega: f64,
+    #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true, value_parser = parse_finite,
+          required_unless_present = "csv", conflicts_with = "csv")]
+    pub omega: Option<f64>,
     /// Measured amplitude \[m\] of the chosen rotor.
-    #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = parse_finite)]
-    pub amp: f64,
+    #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = parse_finite,
+          required_unless_present = "csv", conflicts_with = "csv")]
+    pub amp: Option<f64>,
+    /// Check a whole run-up instead of one point: CSV with a header and
+    /// columns `omega1,r_h` and optionally `r_l`, `rub_indicator`; per-row
+    /// verdicts to stdout, or to DIR/runup.csv with --out.
+    #[arg(long, value_name = "RUN.csv")]
+    pub csv: Option<PathBuf>,
+    /// With --csv: write DIR/runup.csv (per-row verdicts) and DIR/runup.png
+    /// (the run-up over the envelope).
+    #[arg(long, value_name = "DIR", requires = "csv")]
+    pub out: Option<PathBuf>,
     /// Whose amplitude.
     #[arg(long, value_enum, default_value_t = RotorArg::Hp)]
     pub rotor: RotorArg,
@@ -273,7 +284,10 @@ fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
         Some(d) => d,
         None => args.model.load()?.params().delta,
     };
-    let report = set.check_with_clearance(args.rotor.into(), args.omega, args.amp, delta);
+    let (Some(omega), Some(amp)) = (args.omega, args.amp) else {
+        return super::runup::run(args, &set, delta, out);
+    };
+    let report = set.check_with_clearance(args.rotor.into(), omega, amp, delta);
     if args.json {
         let text = serde_json::to_string(&report).map_err(HostError::Json)?;
         writeln!(out, "{text}").map_err(HostError::Output)?;
@@ -287,8 +301,8 @@ fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
             "envelope `{}`: rotor {}, omega1 = {} rad/s, amplitude = {:e} m",
             args.file.display(),
             rotor.name(),
-            args.omega,
-            args.amp
+            omega,
+            amp
         ),
     )?;
     for (name, kind) in [
@@ -298,8 +312,8 @@ fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
         let line = match set.band(env::BandId { rotor, kind }) {
             None => "(not in the file)".to_string(),
             Some(b) => {
-                let v = b.check(args.omega, args.amp);
-                match env::locate(b, args.omega, args.amp) {
+                let v = b.check(omega, amp);
+                match env::locate(b, omega, amp) {
                     Some(l) => format!(
                         "{v} (sector {}, alpha = {:.6} rad, rho = {:.4} in [{:.4}, {:.4}])",
                         l.sector, l.alpha, l.rho, l.rho_lo, l.rho_hi
@@ -310,7 +324,7 @@ fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
         };
         w(out, format!("  {name}: {line}"))?;
     }
-    if rotor == Rotor::Hp && args.amp > delta {
+    if rotor == Rotor::Hp && amp > delta {
         w(
             out,
             format!("  clearance: r_h > delta = {delta:e} m: the healthy band is clipped at delta"),

@@ -7,6 +7,7 @@ pub mod cases;
 pub mod envelope;
 pub mod ism;
 pub mod measure;
+pub mod runup;
 pub mod simulate;
 pub mod solve;
 pub mod sweep;
