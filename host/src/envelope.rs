@@ -290,8 +290,7 @@ impl EnvelopeSet {
 
     /// [`EnvelopeSet::check`] with the HP healthy band clipped at the
     /// clearance `delta` \[m\] ([`env::clip_healthy`]): an HP amplitude above
-    /// δ is never `healthy`. The report's `healthy` is the clipped verdict
-    /// and `delta` is set.
+    /// δ is never `healthy`. The report's `healthy` is the clipped verdict.
     pub fn check_with_clearance(
         &self,
         rotor: Rotor,
@@ -313,7 +312,6 @@ impl EnvelopeSet {
         report.healthy = healthy.map(|(v, l)| VerdictRecord::new(v, l));
         report.condition = condition.code().to_string();
         report.condition_text = condition.to_string();
-        report.delta = Some(delta);
         report
     }
 
@@ -343,7 +341,6 @@ impl EnvelopeSet {
             healthy: healthy.map(|(v, l)| VerdictRecord::new(v, l)),
             condition: condition.code().to_string(),
             condition_text: condition.to_string(),
-            delta: None,
         }
     }
 }
@@ -395,10 +392,6 @@ pub struct CheckReport {
     pub condition: String,
     /// The condition in words.
     pub condition_text: String,
-    /// The clearance δ \[m\] the HP healthy band was clipped at (`null`:
-    /// not clipped).
-    #[serde(default)]
-    pub delta: Option<f64>,
 }
 
 /// Parses a [`Condition::code`].

@@ -80,7 +80,6 @@ fn cli_check_at_1065_above_delta_is_not_healthy() {
         serde_json::from_str(String::from_utf8(out).unwrap().trim()).unwrap()
     };
     let rep = run(&[]);
-    assert_eq!(rep.delta, Some(2.8e-4));
     assert_ne!(rep.condition, "healthy");
     assert_eq!(rep.healthy.as_ref().unwrap().verdict, "above");
     assert!((rep.healthy.as_ref().unwrap().above - 1.2e-4).abs() < 1e-12);

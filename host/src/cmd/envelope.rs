@@ -173,7 +173,7 @@ pub struct CheckArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Print one JSON object (keys: omega1, amplitude, rotor, rub, healthy,
-    /// condition, condition_text, delta; rub/healthy: verdict, above, below,
+    /// condition, condition_text; rub/healthy: verdict, above, below,
     /// sector, alpha).
     #[arg(long)]
     pub json: bool,

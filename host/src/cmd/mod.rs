@@ -13,3 +13,4 @@ pub mod solve;
 pub mod sweep;
 pub mod sweep_plot;
 pub mod uq;
+pub mod waveform_plot;

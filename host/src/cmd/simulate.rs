@@ -49,7 +49,8 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
     /// Also write the time history of the window (first HP phase) to
-    /// DIR/timehistory.csv (columns t,x_l,y_l,x_h,y_h), sampled at --fs.
+    /// DIR/timehistory.csv (columns t,x_l,y_l,x_h,y_h), sampled at --fs,
+    /// with DIR/orbit.png and DIR/spectrum.png (what `measure` finds).
     #[arg(long, value_name = "DIR")]
     pub out: Option<std::path::PathBuf>,
     /// Sample rate of the time history \[Hz\] (with --out or --probe-record).
@@ -189,10 +190,27 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
             crate::output::write_atomic(path, &bytes)?;
         }
         if let Some(dir) = &args.out {
+            use super::waveform_plot::{orbit_plot, spectrum_plot};
             let mut set = crate::output::OutputSet::new(dir)?;
             set.stage(
                 "timehistory.csv",
                 crate::measure::signal_csv(&rec.t, &rec.x).as_bytes(),
+            )?;
+            // The spectrum is what `measure` finds in the time history.
+            let (_, m) =
+                crate::measure::measure_samples(&rec.x, rec.fs, rec.omega1, rec.omega2, rec.t[0])
+                    .map_err(|e| HostError::InvalidOption {
+                    option: "--t-end",
+                    message: format!("the spectrum plot needs `measure` on the window: {e}"),
+                })?;
+            let c = crate::measure::measured_coefficients(&m);
+            let delta = model.params().delta;
+            let title = format!("simulated orbits at omega1 = {} rad/s", rec.omega1);
+            set.stage("orbit.png", &orbit_plot(&title, &rec.x, delta).png_bytes()?)?;
+            let title = format!("measured HP spectrum at omega1 = {} rad/s", rec.omega1);
+            set.stage(
+                "spectrum.png",
+                &spectrum_plot(&title, &c, model.lambda()).png_bytes()?,
             )?;
             set.commit()?;
         }

@@ -28,7 +28,7 @@ pub struct Args {
     pub max_iterations: u16,
     /// Also write the harmonic coefficients of the probe DOFs to
     /// DIR/coefficients.csv (columns k1,k2,dof,cos,sin; dof one of
-    /// x_l, y_l, x_h, y_h).
+    /// x_l, y_l, x_h, y_h), DIR/orbit.png and DIR/spectrum.png.
     #[arg(long, value_name = "DIR")]
     pub out: Option<std::path::PathBuf>,
 }
@@ -144,11 +144,19 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     match solve(&model, &mut ws, omega1, Guess::Linear, &opts) {
         Ok(sol) => {
             if let Some(mut set) = set.take() {
+                use super::waveform_plot::{orbit_plot, orbit_samples, spectrum_plot};
                 let c = crate::measure::recover_probe_coefficients(&mut ws);
                 set.stage(
                     "coefficients.csv",
                     crate::measure::coefficients_csv(&c).as_bytes(),
                 )?;
+                let lam = model.lambda();
+                let title = format!("harmonic-balance orbits at omega1 = {omega1} rad/s");
+                let orbit = orbit_samples(&c, lam, 5);
+                let delta = model.params().delta;
+                set.stage("orbit.png", &orbit_plot(&title, &orbit, delta).png_bytes()?)?;
+                let title = format!("harmonic-balance HP spectrum at omega1 = {omega1} rad/s");
+                set.stage("spectrum.png", &spectrum_plot(&title, &c, lam).png_bytes()?)?;
                 set.commit()?;
             }
             if args.json {
