@@ -14,13 +14,19 @@
 //! r_h_f64 <{:e}, shortest round-trip>   r_l_f64 …   iterations_f64 …
 //! residual_f64 …   step_f64 …   contact_f64 …   stack_f64 <bytes>
 //! r_h_f32 …        r_l_f32 …    iterations_f32 …  …   stack_f32 <bytes>
-//! envelope_bytes …  envelope_crc …  stack_env_load …  stack_env_check …
+//! envelope_bytes …  envelope_crc …
+//! measure_<i> record=<name> samples=… fs=… omega1=… omega2=… r_l=<e> r_h=<e>
+//!             indicator=<e> indicator_raw=<e> spectrum=<rub|healthy>
+//! stack_measure <bytes>   stack_env_load …  stack_env_check …
 //! verdict_<i> rotor=hp omega=<e> amp=<e> rub=<verdict> rub_above=<e> rub_below=<e>
 //!             healthy=<verdict> healthy_above=<e> healthy_below=<e> condition=<condition>
+//! clearance_grid_points …  clearance_grid_healthy_above_delta 0
 //! status ok
 //! ```
 //!
-//! (`verdict_<i>` is one line.) Verdicts and conditions are the codes of
+//! The `measure_<i>` lines come from the stored probe records
+//! (`data/probe-W.bin`, host-written): the core's streaming `measure` on
+//! 1024 samples each. (`verdict_<i>` and `measure_<i>` are one line each.) Verdicts and conditions are the codes of
 //! `dualrub_core::envelope::{Verdict, Condition}`; `*_above`/`*_below` are
 //! `Verdict::distances` in metres: exactly what
 //! `dualrub envelope check data/envelope.bin --omega W --amp R --rotor X --json`
