@@ -18,6 +18,11 @@ fn simulate_measure_and_solve_outputs_agree_at_1065() {
         "dualrub", "simulate", "--omega", "1065", "--out", d, "--json",
     ]);
     cli(&["dualrub", "solve", "--omega", "1065", "--out", d, "--json"]);
+    for f in ["orbit.png", "spectrum.png"] {
+        // Both commands draw both plots (solve's overwrite simulate's).
+        let png = std::fs::read(dir.join(f)).unwrap();
+        assert!(png.starts_with(b"\x89PNG") && png.len() > 10_000, "{f}");
+    }
     let sig = dir.join("timehistory.csv");
     let text = std::fs::read_to_string(&sig).unwrap();
     assert!(text.starts_with("t,x_l,y_l,x_h,y_h\n"));
