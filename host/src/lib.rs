@@ -43,6 +43,7 @@ pub mod continuation;
 pub mod envelope;
 pub mod error;
 pub mod input;
+pub mod measure;
 pub mod output;
 pub mod pai;
 pub mod params_file;

@@ -148,16 +148,35 @@ pub struct CheckArgs {
     pub file: PathBuf,
     /// Measured LP speed omega1 in rad/s, or with a unit (10000rpm, 175Hz).
     #[arg(long, value_name = "SPEED", allow_negative_numbers = true,
-          value_parser = crate::units::speed_arg)]
-    pub omega: f64,
+          value_parser = crate::units::speed_arg,
+          required_unless_present = "csv", conflicts_with = "csv")]
+    pub omega: Option<f64>,
     /// Measured amplitude of the chosen rotor (finite, ≥ 0) in m, or with a
     /// unit (290um, 0.29mm).
     #[arg(long, value_name = "LENGTH", allow_negative_numbers = true,
-          value_parser = parse_amplitude)]
-    pub amp: f64,
+          value_parser = parse_amplitude,
+          required_unless_present = "csv", conflicts_with = "csv")]
+    pub amp: Option<f64>,
+    /// Check a whole run-up instead of one point: CSV with a header and
+    /// columns `omega1,r_h` and optionally `r_l`, `rub_indicator`; per-row
+    /// verdicts to stdout, or to DIR/runup.csv with --out.
+    #[arg(long, value_name = "RUN.csv")]
+    pub csv: Option<PathBuf>,
+    /// With --csv: write DIR/runup.csv (per-row verdicts) and DIR/runup.png
+    /// (the run-up over the envelope).
+    #[arg(long, value_name = "DIR", requires = "csv")]
+    pub out: Option<PathBuf>,
     /// Whose amplitude.
     #[arg(long, value_enum, default_value_t = RotorArg::Hp)]
     pub rotor: RotorArg,
+    /// Clearance δ \[m\] at which the HP healthy band is clipped (an HP
+    /// amplitude above δ is never healthy); default: δ of the rotor
+    /// (`--params`, or the reference rotor).
+    #[arg(long, value_name = "M", value_parser = parse_positive)]
+    pub delta: Option<f64>,
+    /// The rotor whose clearance applies (when `--delta` is not given).
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Print one JSON object (keys: omega1, amplitude, rotor, rub, healthy,
     /// condition, condition_text; rub/healthy: verdict, above, below,
     /// sector, alpha).
@@ -327,7 +346,14 @@ fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
             ),
         });
     }
-    let report = set.check(rotor, args.omega, args.amp);
+    let delta = match args.delta {
+        Some(d) => d,
+        None => args.model.load()?.params().delta,
+    };
+    let (Some(omega), Some(amp)) = (args.omega, args.amp) else {
+        return super::runup::run(args, &set, delta, out);
+    };
+    let report = set.check_with_clearance(rotor, omega, amp, delta);
     let verdict = || match args.fail_on {
         Some(f) if f.fails(&report.condition) => Err(HostError::CheckFailed {
             condition: report.condition.clone(),
@@ -348,8 +374,8 @@ fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
             "envelope `{}`: rotor {}, omega1 = {} rad/s, amplitude = {:e} m",
             args.file.display(),
             rotor.name(),
-            args.omega,
-            args.amp
+            omega,
+            amp
         ),
     )?;
     for (name, kind) in [
@@ -359,8 +385,8 @@ fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
         let line = match set.band(env::BandId { rotor, kind }) {
             None => "(not in the file)".to_string(),
             Some(b) => {
-                let v = b.check(args.omega, args.amp);
-                match env::locate(b, args.omega, args.amp) {
+                let v = b.check(omega, amp);
+                match env::locate(b, omega, amp) {
                     Some(l) => format!(
                         "{v} (sector {}, alpha = {:.6} rad, rho = {:.4} in [{:.4}, {:.4}])",
                         l.sector, l.alpha, l.rho, l.rho_lo, l.rho_hi
@@ -370,6 +396,12 @@ fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
             }
         };
         w(out, format!("  {name}: {line}"))?;
+    }
+    if rotor == Rotor::Hp && amp > delta {
+        w(
+            out,
+            format!("  clearance: r_h > delta = {delta:e} m: the healthy band is clipped at delta"),
+        )?;
     }
     w(out, format!("  condition: {}", report.condition_text))?;
     verdict()

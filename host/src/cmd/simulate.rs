@@ -50,6 +50,22 @@ pub struct Args {
     /// transient, steps) instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Also write the time history of the window (first HP phase) to
+    /// DIR/timehistory.csv (columns t,x_l,y_l,x_h,y_h), sampled at --fs,
+    /// with DIR/orbit.png and DIR/spectrum.png (what `measure` finds).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<std::path::PathBuf>,
+    /// Sample rate of the time history \[Hz\] (with --out or --probe-record).
+    #[arg(long, value_name = "HZ", default_value_t = 40_000.0)]
+    pub fs: f64,
+    /// Also write the first --probe-samples samples of the time history as
+    /// a probe record (binary, i16 counts of 2e-8 m; the firmware's input
+    /// format, `dualrub_core::measure::record`).
+    #[arg(long, value_name = "FILE.bin")]
+    pub probe_record: Option<std::path::PathBuf>,
+    /// Samples per channel of the probe record.
+    #[arg(long, value_name = "N", default_value_t = 1024)]
+    pub probe_samples: usize,
 }
 
 /// Parses a time \[s\]: a finite number ≥ 0.
@@ -184,6 +200,66 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
             t: res.t_end,
             reason: "the amplitudes are not finite".into(),
         }));
+    }
+    if args.out.is_some() || args.probe_record.is_some() {
+        let one = SimulateOptions {
+            hp_phases: 1,
+            ..opts.clone()
+        };
+        let rec = crate::simulate::record::record(&model, args.omega, &one, args.fs).map_err(
+            |e| match e {
+                SimulateError::InvalidOption {
+                    name: "fs",
+                    value,
+                    requirement,
+                } => HostError::InvalidOption {
+                    option: "--fs",
+                    message: format!("{value}: {requirement}"),
+                },
+                other => HostError::Simulate(other),
+            },
+        )?;
+        if let Some(path) = &args.probe_record {
+            let bytes = crate::measure::probe_record_bytes(
+                &rec.t,
+                &rec.x,
+                rec.fs,
+                rec.omega1,
+                rec.omega2,
+                args.probe_samples,
+                crate::measure::RECORD_SCALE,
+            )
+            .map_err(|message| HostError::InvalidOption {
+                option: "--probe-samples",
+                message,
+            })?;
+            crate::output::write_atomic(path, &bytes)?;
+        }
+        if let Some(dir) = &args.out {
+            use super::waveform_plot::{orbit_plot, spectrum_plot};
+            let mut set = crate::output::OutputSet::new(dir)?;
+            set.stage(
+                "timehistory.csv",
+                crate::measure::signal_csv(&rec.t, &rec.x).as_bytes(),
+            )?;
+            // The spectrum is what `measure` finds in the time history.
+            let (_, m) =
+                crate::measure::measure_samples(&rec.x, rec.fs, rec.omega1, rec.omega2, rec.t[0])
+                    .map_err(|e| HostError::InvalidOption {
+                    option: "--t-end",
+                    message: format!("the spectrum plot needs `measure` on the window: {e}"),
+                })?;
+            let c = crate::measure::measured_coefficients(&m);
+            let delta = model.params().delta;
+            let title = format!("simulated orbits at omega1 = {} rad/s", rec.omega1);
+            set.stage("orbit.png", &orbit_plot(&title, &rec.x, delta).png_bytes()?)?;
+            let title = format!("measured HP spectrum at omega1 = {} rad/s", rec.omega1);
+            set.stage(
+                "spectrum.png",
+                &spectrum_plot(&title, &c, model.lambda()).png_bytes()?,
+            )?;
+            set.commit()?;
+        }
     }
     if args.json {
         let text = serde_json::to_string(&SimulateRecord::from(&res)).map_err(HostError::Json)?;
