@@ -6,7 +6,9 @@
 //! refined by Newton's method on r² with analytic derivatives, so the result
 //! does not carry the O(h²) under-estimate of a pure grid search (the grid
 //! only has to find the right basin; tests compare M = 32 and 64 with a
-//! 1024² brute-force scan).
+//! 1024² brute-force scan). A degenerate maximum — a ridge along one torus
+//! direction, as with `e2 = 0` or `e1 = 0` — is refined by 1-D Newton across
+//! the ridge (tests compare with a dense scan + 1-D refinement, ≤ 1e-10).
 
 use crate::layout::{cos_coef, sin_coef, Harmonic, CONST_COEF};
 use crate::scalar::Cplx;
@@ -64,10 +66,16 @@ fn radius_at(set: &[Harmonic], rc: &RotorCoefs<'_>, t1: f64, t2: f64) -> f64 {
 }
 
 /// Newton refinement of r² from (t1, t2); never returns less than the start.
+///
+/// Where the Hessian is negative definite this is the 2-D Newton step. Where
+/// it is degenerate — a ridge along one torus direction, e.g. `e2 = 0` (no
+/// HP forcing: nothing depends on τ2) or `e1 = 0` — the step is the 1-D
+/// Newton step along the eigenvector of the most negative curvature, i.e. the
+/// maximum is refined along the direction across the ridge.
 fn refine(set: &[Harmonic], rc: &RotorCoefs<'_>, start: Peak) -> Peak {
     let mut best = start;
     let (mut t1, mut t2) = (start.tau1, start.tau2);
-    for _ in 0..30 {
+    for _ in 0..40 {
         let (v, d1, d2) = eval(set, rc, t1, t2);
         // f = x² + y²: gradient and Hessian.
         let g = [
@@ -80,15 +88,39 @@ fn refine(set: &[Harmonic], rc: &RotorCoefs<'_>, start: Peak) -> Peak {
             2.0 * (d1[0][0] * d1[0][1] + v[0] * d2[0][1] + d1[1][0] * d1[1][1] + v[1] * d2[1][1]);
         let h22 =
             2.0 * (d1[0][1] * d1[0][1] + v[0] * d2[0][2] + d1[1][1] * d1[1][1] + v[1] * d2[1][2]);
-        let det = h11 * h22 - h12 * h12;
-        // Only a concave local model is trusted; otherwise stop at the grid point.
-        if !(h11 < 0.0 && det > 0.0) {
+        // Eigenvalues of the symmetric 2 × 2 Hessian, l_min ≤ l_max.
+        let half_tr = 0.5 * (h11 + h22);
+        let disc = libm::sqrt(0.25 * (h11 - h22) * (h11 - h22) + h12 * h12);
+        let (l_min, l_max) = (half_tr - disc, half_tr + disc);
+        // Only a concave direction is trusted; otherwise stop here.
+        if !(l_min < 0.0) {
             break;
         }
-        let s1 = -(h22 * g[0] - h12 * g[1]) / det;
-        let s2 = -(-h12 * g[0] + h11 * g[1]) / det;
+        let (s1, s2) = if l_max < -1e-9 * libm::fabs(l_min) {
+            // Concave: the full 2-D Newton step.
+            let det = h11 * h22 - h12 * h12;
+            (
+                -(h22 * g[0] - h12 * g[1]) / det,
+                -(-h12 * g[0] + h11 * g[1]) / det,
+            )
+        } else {
+            // Ridge (or saddle): 1-D Newton along the eigenvector of l_min,
+            // (h12, l_min − h11) or (l_min − h22, h12), the better scaled one.
+            let (a, b) = if libm::fabs(l_min - h11) >= libm::fabs(l_min - h22) {
+                (h12, l_min - h11)
+            } else {
+                (l_min - h22, h12)
+            };
+            let n = libm::sqrt(a * a + b * b);
+            let (e1, e2) = if n > 0.0 { (a / n, b / n) } else { (1.0, 0.0) };
+            let step = -(g[0] * e1 + g[1] * e2) / l_min;
+            (step * e1, step * e2)
+        };
         // Keep the step inside the grid basin (≤ 0.2 rad).
         let len = libm::sqrt(s1 * s1 + s2 * s2);
+        if !len.is_finite() {
+            break;
+        }
         let scale = if len > 0.2 { 0.2 / len } else { 1.0 };
         t1 += s1 * scale;
         t2 += s2 * scale;
@@ -96,7 +128,7 @@ fn refine(set: &[Harmonic], rc: &RotorCoefs<'_>, start: Peak) -> Peak {
         if !r.is_finite() {
             break;
         }
-        if r > best.radius {
+        if r >= best.radius {
             best = Peak {
                 radius: r,
                 tau1: t1,
