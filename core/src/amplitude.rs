@@ -93,7 +93,7 @@ fn refine(set: &[Harmonic], rc: &RotorCoefs<'_>, start: Peak) -> Peak {
         let disc = libm::sqrt(0.25 * (h11 - h22) * (h11 - h22) + h12 * h12);
         let (l_min, l_max) = (half_tr - disc, half_tr + disc);
         // Only a concave direction is trusted; otherwise stop here.
-        if !(l_min < 0.0) {
+        if l_min >= 0.0 || l_min.is_nan() {
             break;
         }
         let (s1, s2) = if l_max < -1e-9 * libm::fabs(l_min) {

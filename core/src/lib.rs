@@ -57,6 +57,7 @@ pub mod newton;
 pub mod params;
 pub mod receptance;
 pub mod residual;
+pub mod root;
 pub mod scalar;
 pub mod solve;
 

@@ -6,80 +6,9 @@ use dualrub::continuation::{sweep, BranchPoint, FoldKind, Silent, SweepSettings}
 use dualrub_core::layout::{cond_index, cos_coef, harmonic_index, sin_coef, Nh5};
 use dualrub_core::newton::NewtonSystem;
 use dualrub_core::{Dims, NewtonOptions, RotorModel, Workspace64};
-use nalgebra::{Complex, SMatrix, SVector};
 
-type C = Complex<f64>;
-
-/// Exact linear steady state, independent of the core's receptance code:
-/// static sag K̃⁻¹Q_s plus two complex 8×8 solves (model.md "Known facts").
-/// Returns (static, LP-synchronous amplitude, HP-synchronous amplitude),
-/// complex amplitudes a − ib of every DOF.
-fn exact_linear(model: &RotorModel, w1: f64) -> ([f64; 8], [C; 8], [C; 8]) {
-    let p = model.params();
-    let kt = model.k_total();
-    let ct = model.c_total(w1);
-    let sag = kt.lu().solve(&model.gravity).expect("K̃ regular");
-    let solve = |w: f64, f: SVector<C, 8>| {
-        let z = SMatrix::<C, 8, 8>::from_fn(|r, c| {
-            C::new(kt[(r, c)] - w * w * model.m[(r, c)], w * ct[(r, c)])
-        });
-        z.lu().solve(&f).expect("Z regular")
-    };
-    let w2 = p.lam * w1;
-    let mut f1 = SVector::<C, 8>::zeros();
-    f1[0] = C::new(p.ml * p.e1 * w1 * w1, 0.0);
-    f1[1] = C::new(0.0, -p.ml * p.e1 * w1 * w1);
-    let mut f2 = SVector::<C, 8>::zeros();
-    f2[4] = C::new(p.mh * p.e2 * w2 * w2, 0.0);
-    f2[5] = C::new(0.0, -p.mh * p.e2 * w2 * w2);
-    let a1 = solve(w1, f1);
-    let a2 = solve(w2, f2);
-    (
-        core::array::from_fn(|i| sag[i]),
-        core::array::from_fn(|i| a1[i]),
-        core::array::from_fn(|i| a2[i]),
-    )
-}
-
-/// max over the torus of √(x² + y²) for x = s + Re(A e^{iτ1}) + Re(B e^{iτ2}),
-/// by a 600² scan followed by three zoomed 60² scans (each ±2 cells).
-fn torus_max(s: [f64; 2], a: [C; 2], b: [C; 2]) -> f64 {
-    let r = |t1: f64, t2: f64| {
-        let e1 = C::new(t1.cos(), t1.sin());
-        let e2 = C::new(t2.cos(), t2.sin());
-        let x = s[0] + (a[0] * e1).re + (b[0] * e2).re;
-        let y = s[1] + (a[1] * e1).re + (b[1] * e2).re;
-        (x * x + y * y).sqrt()
-    };
-    let n = 600;
-    let h = 2.0 * std::f64::consts::PI / n as f64;
-    let mut best = (0.0, 0.0, -1.0);
-    for i in 0..n {
-        for j in 0..n {
-            let (t1, t2) = (i as f64 * h, j as f64 * h);
-            let v = r(t1, t2);
-            if v > best.2 {
-                best = (t1, t2, v);
-            }
-        }
-    }
-    let mut span = 2.0 * h;
-    for _ in 0..3 {
-        let (c1, c2) = (best.0, best.1);
-        for i in 0..=60 {
-            for j in 0..=60 {
-                let t1 = c1 - span + 2.0 * span * i as f64 / 60.0;
-                let t2 = c2 - span + 2.0 * span * j as f64 / 60.0;
-                let v = r(t1, t2);
-                if v > best.2 {
-                    best = (t1, t2, v);
-                }
-            }
-        }
-        span /= 15.0;
-    }
-    best.2
-}
+mod common;
+use common::{exact_linear, torus_max};
 
 fn paper_branch() -> dualrub::continuation::Branch {
     let model = RotorModel::reference();

@@ -16,9 +16,13 @@
 //! in scaled variables ũ = u/δ, ω̃ = ω/ω_s (so steps are balanced between
 //! amplitude and speed); the bordered matrix stays regular at folds. The
 //! tangent at each accepted point comes from the last corrector
-//! factorisation for free. Folds are sign changes of dω1/ds, located by a
-//! secant iteration on τ_ω; rub bands are the path intervals with r_h > δ.
-//! The march resumes when the path leaves contact with dω1/ds > 0.
+//! factorisation for free. Folds are sign changes of dω1/ds (of the exact
+//! tangent at every accepted point), located by the Illinois root solver
+//! ([`dualrub_core::root::illinois`]) on τ_ω along the segment; rub bands are
+//! the path intervals with r_h > δ, and their edges are grazing points
+//! located by the same root solver on r_h − δ (on the linear response when
+//! entering from the march, along the path otherwise) and inserted into the
+//! path. The march resumes when the path leaves contact with dω1/ds > 0.
 
 mod settings;
 
@@ -29,6 +33,7 @@ use std::time::Instant;
 use dualrub_core::layout::Nh5;
 use dualrub_core::lu;
 use dualrub_core::newton::NewtonSystem;
+use dualrub_core::root::{illinois, RootTolerance};
 use dualrub_core::{Error as CoreError, RotorModel, Workspace64};
 
 /// Condensed unknowns for Nh = 5.
@@ -39,6 +44,11 @@ const NB: usize = NQ + 1;
 /// frequencies 0, ω1, ω2, so a 16² scan finds the right basin and the
 /// Newton refinement the maximum (tested against a zoomed scan).
 const LINEAR_GRID: usize = 16;
+/// A segment with |dω1/ds| below this at an end is searched for folds
+/// piece by piece between contact events (see `segment_samples`).
+const NEAR_FOLD: f64 = 0.1;
+/// AFT grid of `Workspace64` (N × N points).
+const AFT_N: usize = 32;
 
 /// One point of the response path.
 #[derive(Debug, Clone, PartialEq)]
@@ -89,21 +99,39 @@ pub struct Fold {
     pub arc_length: f64,
     /// Which way the path turns.
     pub kind: FoldKind,
-    /// |dω1/ds| left after the secant iteration.
+    /// |dω1/ds| at the located fold.
     pub residual_slope: f64,
+    /// `true` when dω1/ds changes sign by a jump rather than through zero:
+    /// the discrete AFT system is piecewise smooth (its Jacobian jumps where
+    /// a grid point enters contact) and the fold sits on such a corner. The
+    /// fold is then located to the bracket width (≤ 1e-12 in scaled arc
+    /// length) and `residual_slope` is the smaller one-sided |dω1/ds|.
+    pub corner: bool,
+    /// dω1/ds just before the fold (path order).
+    pub slope_before: f64,
+    /// dω1/ds just after the fold (path order).
+    pub slope_after: f64,
 }
 
 /// A rub band: consecutive path points with r_h > δ.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct RubBand {
-    /// ω1 where the path enters contact [rad/s].
+    /// ω1 where the path enters contact [rad/s]: the grazing speed (torus
+    /// maximum of r_h = δ) when `enter_grazing`, else the first path point
+    /// (the sweep started in contact).
     pub omega_enter: f64,
-    /// ω1 where the path leaves contact [rad/s].
+    /// ω1 where the path leaves contact [rad/s]: the grazing speed when
+    /// `exit_grazing`, else the last path point (the sweep ended in contact).
     pub omega_exit: f64,
-    /// Smallest ω1 inside the band [rad/s].
+    /// Smallest ω1 of the band [rad/s]: over its points, its edges and its
+    /// located folds (a fold where the band ends in one).
     pub omega_min: f64,
-    /// Largest ω1 inside the band [rad/s].
+    /// Largest ω1 of the band [rad/s] (as `omega_min`).
     pub omega_max: f64,
+    /// `omega_enter` is a located grazing speed.
+    pub enter_grazing: bool,
+    /// `omega_exit` is a located grazing speed.
+    pub exit_grazing: bool,
     /// Largest r_h inside the band [m].
     pub r_h_max: f64,
     /// Index of the first point in contact.
@@ -277,6 +305,31 @@ impl<'m> Engine<'m> {
         Ok(())
     }
 
+    /// Gaps r − δ of the HP rotor at the AFT grid points (τ1, τ2) =
+    /// 2π (n1, n2)/N of the scaled state `y` (positive: in contact).
+    fn grid_gaps(&self, y: &[f64]) -> Vec<f64> {
+        use dualrub_core::layout::{cond_index, cos_coef, sin_coef, CONST_COEF};
+        let set = <Nh5 as dualrub_core::Dims>::SET;
+        let step = 2.0 * std::f64::consts::PI / AFT_N as f64;
+        let mut out = Vec::with_capacity(AFT_N * AFT_N);
+        for n1 in 0..AFT_N {
+            for n2 in 0..AFT_N {
+                let (t1, t2) = (step * n1 as f64, step * n2 as f64);
+                let mut v = [y[cond_index(CONST_COEF, 0)], y[cond_index(CONST_COEF, 1)]];
+                for (j, hm) in set.iter().enumerate().skip(1) {
+                    let th = hm.k1 as f64 * t1 + hm.k2 as f64 * t2;
+                    let (sn, cs) = th.sin_cos();
+                    for (q, vq) in v.iter_mut().enumerate() {
+                        *vq +=
+                            y[cond_index(cos_coef(j), q)] * cs + y[cond_index(sin_coef(j), q)] * sn;
+                    }
+                }
+                out.push((v[0] * v[0] + v[1] * v[1]).sqrt() * self.delta - self.delta);
+            }
+        }
+        out
+    }
+
     /// Scaled state ỹ = (u/δ, ω/ω_s).
     fn scale(&self, u: &[f64], omega: f64) -> Vec<f64> {
         let mut y: Vec<f64> = u.iter().map(|v| v / self.delta).collect();
@@ -433,6 +486,24 @@ impl<'m> Engine<'m> {
         None
     }
 
+    /// The path point at arc distance `s` from `y0` along the segment with
+    /// tangent `t0`: predictor y0 + s t0, corrected on the hyperplane ⟂ t0,
+    /// with the exact tangent there oriented along `t0`.
+    fn on_segment(
+        &mut self,
+        y0: &[f64],
+        t0: &[f64],
+        s: f64,
+        settings: &SweepSettings,
+    ) -> Option<Corrected> {
+        let yp: Vec<f64> = y0.iter().zip(t0).map(|(a, t)| a + s * t).collect();
+        let mut c = self.correct(&yp, t0, settings, true)?;
+        if c.tangent.iter().zip(t0).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
+            c.tangent.iter_mut().for_each(|v| *v = -*v);
+        }
+        Some(c)
+    }
+
     fn point(
         &mut self,
         y: &[f64],
@@ -470,6 +541,8 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
     let grid = settings.amplitude_grid;
     let mut points: Vec<BranchPoint> = Vec::new();
     let mut folds = Vec::new();
+    // Indices of the points that are located grazing points (band edges).
+    let mut edges: Vec<usize> = Vec::new();
     let mut stats = SweepStats::default();
     let mut arc = 0.0;
     let mut omega = settings.from;
@@ -525,41 +598,31 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
         // point, or (first point already rubbing) solve there directly.
         match points.last() {
             Some(p) if !p.in_contact => {
-                // Grazing speed: root of r_h,lin(ω) − δ by Illinois regula
-                // falsi (superlinear), keeping the last point strictly inside
-                // the clearance; stops at |r_h − δ| ≤ 1e-13 δ.
-                let (mut lo, mut hi) = (p.omega1, omega);
-                let (mut flo, mut fhi) = (p.r_h - delta, r_h - delta);
+                // Grazing speed: root of r_h,lin(ω) − δ (Illinois), keeping
+                // the last point strictly inside the clearance; the bracket
+                // closes to 1e-13 ω.
                 let mut best = (p.u.clone(), p.omega1, p.r_l, p.r_h);
-                let mut side = 0i8;
-                for _ in 0..60 {
-                    if hi - lo <= 1e-13 * hi.max(1.0) || -flo <= 1e-13 * delta {
-                        break;
-                    }
-                    let mut mid = lo - flo * (hi - lo) / (fhi - flo);
-                    if !(mid > lo && mid < hi) {
-                        mid = 0.5 * (lo + hi);
-                    }
-                    match eng.linear(mid, LINEAR_GRID) {
-                        Ok((u, rl, rh)) if rh < delta => {
-                            lo = mid;
-                            flo = rh - delta;
-                            best = (u, mid, rl, rh);
-                            if side == -1 {
-                                fhi *= 0.5;
-                            }
-                            side = -1;
+                let tol = RootTolerance {
+                    x: 1e-13 * omega.max(1.0),
+                    f: 1e-15 * delta,
+                    max_evaluations: 100,
+                };
+                let root = illinois(
+                    |w| {
+                        let (u, rl, rh) = eng.linear(w, LINEAR_GRID).map_err(|e| (w, e))?;
+                        if rh < delta && w > best.1 {
+                            best = (u, w, rl, rh);
                         }
-                        Ok((_, _, rh)) => {
-                            hi = mid;
-                            fhi = rh - delta;
-                            if side == 1 {
-                                flo *= 0.5;
-                            }
-                            side = 1;
-                        }
-                        Err(e) => break 'outer fail(mid, e),
-                    }
+                        Ok(rh - delta)
+                    },
+                    p.omega1,
+                    omega,
+                    p.r_h - delta,
+                    r_h - delta,
+                    tol,
+                );
+                if let Err((w, e)) = root {
+                    break 'outer fail(w, e);
                 }
                 let (u, w, rl, rh) = best;
                 if w > p.omega1 {
@@ -580,6 +643,7 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
                     points.push(q);
                     stats.linear_points += 1;
                 }
+                edges.push(points.len() - 1);
                 arc_start = Some((u, w));
             }
             _ => {
@@ -664,9 +728,10 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
             if dot < 0.0 {
                 t_new.iter_mut().for_each(|v| *v = -*v);
             }
-            // Near a fold (small or sign-changing dω/ds) use the exact
-            // tangent at the new point, so fold detection is reliable.
-            if t_new[NQ] * tau[NQ] < 0.0 || t_new[NQ].abs() < 0.1 {
+            // The exact tangent at the new point (the corrector's may come
+            // from chord factors), so that every sign change of dω/ds
+            // between two points is seen.
+            {
                 match eng.tangent(&c.y, &tau) {
                     Ok(mut t) => {
                         if t.iter().zip(&tau).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
@@ -693,11 +758,31 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
                 Err(e) => break 'outer fail(c.y[NQ] * settings.omega_scale, e),
             };
             // Fold between the previous point and this one?
-            if tau[NQ] * t_new[NQ] < 0.0 {
-                if let Some(f) = locate_fold(&mut eng, &y, &tau, h, &t_new, arc - h, settings, grid)
+            let samples = segment_samples(&mut eng, (&y, &tau), (&c.y, &t_new), h, settings);
+            for w in samples.windows(2) {
+                if w[0].t[NQ] * w[1].t[NQ] < 0.0 {
+                    let f =
+                        locate_fold(&mut eng, (&y, &tau), &w[0], &w[1], arc - h, settings, grid);
+                    if let Some(f) = f {
+                        observer.on_fold(&f);
+                        folds.push(f);
+                    }
+                }
+            }
+            // Contact changes between the previous point and this one: the
+            // grazing point on the segment is a band edge (unless the
+            // previous point already is one).
+            let prev = points.last().map(|q| q.in_contact);
+            let prev_is_edge = edges.last() == Some(&(points.len().wrapping_sub(1)));
+            if prev.is_some_and(|q| q != p.in_contact) && !prev_is_edge {
+                let r0 = points.last().map_or(f64::NAN, |q| q.r_h);
+                if let Some(q) =
+                    locate_edge(&mut eng, &y, &tau, [r0, p.r_h], h, arc - h, settings, grid)
                 {
-                    observer.on_fold(&f);
-                    folds.push(f);
+                    observer.on_point(&q, settings);
+                    points.push(q);
+                    edges.push(points.len() - 1);
+                    stats.continuation_points += 1;
                 }
             }
             observer.on_point(&p, settings);
@@ -732,7 +817,7 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
     };
     stats.elapsed_s = start.elapsed().as_secs_f64();
     stats.factorisations += eng.factorisations;
-    let rub_bands = rub_bands(&points);
+    let rub_bands = rub_bands(&points, &edges, &folds);
     Branch {
         points,
         folds,
@@ -742,83 +827,159 @@ pub fn sweep(model: &RotorModel, settings: &SweepSettings, observer: &mut dyn Ob
     }
 }
 
-/// Secant iteration on τ_ω between the point `y0` (tangent `t0`) and the
-/// next one at arc distance `h` (tangent `t1`).
-#[allow(clippy::too_many_arguments)]
+/// A path point on a segment: arc distance `s` from the segment start,
+/// scaled state `y`, exact unit tangent `t`.
+struct Sample {
+    s: f64,
+    y: Vec<f64>,
+    t: Vec<f64>,
+}
+
+/// Exact tangents at sample points of the segment from `y0` (tangent `t0`,
+/// arc length `h`, ending at `y1`, `t1`): the ends, plus — when the segment
+/// is near a fold (|dω/ds| < [`NEAR_FOLD`] at an end) — points that
+/// separate every contact event. The discrete AFT system is smooth between
+/// events (an AFT grid point crossing r = δ), and dω/ds can change sign at
+/// an event by a jump, so the segment is split recursively (at the middle
+/// of the events predicted from the grid gaps r − δ of the two ends,
+/// interpolated linearly) until no interval holds events at more than one
+/// place: this finds fold pairs narrower than a step.
+fn segment_samples(
+    eng: &mut Engine<'_>,
+    (y0, t0): (&[f64], &[f64]),
+    (y1, t1): (&[f64], &[f64]),
+    h: f64,
+    settings: &SweepSettings,
+) -> Vec<Sample> {
+    let mut out = vec![Sample {
+        s: 0.0,
+        y: y0.to_vec(),
+        t: t0.to_vec(),
+    }];
+    let end = Sample {
+        s: h,
+        y: y1.to_vec(),
+        t: t1.to_vec(),
+    };
+    if t0[NQ].abs().min(t1[NQ].abs()) >= NEAR_FOLD {
+        out.push(end);
+        return out;
+    }
+    // Depth-first over intervals; `out` stays sorted by s.
+    let mut stack = vec![(end, eng.grid_gaps(y1))];
+    let mut g_lo = eng.grid_gaps(y0);
+    let mut budget = 4 * AFT_N * AFT_N;
+    while let Some((hi, g_hi)) = stack.pop() {
+        let lo_s = out.last().map_or(0.0, |p| p.s);
+        let mut cuts: Vec<f64> = g_lo
+            .iter()
+            .zip(&g_hi)
+            .filter(|(a, b)| (**a > 0.0) != (**b > 0.0))
+            .map(|(a, b)| lo_s + (hi.s - lo_s) * a / (a - b))
+            .collect();
+        cuts.sort_by(f64::total_cmp);
+        let spread = cuts.last().map_or(0.0, |l| l - cuts[0]);
+        let split = budget > 0 && spread > 1e-9 * h && hi.s - lo_s > 1e-9 * h;
+        if split {
+            let k = cuts.len() / 2;
+            let mut m = 0.5 * (cuts[k - 1] + cuts[k]);
+            if !(m > lo_s && m < hi.s) {
+                m = 0.5 * (lo_s + hi.s);
+            }
+            budget -= 1;
+            if let Some(c) = eng.on_segment(y0, t0, m, settings) {
+                let g_m = eng.grid_gaps(&c.y);
+                stack.push((hi, g_hi));
+                stack.push((
+                    Sample {
+                        s: m,
+                        y: c.y,
+                        t: c.tangent,
+                    },
+                    g_m,
+                ));
+                continue;
+            }
+        }
+        g_lo = g_hi;
+        out.push(hi);
+    }
+    out
+}
+
+/// Locates the fold between the samples `a` and `b` of the segment from
+/// `y0` (tangent `t0`), where τ_ω changes sign: Illinois on τ_ω(s) of the
+/// path point at y0 + s t0 (corrected ⟂ t0), to |τ_ω| ≤ 1e-11 or a bracket
+/// of 1e-12 (a corner, see [`Fold::corner`]). Never drops a fold: if a
+/// corrector fails, the best point so far is reported.
 fn locate_fold(
     eng: &mut Engine<'_>,
-    y0: &[f64],
-    t0: &[f64],
-    h: f64,
-    t1: &[f64],
+    (y0, t0): (&[f64], &[f64]),
+    a: &Sample,
+    b: &Sample,
     arc0: f64,
     settings: &SweepSettings,
     grid: usize,
 ) -> Option<Fold> {
-    let kind = if t0[NQ] > 0.0 {
+    let kind = if a.t[NQ] > 0.0 {
         FoldKind::TurnsBack
     } else {
         FoldKind::TurnsForward
     };
-    // Exact tangents at both ends (the path tangents may come from chord
-    // factors), then regula falsi with the Illinois modification.
-    let mut ta = eng.tangent(y0, t0).ok()?;
-    if ta.iter().zip(t0).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
-        ta.iter_mut().for_each(|v| *v = -*v);
-    }
-    let y1: Vec<f64> = {
-        let yp: Vec<f64> = y0.iter().zip(t0).map(|(a, t)| a + h * t).collect();
-        eng.correct(&yp, t0, settings, true)?.y
+    // Best point so far (smallest |τ_ω|): (s, y, tangent).
+    let mut best: (f64, Vec<f64>, Vec<f64>) = if a.t[NQ].abs() <= b.t[NQ].abs() {
+        (a.s, a.y.clone(), a.t.clone())
+    } else {
+        (b.s, b.y.clone(), b.t.clone())
     };
-    let mut tb = eng.tangent(&y1, t1).ok()?;
-    if tb.iter().zip(t1).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
-        tb.iter_mut().for_each(|v| *v = -*v);
-    }
-    let (mut sa, mut fa) = (0.0, ta[NQ]);
-    let (mut sb, mut fb) = (h, tb[NQ]);
-    if fa * fb > 0.0 {
-        return None; // no sign change once the tangents are exact
-    }
-    let mut best: Option<(Vec<f64>, Vec<f64>, f64)> = None;
-    let mut side = 0i8;
-    // The discrete AFT system is only piecewise smooth (grid points enter
-    // contact), so |dω/ds| may not vanish exactly at a kink: stop after 10
-    // iterations or when the bracket is 1e-6 of the step.
-    for _ in 0..10 {
-        let s = if (fb - fa).abs() > 0.0 {
-            sa - fa * (sb - sa) / (fb - fa)
-        } else {
-            0.5 * (sa + sb)
-        };
-        let yp: Vec<f64> = y0.iter().zip(t0).map(|(a, t)| a + s * t).collect();
-        let c = eng.correct(&yp, t0, settings, true)?;
-        let mut t = c.tangent;
-        if t.iter().zip(t0).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
-            t.iter_mut().for_each(|v| *v = -*v);
-        }
-        let f = t[NQ];
-        let done = f.abs() < 1e-9 || (sb - sa).abs() < 1e-6 * h;
-        best = Some((c.y, t, s));
-        if done {
-            break;
-        }
-        if (f > 0.0) == (fa > 0.0) {
-            sa = s;
-            fa = f;
-            if side == -1 {
-                fb *= 0.5;
+    let tol = RootTolerance {
+        x: 1e-12,
+        f: 1e-11,
+        max_evaluations: 200,
+    };
+    let root = illinois(
+        |s| {
+            let c = eng.on_segment(y0, t0, s, settings).ok_or(())?;
+            let f = c.tangent[NQ];
+            if f.abs() < best.2[NQ].abs() {
+                best = (s, c.y, c.tangent);
             }
-            side = -1;
-        } else {
-            sb = s;
-            fb = f;
-            if side == 1 {
-                fa *= 0.5;
+            Ok(f)
+        },
+        a.s,
+        b.s,
+        a.t[NQ],
+        b.t[NQ],
+        tol,
+    );
+    let (slope_before, slope_after, width, at) = match root {
+        Ok(br) => {
+            let (fa, fb) = if br.a <= br.b {
+                (br.fa, br.fb)
+            } else {
+                (br.fb, br.fa)
+            };
+            // The fold is the end of the final bracket with the smaller
+            // |τ_ω| (τ_ω need not be monotone: |τ_ω| may be smaller away
+            // from a corner).
+            let at = if br.fa.abs() <= br.fb.abs() {
+                br.a
+            } else {
+                br.b
+            };
+            (fa, fb, (br.b - br.a).abs(), Some(at))
+        }
+        Err(()) => (a.t[NQ], b.t[NQ], (b.s - a.s).abs(), None),
+    };
+    let (mut s, mut y, mut t) = best;
+    if let Some(at) = at {
+        if at != s {
+            if let Some(c) = eng.on_segment(y0, t0, at, settings) {
+                (s, y, t) = (at, c.y, c.tangent);
             }
-            side = 1;
         }
     }
-    let (y, t, s) = best?;
+    let slope = t[NQ].abs();
     let p = eng.point(&y, &t, arc0 + s, 0, grid).ok()?;
     Some(Fold {
         omega1: p.omega1,
@@ -826,12 +987,62 @@ fn locate_fold(
         r_h: p.r_h,
         arc_length: arc0 + s,
         kind,
-        residual_slope: t[NQ].abs(),
+        residual_slope: slope,
+        corner: slope > 1e-8 && width <= 10.0 * tol.x,
+        slope_before,
+        slope_after,
     })
 }
 
-/// Rub bands of a path: maximal runs of points with r_h > δ.
-pub fn rub_bands(points: &[BranchPoint]) -> Vec<RubBand> {
+/// Locates the grazing point (r_h = δ) on the segment from `y0` (tangent
+/// `t0`) of arc length `h`, where r_h − δ changes sign (`r` = r_h at both
+/// ends): Illinois on r_h(s) − δ, bracket to 1e-12. Returns the path point on
+/// the out-of-contact side (r_h ≤ δ), which is the exact linear response
+/// there (no AFT point in contact).
+fn locate_edge(
+    eng: &mut Engine<'_>,
+    y0: &[f64],
+    t0: &[f64],
+    r: [f64; 2],
+    h: f64,
+    arc0: f64,
+    settings: &SweepSettings,
+    grid: usize,
+) -> Option<BranchPoint> {
+    let delta = eng.delta;
+    let mut outside: Option<(f64, f64, Corrected)> = None;
+    let tol = RootTolerance {
+        x: 1e-12,
+        f: 1e-15 * delta,
+        max_evaluations: 100,
+    };
+    let _ = illinois::<()>(
+        |s| {
+            let c = eng.on_segment(y0, t0, s, settings).ok_or(())?;
+            let (u, omega) = eng.unscale(&c.y);
+            let (_, rh, _) = eng.amplitudes(&u, omega, grid).map_err(|_| ())?;
+            let f = rh - delta;
+            if f <= 0.0 && outside.as_ref().is_none_or(|o| f > o.1) {
+                outside = Some((s, f, c));
+            }
+            Ok(f)
+        },
+        0.0,
+        h,
+        r[0] - delta,
+        r[1] - delta,
+        tol,
+    );
+    let (s, _, c) = outside?;
+    eng.point(&c.y, &c.tangent, arc0 + s, c.iterations, grid)
+        .ok()
+}
+
+/// Rub bands of a path: maximal runs of points with r_h > δ. `edges` are
+/// the indices of located grazing points (the point just before/after a run
+/// that is one gives the exact entry/exit speed); `folds` inside a band count
+/// for its extreme speeds.
+pub fn rub_bands(points: &[BranchPoint], edges: &[usize], folds: &[Fold]) -> Vec<RubBand> {
     let mut bands = Vec::new();
     let mut i = 0;
     while i < points.len() {
@@ -844,14 +1055,33 @@ pub fn rub_bands(points: &[BranchPoint]) -> Vec<RubBand> {
             i += 1;
         }
         let run = &points[first..=i];
+        let enter = first.checked_sub(1).filter(|k| edges.contains(k));
+        let exit = Some(i + 1).filter(|k| edges.contains(k));
+        let (a0, a1) = (
+            points[enter.unwrap_or(first)].arc_length,
+            points[exit.unwrap_or(i)].arc_length,
+        );
+        let speeds = run
+            .iter()
+            .map(|p| p.omega1)
+            .chain(enter.map(|k| points[k].omega1))
+            .chain(exit.map(|k| points[k].omega1))
+            .chain(
+                folds
+                    .iter()
+                    .filter(|f| f.arc_length >= a0 && f.arc_length <= a1)
+                    .map(|f| f.omega1),
+            );
+        let (lo, hi) = speeds.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), w| {
+            (lo.min(w), hi.max(w))
+        });
         bands.push(RubBand {
-            omega_enter: run[0].omega1,
-            omega_exit: run[run.len() - 1].omega1,
-            omega_min: run.iter().map(|p| p.omega1).fold(f64::INFINITY, f64::min),
-            omega_max: run
-                .iter()
-                .map(|p| p.omega1)
-                .fold(f64::NEG_INFINITY, f64::max),
+            omega_enter: points[enter.unwrap_or(first)].omega1,
+            omega_exit: points[exit.unwrap_or(i)].omega1,
+            omega_min: lo,
+            omega_max: hi,
+            enter_grazing: enter.is_some(),
+            exit_grazing: exit.is_some(),
             r_h_max: run.iter().map(|p| p.r_h).fold(0.0, f64::max),
             first_point: first,
             last_point: i,

@@ -263,53 +263,25 @@ fn linear_point(
 }
 
 /// Illinois (modified regula falsi) root of `f` on `[a, b]` given
-/// `fa = f(a)`, `fb = f(b)` of opposite signs (or zero). Returns the root.
-fn illinois(
-    mut f: impl FnMut(f64) -> f64,
-    mut a: f64,
-    mut b: f64,
-    mut fa: f64,
-    mut fb: f64,
-    tol: f64,
-) -> f64 {
-    if fa == 0.0 {
-        return a;
+/// `fa = f(a)`, `fb = f(b)` of opposite signs (or zero). Returns the root:
+/// [`dualrub_core::root::illinois`] with an infallible `f`.
+fn illinois(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, fa: f64, fb: f64, tol: f64) -> f64 {
+    let tol = dualrub_core::root::RootTolerance {
+        x: tol,
+        f: 0.0,
+        max_evaluations: 100,
+    };
+    match dualrub_core::root::illinois(
+        |x| Ok::<f64, std::convert::Infallible>(f(x)),
+        a,
+        b,
+        fa,
+        fb,
+        tol,
+    ) {
+        Ok(br) => br.best,
+        Err(never) => match never {},
     }
-    if fb == 0.0 {
-        return b;
-    }
-    let mut side = 0i8;
-    for _ in 0..100 {
-        let c = (a * fb - b * fa) / (fb - fa);
-        let c = if c.is_finite() && c > a.min(b) && c < a.max(b) {
-            c
-        } else {
-            0.5 * (a + b)
-        };
-        let fc = f(c);
-        if fc == 0.0 || (b - a).abs() <= tol {
-            return c;
-        }
-        if (fc > 0.0) == (fb > 0.0) {
-            b = c;
-            fb = fc;
-            if side == -1 {
-                fa *= 0.5;
-            }
-            side = -1;
-        } else {
-            a = c;
-            fa = fc;
-            if side == 1 {
-                fb *= 0.5;
-            }
-            side = 1;
-        }
-        if (b - a).abs() <= tol {
-            return if fa.abs() < fb.abs() { a } else { b };
-        }
-    }
-    0.5 * (a + b)
 }
 
 // ---------------------------------------------------------------------------

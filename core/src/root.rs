@@ -1,0 +1,172 @@
+//! The one bracketed 1-D root solver of the project: regula falsi with the
+//! Illinois modification (superlinear on smooth functions), safeguarded by
+//! bisection so the bracket at least halves every three evaluations even
+//! where the function is only piecewise smooth or jumps (a grid point of
+//! the AFT entering contact). Never allocates, never panics; the function
+//! may fail, and its error is passed through.
+
+/// Stopping rule of [`illinois`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RootTolerance {
+    /// Stop when the bracket is at most this wide (in x), ≥ 0.
+    pub x: f64,
+    /// Stop when |f(x)| ≤ this, ≥ 0.
+    pub f: f64,
+    /// Cap on function evaluations.
+    pub max_evaluations: u16,
+}
+
+/// A bracket [a, b] with f(a), f(b) of opposite signs (or one zero), and
+/// the evaluated point of smallest |f|.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bracket {
+    /// One end.
+    pub a: f64,
+    /// f(a).
+    pub fa: f64,
+    /// The other end.
+    pub b: f64,
+    /// f(b).
+    pub fb: f64,
+    /// The point of smallest |f| seen (an end of the bracket or the last
+    /// evaluation).
+    pub best: f64,
+    /// f(best).
+    pub f_best: f64,
+    /// Function evaluations used.
+    pub evaluations: u16,
+}
+
+/// Root of `f` on the bracket [a, b] given fa = f(a), fb = f(b) of opposite
+/// signs (or zero). Returns the final bracket; its `best` is the root
+/// estimate. Where fa and fb have the same sign, returns the bracket
+/// unchanged (`evaluations == 0`); the caller decides.
+pub fn illinois<E>(
+    mut f: impl FnMut(f64) -> Result<f64, E>,
+    a: f64,
+    b: f64,
+    fa: f64,
+    fb: f64,
+    tol: RootTolerance,
+) -> Result<Bracket, E> {
+    let pick = |x: f64, fx: f64, y: f64, fy: f64| {
+        if libm::fabs(fx) <= libm::fabs(fy) {
+            (x, fx)
+        } else {
+            (y, fy)
+        }
+    };
+    let (best, f_best) = pick(a, fa, b, fb);
+    let mut br = Bracket {
+        a,
+        fa,
+        b,
+        fb,
+        best,
+        f_best,
+        evaluations: 0,
+    };
+    if fa == 0.0 || fb == 0.0 || (fa > 0.0) == (fb > 0.0) || !(fa.is_finite() && fb.is_finite()) {
+        return Ok(br);
+    }
+    // Illinois weights: the end that stays is halved in the secant formula.
+    let (mut wa, mut wb) = (fa, fb);
+    let mut side = 0i8;
+    let mut width = libm::fabs(b - a);
+    let mut since_halved = 0u8;
+    while br.evaluations < tol.max_evaluations {
+        if libm::fabs(br.b - br.a) <= tol.x || libm::fabs(br.f_best) <= tol.f {
+            break;
+        }
+        let mut c = (br.a * wb - br.b * wa) / (wb - wa);
+        let (lo, hi) = if br.a < br.b {
+            (br.a, br.b)
+        } else {
+            (br.b, br.a)
+        };
+        if since_halved >= 3 || !(c > lo && c < hi) {
+            c = 0.5 * (br.a + br.b);
+        }
+        let fc = f(c)?;
+        br.evaluations += 1;
+        if libm::fabs(fc) <= libm::fabs(br.f_best) || !br.f_best.is_finite() {
+            br.best = c;
+            br.f_best = fc;
+        }
+        if fc == 0.0 {
+            br.a = c;
+            br.b = c;
+            br.fa = fc;
+            br.fb = fc;
+            break;
+        }
+        if !fc.is_finite() {
+            break;
+        }
+        if (fc > 0.0) == (br.fb > 0.0) {
+            br.b = c;
+            br.fb = fc;
+            wb = fc;
+            if side == -1 {
+                wa *= 0.5;
+            }
+            side = -1;
+        } else {
+            br.a = c;
+            br.fa = fc;
+            wa = fc;
+            if side == 1 {
+                wb *= 0.5;
+            }
+            side = 1;
+        }
+        let w = libm::fabs(br.b - br.a);
+        if w <= 0.5 * width {
+            width = w;
+            since_halved = 0;
+        } else {
+            since_halved += 1;
+        }
+    }
+    Ok(br)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TOL: RootTolerance = RootTolerance {
+        x: 1e-15,
+        f: 0.0,
+        max_evaluations: 200,
+    };
+
+    #[test]
+    fn smooth_root_superlinear() {
+        let r = illinois(|x| Ok::<_, ()>(x * x - 2.0), 0.0, 2.0, -2.0, 2.0, TOL).unwrap();
+        assert!((r.best - 2f64.sqrt()).abs() <= 4e-16, "{r:?}");
+        // Superlinear: far fewer than the ~50 evaluations of bisection.
+        assert!(r.evaluations <= 15, "{r:?}");
+    }
+
+    #[test]
+    fn jump_is_bracketed_to_the_tolerance() {
+        // A sign change by a jump at 0.3: the bracket closes on it.
+        let f = |x: f64| Ok::<_, ()>(if x < 0.3 { -1e-3 } else { 2e-4 + x });
+        let r = illinois(f, 0.0, 1.0, -1e-3, 1.0002, TOL).unwrap();
+        assert!(
+            (r.a - 0.3).abs() <= 1e-15 && (r.b - 0.3).abs() <= 1e-15,
+            "{r:?}"
+        );
+        assert!(r.fa * r.fb < 0.0);
+        assert!(r.evaluations <= 160, "{r:?}");
+    }
+
+    #[test]
+    fn errors_pass_through_and_no_bracket_is_reported() {
+        let e = illinois(|_| Err::<f64, _>("boom"), 0.0, 1.0, -1.0, 1.0, TOL);
+        assert_eq!(e, Err("boom"));
+        let r = illinois(|_| Ok::<_, ()>(1.0), 0.0, 1.0, 1.0, 2.0, TOL).unwrap();
+        assert_eq!(r.evaluations, 0);
+    }
+}
