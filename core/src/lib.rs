@@ -67,4 +67,4 @@ pub use model::RotorModel;
 pub use newton::{NewtonOptions, NewtonReport};
 pub use params::RotorParams;
 pub use receptance::OMEGA_MAX;
-pub use solve::{solve, Guess, Solution, Workspace, Workspace32, Workspace64};
+pub use solve::{solve, Guess, Route, Solution, Workspace, Workspace32, Workspace64};

@@ -13,6 +13,7 @@ use crate::model::RotorModel;
 use crate::newton::{self, NewtonBuffers, NewtonOptions, NewtonReport};
 use crate::receptance::Receptance;
 use crate::residual::{CondensedSystem, FullSystem};
+use crate::root::{illinois, RootTolerance};
 use crate::scalar::{Cplx, Scalar};
 
 /// Everything one condensed Newton solve needs, sized at compile time:
@@ -50,6 +51,8 @@ pub struct Workspace<E: RowTransform<N>, D: Dims, const N: usize> {
     trial: D::Vector<E::Scalar>,
     jac: D::Matrix<E::Scalar>,
     piv: D::Vector<usize>,
+    /// Last converged iterate of the homotopy fallback of [`solve`].
+    backup: D::Vector<E::Scalar>,
     prepared: bool,
 }
 
@@ -82,6 +85,25 @@ pub struct Solution {
     pub newton: NewtonReport,
     /// AFT grid points in contact (of N²) at the solution.
     pub contact_points: u32,
+    /// How the solution was reached.
+    pub route: Route,
+}
+
+/// How [`solve`] reached its solution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Route {
+    /// Newton from the guess converged directly.
+    Newton,
+    /// Newton from the linear guess failed; the solution was continued in
+    /// ω1 from the grazing speed `from` [rad/s] (where the linear response
+    /// just touches the clearance, so it is exact there) to the target, in
+    /// `steps` Newton solves, each from the previous solution.
+    Continuation {
+        /// The grazing speed the continuation started from [rad/s].
+        from: f64,
+        /// Newton solves of the continuation.
+        steps: u16,
+    },
 }
 
 impl<E: RowTransform<N>, D: Dims, const N: usize> Default for Workspace<E, D, N> {
@@ -102,6 +124,7 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Workspace<E, D, N> {
             trial: <D::Vector<E::Scalar> as Buf<_>>::ZEROED,
             jac: <D::Matrix<E::Scalar> as Buf<_>>::ZEROED,
             piv: <D::Vector<usize> as Buf<_>>::ZEROED,
+            backup: <D::Vector<E::Scalar> as Buf<_>>::ZEROED,
             prepared: false,
         }
     }
@@ -263,6 +286,21 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Workspace<E, D, N> {
 /// Solves the steady state at LP speed `omega1` from the linear guess:
 /// prepare → linear guess → Newton → amplitudes (grid [`DEFAULT_GRID`]).
 /// The converged condensed coefficients stay in `ws`.
+///
+/// With [`Guess::Linear`], if Newton fails (no convergence, singular
+/// Jacobian, non-finite iterate), `solve` falls back to a homotopy: natural
+/// continuation in ω1 from the nearest grazing speed below `omega1` (where
+/// r_h of the linear response equals δ: the linear solution is exact there),
+/// each step a Newton solve from the previous solution with adaptive steps;
+/// if that fails (a fold lies between), from the nearest grazing speed
+/// above. [`Solution::route`] tells which route was taken. No allocation;
+/// the fallback only adds scalars to the stack (its state is in `ws`).
+///
+/// Which solution: where the linear response stays inside the clearance it
+/// is itself the solution (found in one Newton step). Where it rubs, Newton
+/// from it converges to one of the rubbing solutions; the fallback returns
+/// the solution on the branch continued from the grazing speed below (the
+/// rubbing branch entered with rising speed), or else from above.
 pub fn solve<E: RowTransform<N>, D: Dims, const N: usize>(
     model: &RotorModel,
     ws: &mut Workspace<E, D, N>,
@@ -274,7 +312,13 @@ pub fn solve<E: RowTransform<N>, D: Dims, const N: usize>(
     if guess == Guess::Linear {
         ws.set_linear_guess();
     }
-    let report = ws.newton(opts)?;
+    let (report, route) = match ws.newton(opts) {
+        Ok(r) => (r, Route::Newton),
+        Err(e) if guess == Guess::Linear && is_convergence_failure(&e) => {
+            homotopy(model, ws, omega1, opts).map_err(|_| e)?
+        }
+        Err(e) => return Err(e),
+    };
     let contact_points = ws.aft.contact_points();
     let (pl, ph) = ws.amplitudes(DEFAULT_GRID);
     Ok(Solution {
@@ -284,7 +328,169 @@ pub fn solve<E: RowTransform<N>, D: Dims, const N: usize>(
         r_h: ph.radius,
         newton: report,
         contact_points,
+        route,
     })
+}
+
+/// Failures of Newton that a better start may cure.
+fn is_convergence_failure(e: &Error) -> bool {
+    matches!(
+        e,
+        Error::NoConvergence { .. } | Error::SingularJacobian { .. } | Error::NonFinite { .. }
+    )
+}
+
+/// Amplitude grid of the grazing search: the linear response has only the
+/// frequencies 0, ω1, ω2 (the host's linear march uses the same grid).
+const GRAZING_GRID: usize = 16;
+/// Farthest the grazing search looks from the target [fraction of ω1].
+const GRAZING_REACH: f64 = 0.5;
+/// Cap on Newton solves of one continuation.
+const MAX_STEPS: u16 = 2000;
+
+/// r_h − δ of the linear response at `omega` (the iterate is left there).
+fn linear_gap<E: RowTransform<N>, D: Dims, const N: usize>(
+    model: &RotorModel,
+    ws: &mut Workspace<E, D, N>,
+    omega: f64,
+) -> Result<f64, Error> {
+    ws.prepare_with(model, omega, false)?;
+    ws.set_linear_guess();
+    let (_, ph) = ws.amplitudes(GRAZING_GRID);
+    Ok(ph.radius - model.params().delta)
+}
+
+/// The fallback of [`solve`]: continuation in ω1 from the nearest grazing
+/// speed below, else above. Leaves the solution at `omega1` in `ws`.
+fn homotopy<E: RowTransform<N>, D: Dims, const N: usize>(
+    model: &RotorModel,
+    ws: &mut Workspace<E, D, N>,
+    omega1: f64,
+    opts: &NewtonOptions,
+) -> Result<(NewtonReport, Route), Error> {
+    let mut last = Error::NoConvergence {
+        iterations: 0,
+        step_norm: f64::NAN,
+        residual_norm: f64::NAN,
+    };
+    for dir in [-1.0, 1.0] {
+        let Some(from) = grazing_speed(model, ws, omega1, dir)? else {
+            continue;
+        };
+        match continue_in_speed(model, ws, from, omega1, opts) {
+            Ok((report, steps)) => return Ok((report, Route::Continuation { from, steps })),
+            Err(e) => last = e,
+        }
+    }
+    Err(last)
+}
+
+/// The grazing speed nearest to `omega1` in direction `dir` (±1): the speed
+/// of the out-of-contact side (r_h,lin ≤ δ) of the bracket where r_h,lin − δ
+/// changes sign, by the core's Illinois solver to 1e-10 ω1. `None` if the
+/// linear response rubs all the way to `GRAZING_REACH` ω1 (or the speed range).
+fn grazing_speed<E: RowTransform<N>, D: Dims, const N: usize>(
+    model: &RotorModel,
+    ws: &mut Workspace<E, D, N>,
+    omega1: f64,
+    dir: f64,
+) -> Result<Option<f64>, Error> {
+    let f0 = linear_gap(model, ws, omega1)?;
+    if f0 <= 0.0 {
+        return Ok(Some(omega1));
+    }
+    let step = (0.005 * omega1).max(0.5);
+    let (mut w_in, mut f_in) = (omega1, f0);
+    let mut k = 1.0;
+    loop {
+        let w = omega1 + dir * k * step;
+        if !(0.0..=crate::receptance::OMEGA_MAX).contains(&w)
+            || libm::fabs(w - omega1) > GRAZING_REACH * omega1
+        {
+            return Ok(None);
+        }
+        let f = linear_gap(model, ws, w)?;
+        if f <= 0.0 {
+            // Bracket [w_in, w]; keep the out-of-contact end.
+            let mut out = (w, f);
+            let tol = RootTolerance {
+                x: 1e-10 * omega1.max(1.0),
+                f: 0.0,
+                max_evaluations: 80,
+            };
+            illinois(
+                |x| {
+                    let g = linear_gap(model, ws, x)?;
+                    if g <= 0.0 && g > out.1 {
+                        out = (x, g);
+                    }
+                    Ok(g)
+                },
+                w_in,
+                w,
+                f_in,
+                f,
+                tol,
+            )?;
+            return Ok(Some(out.0));
+        }
+        (w_in, f_in) = (w, f);
+        k += 1.0;
+    }
+}
+
+/// Natural continuation in ω1 from the linear solution at `from` (inside
+/// the clearance) to `to`: Newton from the previous solution, the step
+/// growing ×1.5 after an easy solve and halving (from the last converged
+/// iterate, kept in `ws.backup`) after a failure.
+fn continue_in_speed<E: RowTransform<N>, D: Dims, const N: usize>(
+    model: &RotorModel,
+    ws: &mut Workspace<E, D, N>,
+    from: f64,
+    to: f64,
+    opts: &NewtonOptions,
+) -> Result<(NewtonReport, u16), Error> {
+    ws.prepare_with(model, from, false)?;
+    ws.set_linear_guess();
+    ws.backup.as_mut().copy_from_slice(ws.u.as_ref());
+    let span = libm::fabs(to - from);
+    let dir = if to >= from { 1.0 } else { -1.0 };
+    let min_step = 1e-9 * span.max(1.0);
+    let mut h = (0.01 * span).max(min_step);
+    let mut w = from;
+    let mut steps = 0u16;
+    loop {
+        let last = libm::fabs(to - w) <= h;
+        let next = if last { to } else { w + dir * h };
+        ws.prepare_with(model, next, false)?;
+        steps += 1;
+        match ws.newton(opts) {
+            Ok(report) => {
+                if last {
+                    return Ok((report, steps));
+                }
+                w = next;
+                ws.backup.as_mut().copy_from_slice(ws.u.as_ref());
+                if report.iterations <= 4 {
+                    h *= 1.5;
+                }
+            }
+            Err(e) => {
+                ws.u.as_mut().copy_from_slice(ws.backup.as_ref());
+                h *= 0.5;
+                if h < min_step || !is_convergence_failure(&e) {
+                    return Err(e);
+                }
+            }
+        }
+        if steps >= MAX_STEPS {
+            return Err(Error::NoConvergence {
+                iterations: steps,
+                step_norm: f64::NAN,
+                residual_norm: f64::NAN,
+            });
+        }
+    }
 }
 
 /// Marker so the unused-import lint stays quiet for `Scalar` in docs.

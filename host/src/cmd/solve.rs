@@ -3,7 +3,7 @@
 
 use std::io::Write;
 
-use dualrub_core::{solve, Error, Guess, NewtonOptions, RotorModel, Solution, Workspace64};
+use dualrub_core::{solve, Error, Guess, NewtonOptions, RotorModel, Route, Solution, Workspace64};
 use serde::{Deserialize, Serialize};
 
 use crate::cli::{parse_omega, ModelArgs};
@@ -19,7 +19,7 @@ pub struct Args {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Print one JSON object (keys: omega1, omega2, r_l, r_h, converged,
-    /// iterations, residual_norm) instead of text.
+    /// iterations, residual_norm, route, route_from) instead of text.
     #[arg(long)]
     pub json: bool,
     /// Newton iteration cap (1..=1000).
@@ -30,7 +30,8 @@ pub struct Args {
 
 /// The JSON record of one solve (`--json`). The field names are a public
 /// interface: `omega1, omega2, r_l, r_h, converged, iterations,
-/// residual_norm`, plus `error` only when the solve failed.
+/// residual_norm, route, route_from`, plus `error` only when the solve
+/// failed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SolveRecord {
     /// LP speed ω1 [rad/s].
@@ -48,6 +49,16 @@ pub struct SolveRecord {
     /// ‖g‖∞ of the condensed residual at the returned point \[N\]
     /// (`null` when unknown).
     pub residual_norm: Option<f64>,
+    /// How the solution was reached: `"newton"` (Newton from the linear
+    /// solution converged) or `"continuation"` (Newton failed; the solution
+    /// was continued in ω1 from the grazing speed `route_from`); `null` on
+    /// failure.
+    #[serde(default)]
+    pub route: Option<String>,
+    /// The grazing speed the continuation started from [rad/s]; `null`
+    /// unless `route` is `"continuation"`.
+    #[serde(default)]
+    pub route_from: Option<f64>,
     /// The failure message; absent on success.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
@@ -64,6 +75,11 @@ impl SolveRecord {
             converged: true,
             iterations: Some(sol.newton.iterations),
             residual_norm: Some(sol.newton.residual_norm),
+            route: Some(route_name(&sol.route).to_string()),
+            route_from: match sol.route {
+                Route::Newton => None,
+                Route::Continuation { from, .. } => Some(from),
+            },
             error: None,
         }
     }
@@ -89,8 +105,18 @@ impl SolveRecord {
             converged: false,
             iterations,
             residual_norm,
+            route: None,
+            route_from: None,
             error: Some(error.to_string()),
         }
+    }
+}
+
+/// The `route` value of a solution.
+pub fn route_name(route: &Route) -> &'static str {
+    match route {
+        Route::Newton => "newton",
+        Route::Continuation { .. } => "continuation",
     }
 }
 
@@ -177,6 +203,13 @@ fn write_text(model: &RotorModel, sol: &Solution, out: &mut dyn Write) -> std::i
     )?;
     writeln!(out, "  omega2     = {} rad/s", sol.omega2)?;
     writeln!(out, "  iterations = {}", sol.newton.iterations)?;
+    match sol.route {
+        Route::Newton => writeln!(out, "  route      = newton from the linear solution")?,
+        Route::Continuation { from, steps } => writeln!(
+            out,
+            "  route      = continuation in omega1 from the grazing speed {from} rad/s ({steps} Newton solves)"
+        )?,
+    }
     writeln!(
         out,
         "  residual   = {:.3e} (|g|inf), last step {:.3e} m",

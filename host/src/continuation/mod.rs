@@ -247,6 +247,12 @@ struct Engine<'m> {
     rhs: Vec<f64>,
     iterations: u64,
     factorisations: u64,
+    /// (cos θ, sin θ), θ = k1 τ1 + k2 τ2, per AFT grid point and harmonic
+    /// (built on first use by `grid_gaps`).
+    trig: Vec<(f64, f64)>,
+    /// Largest jump of dω/ds seen across one contact event (starts at
+    /// 0.01, only grows): bounds how far dω/ds can move over m events.
+    event_jump: f64,
 }
 
 /// A converged corrector: the scaled state and the tangent there.
@@ -290,6 +296,8 @@ impl<'m> Engine<'m> {
             rhs: vec![0.0; NB],
             iterations: 0,
             factorisations: 0,
+            trig: Vec::new(),
+            event_jump: 0.01,
         }
     }
 
@@ -307,25 +315,31 @@ impl<'m> Engine<'m> {
 
     /// Gaps r − δ of the HP rotor at the AFT grid points (τ1, τ2) =
     /// 2π (n1, n2)/N of the scaled state `y` (positive: in contact).
-    fn grid_gaps(&self, y: &[f64]) -> Vec<f64> {
+    fn grid_gaps(&mut self, y: &[f64]) -> Vec<f64> {
         use dualrub_core::layout::{cond_index, cos_coef, sin_coef, CONST_COEF};
         let set = <Nh5 as dualrub_core::Dims>::SET;
-        let step = 2.0 * std::f64::consts::PI / AFT_N as f64;
-        let mut out = Vec::with_capacity(AFT_N * AFT_N);
-        for n1 in 0..AFT_N {
-            for n2 in 0..AFT_N {
-                let (t1, t2) = (step * n1 as f64, step * n2 as f64);
-                let mut v = [y[cond_index(CONST_COEF, 0)], y[cond_index(CONST_COEF, 1)]];
-                for (j, hm) in set.iter().enumerate().skip(1) {
-                    let th = hm.k1 as f64 * t1 + hm.k2 as f64 * t2;
-                    let (sn, cs) = th.sin_cos();
-                    for (q, vq) in v.iter_mut().enumerate() {
-                        *vq +=
-                            y[cond_index(cos_coef(j), q)] * cs + y[cond_index(sin_coef(j), q)] * sn;
+        let nh = set.len();
+        if self.trig.is_empty() {
+            let step = 2.0 * std::f64::consts::PI / AFT_N as f64;
+            for n1 in 0..AFT_N {
+                for n2 in 0..AFT_N {
+                    for hm in set {
+                        let th = hm.k1 as f64 * step * n1 as f64 + hm.k2 as f64 * step * n2 as f64;
+                        let (sn, cs) = th.sin_cos();
+                        self.trig.push((cs, sn));
                     }
                 }
-                out.push((v[0] * v[0] + v[1] * v[1]).sqrt() * self.delta - self.delta);
             }
+        }
+        let mut out = Vec::with_capacity(AFT_N * AFT_N);
+        for row in self.trig.chunks_exact(nh) {
+            let mut v = [y[cond_index(CONST_COEF, 0)], y[cond_index(CONST_COEF, 1)]];
+            for (j, &(cs, sn)) in row.iter().enumerate().skip(1) {
+                for (q, vq) in v.iter_mut().enumerate() {
+                    *vq += y[cond_index(cos_coef(j), q)] * cs + y[cond_index(sin_coef(j), q)] * sn;
+                }
+            }
+            out.push((v[0] * v[0] + v[1] * v[1]).sqrt() * self.delta - self.delta);
         }
         out
     }
@@ -879,7 +893,15 @@ fn segment_samples(
             .collect();
         cuts.sort_by(f64::total_cmp);
         let spread = cuts.last().map_or(0.0, |l| l - cuts[0]);
-        let split = budget > 0 && spread > 1e-9 * h && hi.s - lo_s > 1e-9 * h;
+        // Distinct event places m: dω/ds can move by at most ~m jumps, so an
+        // interval whose ends are farther from zero cannot hide a fold.
+        let m = cuts.windows(2).filter(|w| w[1] - w[0] > 1e-9 * h).count() + 1;
+        let t_lo = out.last().map_or(t0[NQ], |p| p.t[NQ]);
+        let near = t_lo.abs().min(hi.t[NQ].abs()) <= 2.0 * m as f64 * eng.event_jump + 1e-3;
+        if !cuts.is_empty() && spread <= 1e-9 * h {
+            eng.event_jump = eng.event_jump.max((hi.t[NQ] - t_lo).abs());
+        }
+        let split = near && budget > 0 && spread > 1e-9 * h && hi.s - lo_s > 1e-9 * h;
         if split {
             let k = cuts.len() / 2;
             let mut m = 0.5 * (cuts[k - 1] + cuts[k]);
