@@ -119,7 +119,7 @@ fn solve_converges_on_the_swept_branch_at_200_speeds() {
     );
     // The failing speed (V26) first.
     let v26 = variant(0.0, 2.6e-4);
-    let a = check(&v26, 300.0, 59, &[1100.472_244_35]);
+    let a = check(&v26, 300.0, 59, &[1100.47224435]);
     println!(
         "V26: {} continuation routes; multi-valued: {} lowest, {} other",
         a.0, a.1, a.2
@@ -143,7 +143,7 @@ fn the_fallback_works_on_the_firmware_path_f32() {
     use dualrub_core::Workspace32;
     for (model, w) in [
         (RotorModel::reference(), 1106.0),
-        (variant(0.0, 2.6e-4), 1100.472_244_35),
+        (variant(0.0, 2.6e-4), 1100.47224435),
     ] {
         let mut w64 = Box::new(Workspace64::new());
         let a = solve(
