@@ -51,8 +51,6 @@ pub struct Workspace<E: RowTransform<N>, D: Dims, const N: usize> {
     trial: D::Vector<E::Scalar>,
     jac: D::Matrix<E::Scalar>,
     piv: D::Vector<usize>,
-    /// Last converged iterate of the homotopy fallback of [`solve`].
-    backup: D::Vector<E::Scalar>,
     prepared: bool,
 }
 
@@ -124,7 +122,6 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Workspace<E, D, N> {
             trial: <D::Vector<E::Scalar> as Buf<_>>::ZEROED,
             jac: <D::Matrix<E::Scalar> as Buf<_>>::ZEROED,
             piv: <D::Vector<usize> as Buf<_>>::ZEROED,
-            backup: <D::Vector<E::Scalar> as Buf<_>>::ZEROED,
             prepared: false,
         }
     }
@@ -294,7 +291,8 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Workspace<E, D, N> {
 /// each step a Newton solve from the previous solution with adaptive steps;
 /// if that fails (a fold lies between), from the nearest grazing speed
 /// above. [`Solution::route`] tells which route was taken. No allocation;
-/// the fallback only adds scalars to the stack (its state is in `ws`).
+/// the fallback keeps one copy of the iterate on the stack (firmware,
+/// its measured stack is in the README, "Resources").
 ///
 /// Which solution: where the linear response stays inside the clearance it
 /// is itself the solution (found in one Newton step). Where it rubs, Newton
@@ -362,6 +360,7 @@ fn linear_gap<E: RowTransform<N>, D: Dims, const N: usize>(
 
 /// The fallback of [`solve`]: continuation in ω1 from the nearest grazing
 /// speed below, else above. Leaves the solution at `omega1` in `ws`.
+#[inline(never)]
 fn homotopy<E: RowTransform<N>, D: Dims, const N: usize>(
     model: &RotorModel,
     ws: &mut Workspace<E, D, N>,
@@ -442,7 +441,8 @@ fn grazing_speed<E: RowTransform<N>, D: Dims, const N: usize>(
 /// Natural continuation in ω1 from the linear solution at `from` (inside
 /// the clearance) to `to`: Newton from the previous solution, the step
 /// growing ×1.5 after an easy solve and halving (from the last converged
-/// iterate, kept in `ws.backup`) after a failure.
+/// iterate, kept on the stack: NQ scalars, so the workspace and the static
+/// RAM of firmware do not grow) after a failure.
 fn continue_in_speed<E: RowTransform<N>, D: Dims, const N: usize>(
     model: &RotorModel,
     ws: &mut Workspace<E, D, N>,
@@ -452,7 +452,8 @@ fn continue_in_speed<E: RowTransform<N>, D: Dims, const N: usize>(
 ) -> Result<(NewtonReport, u16), Error> {
     ws.prepare_with(model, from, false)?;
     ws.set_linear_guess();
-    ws.backup.as_mut().copy_from_slice(ws.u.as_ref());
+    let mut backup = <D::Vector<E::Scalar> as Buf<_>>::ZEROED;
+    backup.as_mut().copy_from_slice(ws.u.as_ref());
     let span = libm::fabs(to - from);
     let dir = if to >= from { 1.0 } else { -1.0 };
     let min_step = 1e-9 * span.max(1.0);
@@ -470,13 +471,13 @@ fn continue_in_speed<E: RowTransform<N>, D: Dims, const N: usize>(
                     return Ok((report, steps));
                 }
                 w = next;
-                ws.backup.as_mut().copy_from_slice(ws.u.as_ref());
+                backup.as_mut().copy_from_slice(ws.u.as_ref());
                 if report.iterations <= 4 {
                     h *= 1.5;
                 }
             }
             Err(e) => {
-                ws.u.as_mut().copy_from_slice(ws.backup.as_ref());
+                ws.u.as_mut().copy_from_slice(backup.as_ref());
                 h *= 0.5;
                 if h < min_step || !is_convergence_failure(&e) {
                     return Err(e);

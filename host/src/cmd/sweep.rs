@@ -4,8 +4,10 @@
 //! Writes, all-or-nothing, into DIR (default `out`):
 //! * `sweep.csv` — one row per path point, in path order, columns
 //!   `omega1,omega2,r_l,r_h,arc_length,newton_iterations,in_contact,contact_points,d_omega_ds`;
-//! * `sweep.json` — folds, rub bands, counts, timings, termination, the
-//!   parameters and settings used;
+//! * `sweep.json` — folds (with `corner`, `slope_before`, `slope_after`),
+//!   rub bands (edges are located grazing speeds: `enter_grazing`,
+//!   `exit_grazing`), counts, timings, termination, the parameters and
+//!   settings used;
 //! * `sweep.svg`, `sweep.png` — r_h and r_l vs ω1, clearance line, folds.
 
 use std::io::{IsTerminal, Write};
@@ -206,8 +208,12 @@ pub fn report(model: &RotorModel, b: &Branch) -> String {
     }
     for f in &b.folds {
         s.push_str(&format!(
-            "fold ({:?}): omega1 = {:.3} rad/s, r_h = {:.4e} m, r_l = {:.4e} m\n",
-            f.kind, f.omega1, f.r_h, f.r_l
+            "fold ({:?}): omega1 = {:.3} rad/s, r_h = {:.4e} m, r_l = {:.4e} m{}\n",
+            f.kind,
+            f.omega1,
+            f.r_h,
+            f.r_l,
+            if f.corner { " (corner)" } else { "" }
         ));
     }
     s.trim_end().to_string()
