@@ -159,7 +159,9 @@ mod tests {
             "{r:?}"
         );
         assert!(r.fa * r.fb < 0.0);
-        assert!(r.evaluations <= 160, "{r:?}");
+        // Bisection safeguard: the bracket halves at least every fourth
+        // evaluation, so ~4 log2(1/1e-15) ≈ 200 at most.
+        assert!(r.evaluations <= 200, "{r:?}");
     }
 
     #[test]

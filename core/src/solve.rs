@@ -284,7 +284,8 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Workspace<E, D, N> {
 /// prepare → linear guess → Newton → amplitudes (grid [`DEFAULT_GRID`]).
 /// The converged condensed coefficients stay in `ws`.
 ///
-/// With [`Guess::Linear`], if Newton fails (no convergence, singular
+/// With [`Guess::Linear`] and an iteration cap of at least
+/// [`FALLBACK_MIN_ITERATIONS`], if Newton fails (no convergence, singular
 /// Jacobian, non-finite iterate), `solve` falls back to a homotopy: natural
 /// continuation in ω1 from the nearest grazing speed below `omega1` (where
 /// r_h of the linear response equals δ: the linear solution is exact there),
@@ -312,7 +313,11 @@ pub fn solve<E: RowTransform<N>, D: Dims, const N: usize>(
     }
     let (report, route) = match ws.newton(opts) {
         Ok(r) => (r, Route::Newton),
-        Err(e) if guess == Guess::Linear && is_convergence_failure(&e) => {
+        Err(e)
+            if guess == Guess::Linear
+                && is_convergence_failure(&e)
+                && opts.max_iterations >= FALLBACK_MIN_ITERATIONS =>
+        {
             homotopy(model, ws, omega1, opts).map_err(|_| e)?
         }
         Err(e) => return Err(e),
@@ -329,6 +334,11 @@ pub fn solve<E: RowTransform<N>, D: Dims, const N: usize>(
         route,
     })
 }
+
+/// Smallest Newton iteration cap with which [`solve`] tries its fallback: a
+/// smaller cap asks for plain Newton only (e.g. a quick probe), and the
+/// continuation's solves need room to converge.
+pub const FALLBACK_MIN_ITERATIONS: u16 = 20;
 
 /// Failures of Newton that a better start may cure.
 fn is_convergence_failure(e: &Error) -> bool {

@@ -19,7 +19,8 @@ pub struct Args {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Print one JSON object (keys: omega1, omega2, r_l, r_h, converged,
-    /// iterations, residual_norm, route, route_from) instead of text.
+    /// iterations, residual_norm; route, route_from when the fallback was
+    /// used) instead of text.
     #[arg(long)]
     pub json: bool,
     /// Newton iteration cap (1..=1000).
@@ -30,8 +31,8 @@ pub struct Args {
 
 /// The JSON record of one solve (`--json`). The field names are a public
 /// interface: `omega1, omega2, r_l, r_h, converged, iterations,
-/// residual_norm, route, route_from`, plus `error` only when the solve
-/// failed.
+/// residual_norm`, plus `route`, `route_from` only when the solve took the
+/// continuation fallback and `error` only when it failed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SolveRecord {
     /// LP speed ω1 [rad/s].
@@ -49,15 +50,15 @@ pub struct SolveRecord {
     /// ‖g‖∞ of the condensed residual at the returned point \[N\]
     /// (`null` when unknown).
     pub residual_norm: Option<f64>,
-    /// How the solution was reached: `"newton"` (Newton from the linear
-    /// solution converged) or `"continuation"` (Newton failed; the solution
-    /// was continued in ω1 from the grazing speed `route_from`); `null` on
-    /// failure.
-    #[serde(default)]
+    /// How the solution was reached when Newton from the linear solution
+    /// failed: `"continuation"` (continued in ω1 from the grazing speed
+    /// `route_from`). Absent when plain Newton converged (and on failure),
+    /// like `error`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub route: Option<String>,
-    /// The grazing speed the continuation started from [rad/s]; `null`
-    /// unless `route` is `"continuation"`.
-    #[serde(default)]
+    /// The grazing speed the continuation started from [rad/s]; present
+    /// only with `route`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub route_from: Option<f64>,
     /// The failure message; absent on success.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -75,7 +76,10 @@ impl SolveRecord {
             converged: true,
             iterations: Some(sol.newton.iterations),
             residual_norm: Some(sol.newton.residual_norm),
-            route: Some(route_name(&sol.route).to_string()),
+            route: match sol.route {
+                Route::Newton => None,
+                Route::Continuation { .. } => Some(route_name(&sol.route).to_string()),
+            },
             route_from: match sol.route {
                 Route::Newton => None,
                 Route::Continuation { from, .. } => Some(from),
