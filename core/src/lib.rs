@@ -61,6 +61,7 @@ pub mod newton;
 pub mod params;
 pub mod receptance;
 pub mod residual;
+pub mod root;
 pub mod scalar;
 pub mod solve;
 
@@ -70,4 +71,4 @@ pub use model::RotorModel;
 pub use newton::{NewtonOptions, NewtonReport};
 pub use params::RotorParams;
 pub use receptance::OMEGA_MAX;
-pub use solve::{solve, Guess, Solution, Workspace, Workspace32, Workspace64};
+pub use solve::{solve, Guess, Route, Solution, Workspace, Workspace32, Workspace64};

@@ -647,8 +647,11 @@ fn item10_argument_validation_exits_2_everywhere() {
             o
         };
         assert_eq!(o.status.code(), Some(2), "{argv:?}: {}", stderr(&o));
+        // A plausibility warning (e.g. for `--to 1e6`) may come first.
         assert!(
-            stderr(&o).starts_with("dualrub: error: invalid")
+            stderr(&o)
+                .lines()
+                .any(|l| l.starts_with("dualrub: error: invalid"))
                 || stderr(&o).contains("uncertain parameter"),
             "{argv:?}: {}",
             stderr(&o)

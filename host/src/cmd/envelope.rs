@@ -169,7 +169,7 @@ pub struct CheckArgs {
     /// Whose amplitude.
     #[arg(long, value_enum, default_value_t = RotorArg::Hp)]
     pub rotor: RotorArg,
-    /// Clearance δ \[m\] at which the HP healthy band is clipped (an HP
+    /// Clearance δ in m at which the HP healthy band is clipped (an HP
     /// amplitude above δ is never healthy); default: δ of the rotor
     /// (`--params`, or the reference rotor).
     #[arg(long, value_name = "M", value_parser = parse_positive)]

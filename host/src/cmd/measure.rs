@@ -13,21 +13,31 @@ use crate::measure::{measure_samples, read_signal, MeasureRecord};
 /// Fewest samples per channel.
 pub const MIN_SAMPLES: usize = 16_384;
 
+/// A shaft speed > 0 in rad/s, rpm or Hz (see [`crate::units::speed_arg`]).
+fn positive_speed(s: &str) -> Result<f64, String> {
+    let v = crate::units::speed_arg(s)?;
+    if v <= 0.0 {
+        return Err(format!("must be > 0, got `{s}`"));
+    }
+    Ok(v)
+}
+
 /// Arguments of `dualrub measure`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// Probe signal CSV with a header: columns `x_l,y_l,x_h,y_h` \[m\] and
-    /// optionally `t` \[s\] (uniform), at least 16384 rows.
+    /// Probe signal CSV with a header: columns `x_l,y_l,x_h,y_h` in m and
+    /// optionally `t` in s (uniform), at least 16384 rows.
     #[arg(long, value_name = "FILE.csv")]
     pub signal: PathBuf,
-    /// Sample rate \[Hz\]; default: from the `t` column.
+    /// Sample rate in Hz; default: from the `t` column.
     #[arg(long, value_name = "HZ", value_parser = parse_positive)]
     pub fs: Option<f64>,
-    /// LP speed omega1 \[rad/s\].
-    #[arg(long, value_name = "RAD_PER_S", value_parser = parse_positive)]
+    /// LP speed omega1 (> 0) in rad/s, or with a unit (10000rpm, 175Hz).
+    #[arg(long, value_name = "SPEED", value_parser = positive_speed)]
     pub omega1: f64,
-    /// HP speed omega2 \[rad/s\]; default: lam * omega1 of the rotor.
-    #[arg(long, value_name = "RAD_PER_S", value_parser = parse_positive)]
+    /// HP speed omega2 (> 0) in rad/s, or with a unit (10000rpm, 175Hz);
+    /// default: lam * omega1 of the rotor.
+    #[arg(long, value_name = "SPEED", value_parser = positive_speed)]
     pub omega2: Option<f64>,
     /// The rotor (for lam when --omega2 is not given).
     #[command(flatten)]

@@ -55,7 +55,7 @@ pub struct Args {
     /// with DIR/orbit.png and DIR/spectrum.png (what `measure` finds).
     #[arg(long, value_name = "DIR")]
     pub out: Option<std::path::PathBuf>,
-    /// Sample rate of the time history \[Hz\] (with --out or --probe-record).
+    /// Sample rate of the time history in Hz (with --out or --probe-record).
     #[arg(long, value_name = "HZ", default_value_t = 40_000.0)]
     pub fs: f64,
     /// Also write the first --probe-samples samples of the time history as
