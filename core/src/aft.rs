@@ -153,6 +153,19 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Aft<E, D, N> {
         self.contact
     }
 
+    /// The Jacobian kernel D̂_m = N⁻² Σ ∂F/∂U e^{−i m·τ} of the last
+    /// evaluation with `jacobian = true`: entry `2c + d` is the table of
+    /// ∂F_c/∂u_d (c, d = 0 for x_h, 1 for y_h) on the half diamond of order
+    /// 2 Nh (read it with [`diamond_get`]). Used for stability (Hill's method).
+    pub fn kernel(&self) -> [&[Cplx<E::Scalar>]; 4] {
+        [
+            self.kernel[0].as_ref(),
+            self.kernel[1].as_ref(),
+            self.kernel[2].as_ref(),
+            self.kernel[3].as_ref(),
+        ]
+    }
+
     /// Grid points in contact at the last evaluation (of N²).
     pub fn contact_points(&self) -> u32 {
         self.contact_points

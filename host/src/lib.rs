@@ -46,6 +46,7 @@ pub mod pai;
 pub mod params_file;
 pub mod plot;
 pub mod simulate;
+pub mod stability;
 pub mod uq;
 
 pub use error::HostError;

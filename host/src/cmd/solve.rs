@@ -26,6 +26,22 @@ pub struct Args {
     #[arg(long, value_name = "N", default_value_t = 50,
           value_parser = clap::value_parser!(u16).range(1..=1000))]
     pub max_iterations: u16,
+    /// Skip the stability analysis (Hill's method); `stable` and
+    /// `max_exponent` are then `null` in `--json`.
+    #[arg(long)]
+    pub no_stability: bool,
+}
+
+/// The `--json` object on success: the [`SolveRecord`] keys plus the
+/// stability of the steady state (`stable`, `max_exponent` [1/s],
+/// `stability_kind` "real"/"complex"; `null` with `--no-stability`).
+#[derive(Debug, Serialize)]
+struct SolveOutput<'a> {
+    #[serde(flatten)]
+    record: &'a SolveRecord,
+    stable: Option<bool>,
+    max_exponent: Option<f64>,
+    stability_kind: Option<crate::stability::ExponentKind>,
 }
 
 /// The JSON record of one solve (`--json`). The field names are a public
@@ -131,14 +147,36 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     let model = args.model.load()?;
     let opts = newton_options(args.max_iterations);
     let omega1 = args.omega;
-    match solve_linear(&model, omega1, &opts) {
+    let mut ws = Box::new(Workspace64::new());
+    match solve(&model, &mut ws, omega1, Guess::Linear, &opts) {
         Ok(sol) => {
+            let stability = if args.no_stability {
+                None
+            } else {
+                Some(crate::stability::analyse(&model, omega1, ws.condensed())?)
+            };
             if args.json {
                 let record = SolveRecord::converged(&sol);
-                let text = serde_json::to_string(&record).map_err(HostError::Json)?;
+                let text = serde_json::to_string(&SolveOutput {
+                    record: &record,
+                    stable: stability.as_ref().map(|s| s.stable),
+                    max_exponent: stability.as_ref().map(|s| s.max_exponent),
+                    stability_kind: stability.as_ref().map(|s| s.kind),
+                })
+                .map_err(HostError::Json)?;
                 writeln!(out, "{text}").map_err(HostError::Output)?;
             } else {
                 write_text(&model, &sol, out).map_err(HostError::Output)?;
+                if let Some(st) = &stability {
+                    writeln!(
+                        out,
+                        "  stability  = {} (largest exponent real part {:.4} 1/s, {:?})",
+                        if st.stable { "stable" } else { "UNSTABLE" },
+                        st.max_exponent,
+                        st.kind
+                    )
+                    .map_err(HostError::Output)?;
+                }
             }
             Ok(())
         }

@@ -20,6 +20,8 @@ use crate::continuation::{
 };
 use crate::error::HostError;
 use crate::output::OutputSet;
+use crate::stability::changes::locate_changes;
+use crate::stability::{assess_path, Stability, StabilityChange};
 
 /// Arguments of `dualrub sweep`.
 #[derive(Debug, Clone, clap::Args)]
@@ -39,6 +41,10 @@ pub struct Args {
     /// Skip the SVG/PNG plots.
     #[arg(long)]
     pub no_plots: bool,
+    /// Skip the stability analysis (Hill's method): the CSV columns
+    /// `stable`, `max_exponent` stay empty and `stability_changes` is null.
+    #[arg(long)]
+    pub no_stability: bool,
 }
 
 /// The CSV text of a branch: header row, then the points in path order.
@@ -60,6 +66,25 @@ pub fn csv(points: &[BranchPoint]) -> String {
             p.contact_points,
             p.d_omega_ds
         ));
+    }
+    s
+}
+
+/// [`csv`] with the stability columns `stable` (true/false) and
+/// `max_exponent` (1/s) appended (empty cells without an analysis).
+pub fn csv_with_stability(points: &[BranchPoint], stability: Option<&[Stability]>) -> String {
+    let base = csv(points);
+    let mut s = String::with_capacity(base.len() + 32 * points.len());
+    for (i, line) in base.lines().enumerate() {
+        s.push_str(line);
+        if i == 0 {
+            s.push_str(",stable,max_exponent\n");
+            continue;
+        }
+        match stability.and_then(|st| st.get(i - 1)) {
+            Some(st) => s.push_str(&format!(",{},{:e}\n", st.stable, st.max_exponent)),
+            None => s.push_str(",,\n"),
+        }
     }
     s
 }
@@ -89,6 +114,9 @@ pub struct Summary<'a> {
     pub harmonics: usize,
     /// AFT grid N (N × N torus).
     pub aft_grid: usize,
+    /// Stability changes along the path, located by a root solve (`null`
+    /// with `--no-stability`).
+    pub stability_changes: Option<&'a [StabilityChange]>,
 }
 
 /// Parameters keyed by their `[rotor]` names.
@@ -138,9 +166,40 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     if let Some(b) = &progress.bar {
         b.finish_and_clear();
     }
-    write_outputs(&mut files, &model, &settings, &branch, !args.no_plots)?;
+    let stability = if args.no_stability {
+        None
+    } else {
+        let st = assess_path(&model, &branch.points)?;
+        let changes = locate_changes(&model, &branch.points, &st)?;
+        Some((st, changes))
+    };
+    write_outputs_with_stability(
+        &mut files,
+        &model,
+        &settings,
+        &branch,
+        !args.no_plots,
+        stability.as_ref().map(|(a, b)| (&a[..], &b[..])),
+    )?;
     let written = files.commit()?;
     writeln!(out, "{}", report(&model, &branch)).map_err(HostError::Output)?;
+    if let Some((_, changes)) = &stability {
+        for c in changes {
+            writeln!(
+                out,
+                "stability change ({:?}): omega1 = {:.3} rad/s, r_h = {:.4e} m, {}",
+                c.kind,
+                c.omega1,
+                c.r_h,
+                if c.becomes_stable {
+                    "becomes stable"
+                } else {
+                    "loses stability"
+                }
+            )
+            .map_err(HostError::Output)?;
+        }
+    }
     for p in &written {
         writeln!(out, "wrote {}", p.display()).map_err(HostError::Output)?;
     }
@@ -160,7 +219,22 @@ pub fn write_outputs(
     branch: &Branch,
     plots: bool,
 ) -> Result<(), HostError> {
-    files.stage("sweep.csv", csv(&branch.points).as_bytes())?;
+    write_outputs_with_stability(files, model, settings, branch, plots, None)
+}
+
+/// [`write_outputs`] with the per-point stability and the located changes.
+pub fn write_outputs_with_stability(
+    files: &mut OutputSet,
+    model: &RotorModel,
+    settings: &SweepSettings,
+    branch: &Branch,
+    plots: bool,
+    stability: Option<(&[Stability], &[StabilityChange])>,
+) -> Result<(), HostError> {
+    files.stage(
+        "sweep.csv",
+        csv_with_stability(&branch.points, stability.map(|s| s.0)).as_bytes(),
+    )?;
     let summary = Summary {
         termination: branch.termination.to_string(),
         complete: branch.termination.is_success(),
@@ -173,6 +247,7 @@ pub fn write_outputs(
         parameters: parameter_map(model),
         harmonics: 5,
         aft_grid: 32,
+        stability_changes: stability.map(|s| s.1),
     };
     let json = serde_json::to_string_pretty(&summary).map_err(HostError::Json)?;
     files.stage("sweep.json", json.as_bytes())?;

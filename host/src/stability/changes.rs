@@ -1,0 +1,205 @@
+//! Stability changes along a path, located by a root solve.
+//!
+//! Between two consecutive path points a, b whose verdicts differ, the
+//! steady state is re-solved on the path at the fraction θ ∈ [0, 1]: the
+//! bordered Newton corrector on `g(u, ω1) = 0` and the hyperplane
+//! `(y − y(θ)) · (y_b − y_a) = 0`, y(θ) = (1 − θ) y_a + θ y_b in the scaled
+//! variables (u/δ, ω1/ω_a) — regular at folds, where ω1 alone is not a
+//! parameter. The largest exponent real part σ(θ) is evaluated there with
+//! the Hill exponents followed from a, and its zero is found by the
+//! Illinois (regula falsi) method to |Δω1| ≤ [`OMEGA_TOL`].
+
+use dualrub_core::amplitude::DEFAULT_GRID;
+use dualrub_core::layout::{Dims, Nh5};
+use dualrub_core::lu;
+use dualrub_core::newton::NewtonSystem;
+use dualrub_core::{RotorModel, Workspace64};
+
+use super::{operator_at, ExponentKind, Stability, StabilityChange, Tracker};
+use crate::continuation::BranchPoint;
+use crate::error::HostError;
+
+const NQ: usize = <Nh5 as Dims>::NQ;
+const NB: usize = NQ + 1;
+/// Location tolerance of a stability change in ω1 [rad/s].
+pub const OMEGA_TOL: f64 = 1e-6;
+
+/// The bordered corrector between two path points.
+struct Segment<'a> {
+    model: &'a RotorModel,
+    ws: Box<Workspace64>,
+    ya: Vec<f64>,
+    tau: Vec<f64>,
+    delta: f64,
+    w_ref: f64,
+}
+
+impl<'a> Segment<'a> {
+    fn new(model: &'a RotorModel, a: &BranchPoint, b: &BranchPoint) -> Self {
+        let delta = model.params().delta;
+        let w_ref = a.omega1.max(1.0);
+        let scale = |p: &BranchPoint| {
+            let mut y: Vec<f64> = p.u.iter().map(|v| v / delta).collect();
+            y.push(p.omega1 / w_ref);
+            y
+        };
+        let ya = scale(a);
+        let yb = scale(b);
+        let tau = yb.iter().zip(&ya).map(|(b, a)| b - a).collect();
+        Segment {
+            model,
+            ws: Box::new(Workspace64::new()),
+            ya,
+            tau,
+            delta,
+            w_ref,
+        }
+    }
+
+    /// The steady state on the path at fraction θ: (u, ω1).
+    fn solve(&mut self, theta: f64) -> Option<(Vec<f64>, f64)> {
+        let yt: Vec<f64> = self
+            .ya
+            .iter()
+            .zip(&self.tau)
+            .map(|(a, t)| a + theta * t)
+            .collect();
+        let mut y = yt.clone();
+        let (mut g, mut gw) = (vec![0.0; NQ], vec![0.0; NQ]);
+        let mut jac = vec![0.0; NQ * NQ];
+        let mut bm = vec![0.0; NB * NB];
+        let mut piv = vec![0usize; NB];
+        for _ in 0..30 {
+            let u: Vec<f64> = y[..NQ].iter().map(|v| v * self.delta).collect();
+            let omega = y[NQ] * self.w_ref;
+            self.ws.prepare(self.model, omega).ok()?;
+            let mut sys = self.ws.condensed_system();
+            sys.residual_jacobian(&u, &mut g, &mut jac);
+            sys.omega_derivative(&u, &mut gw);
+            for i in 0..NQ {
+                for j in 0..NQ {
+                    bm[i * NB + j] = jac[i * NQ + j] * self.delta;
+                }
+                bm[i * NB + NQ] = gw[i] * self.w_ref;
+            }
+            bm[NQ * NB..].copy_from_slice(&self.tau);
+            lu::factor(&mut bm, NB, &mut piv).ok()?;
+            let mut rhs: Vec<f64> = g.iter().map(|v| -v).collect();
+            rhs.push(
+                -self
+                    .tau
+                    .iter()
+                    .zip(y.iter().zip(&yt))
+                    .map(|(t, (a, b))| t * (a - b))
+                    .sum::<f64>(),
+            );
+            lu::solve(&bm, NB, &piv, &mut rhs);
+            let step = rhs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if !step.is_finite() {
+                return None;
+            }
+            y.iter_mut().zip(&rhs).for_each(|(a, d)| *a += d);
+            if step <= 1e-12 * (1.0 + y.iter().fold(0.0f64, |m, v| m.max(v.abs()))) {
+                let u = y[..NQ].iter().map(|v| v * self.delta).collect();
+                return Some((u, y[NQ] * self.w_ref));
+            }
+        }
+        None
+    }
+
+    /// r_h of (u, ω1).
+    fn r_h(&mut self, u: &[f64], omega: f64) -> Option<f64> {
+        self.ws.prepare(self.model, omega).ok()?;
+        self.ws.condensed_mut().copy_from_slice(u);
+        Some(self.ws.amplitudes(DEFAULT_GRID).1.radius)
+    }
+}
+
+/// σ(θ) with the families followed from `base`.
+fn sigma(
+    model: &RotorModel,
+    seg: &mut Segment,
+    base: &Tracker,
+    theta: f64,
+) -> Result<(f64, ExponentKind, Vec<f64>, f64), HostError> {
+    let (u, omega) = seg.solve(theta).ok_or_else(|| HostError::Eigen {
+        omega1: f64::NAN,
+        message: format!("path corrector failed at theta = {theta}"),
+    })?;
+    let op = operator_at(model, omega, &u)?;
+    let mut t = base.clone();
+    if !t.follow(&op) {
+        t = Tracker::homotopy(model, &op)?;
+    }
+    let st = t.stability(&op);
+    Ok((st.max_exponent, st.kind, u, omega))
+}
+
+/// Every stability change of the path `points` with verdicts `stab`
+/// (from [`super::assess_path`]), located by a root solve.
+pub fn locate_changes(
+    model: &RotorModel,
+    points: &[BranchPoint],
+    stab: &[Stability],
+) -> Result<Vec<StabilityChange>, HostError> {
+    let mut out = Vec::new();
+    for i in 1..points.len().min(stab.len()) {
+        if stab[i - 1].stable == stab[i].stable {
+            continue;
+        }
+        let (a, b) = (&points[i - 1], &points[i]);
+        let mut seg = Segment::new(model, a, b);
+        // Families at a (if a has no contact, its linear modes seed them).
+        let base = {
+            let op = operator_at(model, a.omega1, &a.u)?;
+            Tracker::homotopy(model, &op)?
+        };
+        let (mut t0, mut f0) = (0.0, stab[i - 1].max_exponent);
+        let (mut t1, mut f1) = (1.0, stab[i].max_exponent);
+        let mut kind = stab[i].kind;
+        let mut best = (t0, a.u.clone(), a.omega1);
+        let mut side = 0i32;
+        let mut last_w = f64::NAN;
+        for _ in 0..60 {
+            let t = (t0 * f1 - t1 * f0) / (f1 - f0);
+            let t = if t.is_finite() && t > t0 && t < t1 {
+                t
+            } else {
+                0.5 * (t0 + t1)
+            };
+            let (f, k, u, w) = sigma(model, &mut seg, &base, t)?;
+            best = (t, u, w);
+            if (w - last_w).abs() <= OMEGA_TOL || f == 0.0 {
+                kind = k;
+                break;
+            }
+            last_w = w;
+            kind = k;
+            if (f < 0.0) == (f0 < 0.0) {
+                t0 = t;
+                f0 = f;
+                if side == -1 {
+                    f1 *= 0.5;
+                }
+                side = -1;
+            } else {
+                t1 = t;
+                f1 = f;
+                if side == 1 {
+                    f0 *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        let (_, u, w) = best;
+        let r_h = seg.r_h(&u, w).unwrap_or(f64::NAN);
+        out.push(StabilityChange {
+            omega1: w,
+            r_h,
+            kind,
+            becomes_stable: stab[i].stable,
+            after_point: i - 1,
+        });
+    }
+    Ok(out)
+}

@@ -1,0 +1,425 @@
+//! Hill's method on the 2-torus for one harmonic-balance solution.
+//!
+//! The perturbation `v` of a steady state `U*(t)` obeys the linearised
+//! 8-DOF equation of motion
+//!
+//! ```text
+//! M v̈ + C̃ v̇ + K̃ v + Pᵀ J(τ1, τ2) P v = 0,     J = ∂F/∂(x_h, y_h) at U*,
+//! ```
+//!
+//! with P the selection of the rub DOFs (x_h, y_h) and τ = (ω1 t, ω2 t).
+//! J is quasi-periodic; its Fourier coefficients on the torus,
+//! Ĵ_m = N⁻² Σ J e^{−i m·τ} (|m1| + |m2| ≤ 2 Nh), are exactly the AFT
+//! Jacobian kernel of the harmonic balance ([`Aft::kernel`]).
+//!
+//! Ansatz (Floquet–Hill for the torus): `v = e^{st} Σ_k v_k e^{i Ω_k t}`,
+//! k over the full diamond |k1| + |k2| ≤ Nh (the harmonic set and its
+//! negatives, 61 harmonics for Nh = 5), Ω_k = k1 ω1 + k2 ω2. Per harmonic,
+//! `Z(s + iΩ_k) v_k + Pᵀ Σ_j Ĵ_{k−j} P v_j = 0` with
+//! `Z(λ) = λ² M + λ C̃ + K̃`. Eliminating the six DOFs without contact
+//! (exactly, per harmonic, as the harmonic balance does) leaves the
+//! condensed nonlinear eigenproblem on the rub DOFs
+//!
+//! ```text
+//! T(s) x = (D(s) + Ĵ) x = 0,   D(s) = blockdiag_k D_k(s),  D_k(s) = [P Z(s + iΩ_k)⁻¹ Pᵀ]⁻¹,
+//! ```
+//!
+//! 2 · 61 = 122 complex unknowns for Nh = 5 (the full linear Hill matrix
+//! would be 16 · 61 = 976). At s = 0, T is the harmonic-balance Jacobian in
+//! complex form, so a fold (singular Jacobian) is exactly an exponent
+//! s = 0. Each exponent s comes with its copies s + iΩ_k (the same motion
+//! written on another harmonic); their real parts agree, and the real part
+//! is what stability needs.
+//!
+//! This module provides T(s), T'(s), a complex LU with log-determinant,
+//! and Newton's method for the nonlinear eigenproblem (inverse iteration
+//! with the update `y = T(s)⁻¹ T'(s) x`, `s ← s − 1/(xᴴ y)`, quadratic
+//! convergence; Ruhe, SIAM J. Numer. Anal. 10 (1973)).
+
+use dualrub_core::aft::Aft;
+use dualrub_core::dft::SparseDft;
+use dualrub_core::layout::{diamond_get, Dims, Nh5, XH, YH};
+use dualrub_core::model::Mat8;
+use dualrub_core::RotorModel;
+use nalgebra::SMatrix;
+use num_complex::Complex64 as C64;
+
+/// Condensed DOFs per harmonic (x_h, y_h).
+const NC: usize = 2;
+/// Harmonics of the Hill ansatz for Nh = 5: 1 + 2 · 30.
+pub const HILL_HARMONICS: usize = 1 + 2 * <Nh5 as Dims>::NC;
+/// Unknowns of the condensed Hill problem (122 for Nh = 5).
+pub const HILL_LEN: usize = NC * HILL_HARMONICS;
+
+type CMat8 = SMatrix<C64, 8, 8>;
+type CMat8x2 = SMatrix<C64, 8, 2>;
+type CMat2 = SMatrix<C64, 2, 2>;
+
+/// The full-diamond harmonic list (k1, k2): (0, 0) first, then each
+/// harmonic of the set followed by its negative.
+pub fn hill_harmonics() -> Vec<(i32, i32)> {
+    let mut v = vec![(0, 0)];
+    for h in <Nh5 as Dims>::SET.iter().skip(1) {
+        v.push((h.k1 as i32, h.k2 as i32));
+        v.push((-(h.k1 as i32), -(h.k2 as i32)));
+    }
+    v
+}
+
+/// The condensed Hill operator T(s) = D(s) + ε Ĵ at one solution.
+#[derive(Debug, Clone)]
+pub struct HillOperator {
+    omega1: f64,
+    /// (k1, k2) per Hill harmonic.
+    harmonics: Vec<(i32, i32)>,
+    /// Ω_k per Hill harmonic [rad/s].
+    freqs: Vec<f64>,
+    m: Mat8,
+    ct: Mat8,
+    kt: Mat8,
+    /// Ĵ as a dense HILL_LEN² row-major matrix [N/m].
+    jhat: Vec<C64>,
+    /// Scale of T (K_c, or 1 without contact stiffness) for the LU.
+    scale: f64,
+}
+
+impl HillOperator {
+    /// The operator at LP speed `omega1` from the kernel of an AFT that was
+    /// last evaluated with `jacobian = true` at the solution.
+    pub fn new<const N: usize>(
+        model: &RotorModel,
+        omega1: f64,
+        aft: &Aft<SparseDft<f64>, Nh5, N>,
+    ) -> Self {
+        let harmonics = hill_harmonics();
+        let lam = model.lambda();
+        let freqs = harmonics
+            .iter()
+            .map(|&(k1, k2)| (k1 as f64 + lam * k2 as f64) * omega1)
+            .collect();
+        let ker = aft.kernel();
+        let p = 2 * <Nh5 as Dims>::NH;
+        let n = HILL_LEN;
+        let mut jhat = vec![C64::new(0.0, 0.0); n * n];
+        for (r, &(a1, a2)) in harmonics.iter().enumerate() {
+            for (c, &(b1, b2)) in harmonics.iter().enumerate() {
+                for i in 0..NC {
+                    for d in 0..NC {
+                        jhat[(NC * r + i) * n + NC * c + d] =
+                            diamond_get(ker[NC * i + d], p, a1 - b1, a2 - b2);
+                    }
+                }
+            }
+        }
+        HillOperator {
+            omega1,
+            harmonics,
+            freqs,
+            m: model.m,
+            ct: model.c_total(omega1),
+            kt: model.k_total(),
+            jhat,
+            scale: model.params().kc.max(1.0),
+        }
+    }
+
+    /// LP speed of the solution [rad/s].
+    pub fn omega1(&self) -> f64 {
+        self.omega1
+    }
+
+    /// (k1, k2) of each Hill harmonic.
+    pub fn harmonics(&self) -> &[(i32, i32)] {
+        &self.harmonics
+    }
+
+    /// Ω_k of each Hill harmonic [rad/s].
+    pub fn frequencies(&self) -> &[f64] {
+        &self.freqs
+    }
+
+    /// Largest |Ĵ_m| entry [N/m] (0 without contact).
+    pub fn kernel_norm(&self) -> f64 {
+        self.jhat.iter().fold(0.0, |a, z| a.max(z.norm()))
+    }
+
+    fn pencil(&self, lam: C64) -> (CMat8, CMat8) {
+        let mut z = CMat8::zeros();
+        let mut dz = CMat8::zeros();
+        for r in 0..8 {
+            for c in 0..8 {
+                z[(r, c)] = lam * lam * self.m[(r, c)] + lam * self.ct[(r, c)] + self.kt[(r, c)];
+                dz[(r, c)] = lam * (2.0 * self.m[(r, c)]) + self.ct[(r, c)];
+            }
+        }
+        (z, dz)
+    }
+
+    /// D_k(s) and, if `derivative`, D_k'(s) for harmonic index `h`.
+    fn block(&self, s: C64, h: usize, derivative: bool) -> Option<(CMat2, CMat2)> {
+        let lam = s + C64::new(0.0, self.freqs[h]);
+        let (z, dz) = self.pencil(lam);
+        let lu = z.lu();
+        let mut rhs = CMat8x2::zeros();
+        rhs[(XH, 0)] = C64::new(1.0, 0.0);
+        rhs[(YH, 1)] = C64::new(1.0, 0.0);
+        let x = lu.solve(&rhs)?;
+        let r = CMat2::new(x[(XH, 0)], x[(XH, 1)], x[(YH, 0)], x[(YH, 1)]);
+        let d = r.try_inverse()?;
+        if !derivative {
+            return Some((d, CMat2::zeros()));
+        }
+        let y = lu.solve(&(dz * x))?;
+        let py = CMat2::new(y[(XH, 0)], y[(XH, 1)], y[(YH, 0)], y[(YH, 1)]);
+        // R' = −P Z⁻¹ Z' Z⁻¹ Pᵀ, D' = −D R' D = D (P Y) D.
+        Some((d, d * py * d))
+    }
+
+    /// T(s) = D(s) + ε Ĵ (row-major, scaled by 1/K_c) and the blocks of
+    /// T'(s) (also scaled), or `None` if a pencil is singular at s.
+    pub fn matrix(&self, s: C64, eps: f64, derivative: bool) -> Option<(Vec<C64>, Vec<CMat2>)> {
+        let n = HILL_LEN;
+        let inv = 1.0 / self.scale;
+        let mut t: Vec<C64> = self.jhat.iter().map(|z| z * (eps * inv)).collect();
+        let mut dt = Vec::with_capacity(HILL_HARMONICS);
+        for h in 0..HILL_HARMONICS {
+            let (d, dd) = self.block(s, h, derivative)?;
+            for i in 0..NC {
+                for j in 0..NC {
+                    t[(NC * h + i) * n + NC * h + j] += d[(i, j)] * inv;
+                }
+            }
+            dt.push(dd * C64::new(inv, 0.0));
+        }
+        Some((t, dt))
+    }
+
+    /// Sign of det T(σ) for real σ (det is real there: the operator is real
+    /// in the cos/sin basis), and log |det|. `None` if singular.
+    pub fn det_sign(&self, sigma: f64, eps: f64) -> Option<(f64, f64)> {
+        let (mut t, _) = self.matrix(C64::new(sigma, 0.0), eps, false)?;
+        let lu = ComplexLu::factor(&mut t, HILL_LEN)?;
+        let (log_abs, phase) = lu.log_det(&t);
+        Some((phase.cos().signum(), log_abs))
+    }
+
+    /// Newton's method for `T(s) x = 0` from (s0, x0). Returns the exponent,
+    /// the unit eigenvector and the iterations, or `None` if it does not
+    /// converge to |Δs| ≤ `tol` within `max_iter`.
+    pub fn refine(
+        &self,
+        s0: C64,
+        x0: &[C64],
+        eps: f64,
+        tol: f64,
+        max_iter: usize,
+    ) -> Option<(C64, Vec<C64>, usize)> {
+        let n = HILL_LEN;
+        let mut s = s0;
+        let mut x = x0.to_vec();
+        normalise(&mut x);
+        for it in 1..=max_iter {
+            let (mut t, dt) = self.matrix(s, eps, true)?;
+            let lu = ComplexLu::factor(&mut t, n)?;
+            let mut y = vec![C64::new(0.0, 0.0); n];
+            for h in 0..HILL_HARMONICS {
+                for i in 0..NC {
+                    let mut acc = C64::new(0.0, 0.0);
+                    for j in 0..NC {
+                        acc += dt[h][(i, j)] * x[NC * h + j];
+                    }
+                    y[NC * h + i] = acc;
+                }
+            }
+            lu.solve(&t, &mut y);
+            let xy: C64 = x.iter().zip(&y).map(|(a, b)| a.conj() * b).sum();
+            if !(xy.norm() > 0.0 && xy.re.is_finite() && xy.im.is_finite()) {
+                return None;
+            }
+            let ds = -1.0 / xy;
+            s += ds;
+            x = y;
+            normalise(&mut x);
+            if !(s.re.is_finite() && s.im.is_finite()) {
+                return None;
+            }
+            if ds.norm() <= tol {
+                return Some((s, x, it));
+            }
+        }
+        None
+    }
+
+    /// Index of harmonic (k1, k2) in the Hill list.
+    pub fn index_of(&self, k1: i32, k2: i32) -> Option<usize> {
+        self.harmonics.iter().position(|&h| h == (k1, k2))
+    }
+
+    /// The copy of (s, x) whose eigenvector is centred: with the weighted
+    /// mean harmonic c of x, the copy s + iΩ_j, x'_k = x_{k+j}, j = round(c).
+    /// Returns `None` when x is already centred (j = 0).
+    pub fn recentre(&self, s: C64, x: &[C64]) -> Option<(C64, Vec<C64>)> {
+        let w = self.harmonic_weights(x);
+        let (mut c1, mut c2) = (0.0, 0.0);
+        for (h, &(k1, k2)) in self.harmonics.iter().enumerate() {
+            c1 += w[h] * k1 as f64;
+            c2 += w[h] * k2 as f64;
+        }
+        let (j1, j2) = (c1.round() as i32, c2.round() as i32);
+        if (j1, j2) == (0, 0) {
+            return None;
+        }
+        let j = self.index_of(j1, j2)?;
+        let mut y = vec![C64::new(0.0, 0.0); x.len()];
+        for (h, &(k1, k2)) in self.harmonics.iter().enumerate() {
+            if let Some(src) = self.index_of(k1 + j1, k2 + j2) {
+                y[NC * h] = x[NC * src];
+                y[NC * h + 1] = x[NC * src + 1];
+            }
+        }
+        Some((s + C64::new(0.0, self.freqs[j]), y))
+    }
+
+    /// Weight of each Hill harmonic in `x` (sums to 1).
+    pub fn harmonic_weights(&self, x: &[C64]) -> Vec<f64> {
+        let total: f64 = x.iter().map(|z| z.norm_sqr()).sum();
+        (0..HILL_HARMONICS)
+            .map(|h| (x[NC * h].norm_sqr() + x[NC * h + 1].norm_sqr()) / total)
+            .collect()
+    }
+}
+
+fn normalise(x: &mut [C64]) {
+    let n = x.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+    if n > 0.0 {
+        x.iter_mut().for_each(|z| *z /= n);
+    }
+}
+
+/// Dense complex LU with partial pivoting, in place on a row-major matrix.
+pub struct ComplexLu {
+    n: usize,
+    piv: Vec<usize>,
+    swaps: usize,
+}
+
+impl ComplexLu {
+    /// Factors `a` (n × n, row-major) in place; `None` if a pivot is zero
+    /// or not finite.
+    pub fn factor(a: &mut [C64], n: usize) -> Option<Self> {
+        let mut piv = vec![0; n];
+        let mut swaps = 0;
+        for k in 0..n {
+            let (mut p, mut best) = (k, 0.0);
+            for r in k..n {
+                let v = a[r * n + k].norm_sqr();
+                if v > best {
+                    best = v;
+                    p = r;
+                }
+            }
+            if !(best > 0.0 && best.is_finite()) {
+                return None;
+            }
+            piv[k] = p;
+            if p != k {
+                swaps += 1;
+                for c in 0..n {
+                    a.swap(k * n + c, p * n + c);
+                }
+            }
+            let inv = 1.0 / a[k * n + k];
+            let (top, rest) = a.split_at_mut((k + 1) * n);
+            let row_k = &top[k * n..];
+            for r in 0..(n - k - 1) {
+                let row = &mut rest[r * n..(r + 1) * n];
+                let f = row[k] * inv;
+                row[k] = f;
+                if f.re == 0.0 && f.im == 0.0 {
+                    continue;
+                }
+                for c in (k + 1)..n {
+                    row[c] -= f * row_k[c];
+                }
+            }
+        }
+        Some(ComplexLu { n, piv, swaps })
+    }
+
+    /// Solves A x = b in place given the factors `a`.
+    pub fn solve(&self, a: &[C64], b: &mut [C64]) {
+        let n = self.n;
+        for k in 0..n {
+            b.swap(k, self.piv[k]);
+        }
+        for r in 1..n {
+            let mut acc = b[r];
+            for c in 0..r {
+                acc -= a[r * n + c] * b[c];
+            }
+            b[r] = acc;
+        }
+        for r in (0..n).rev() {
+            let mut acc = b[r];
+            for c in (r + 1)..n {
+                acc -= a[r * n + c] * b[c];
+            }
+            b[r] = acc / a[r * n + r];
+        }
+    }
+
+    /// (log |det A|, arg det A) from the factors.
+    pub fn log_det(&self, a: &[C64]) -> (f64, f64) {
+        let n = self.n;
+        let mut log_abs = 0.0;
+        let mut phase = std::f64::consts::PI * (self.swaps % 2) as f64;
+        for k in 0..n {
+            let d = a[k * n + k];
+            log_abs += d.norm().ln();
+            phase += d.arg();
+        }
+        (log_abs, phase)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn complex_lu_solves_and_det_matches_product() {
+        // 3×3 complex system with a known solution and determinant
+        // (det by cofactor expansion): exact to rounding, 1e-12.
+        let a0 = [
+            C64::new(1.0, 2.0),
+            C64::new(0.5, 0.0),
+            C64::new(0.0, -1.0),
+            C64::new(3.0, 0.0),
+            C64::new(1.0, 1.0),
+            C64::new(2.0, 0.0),
+            C64::new(0.0, 1.0),
+            C64::new(-1.0, 0.0),
+            C64::new(4.0, -2.0),
+        ];
+        let x_true = [C64::new(1.0, -1.0), C64::new(2.0, 0.5), C64::new(-0.5, 3.0)];
+        let mut b = [C64::new(0.0, 0.0); 3];
+        for r in 0..3 {
+            for c in 0..3 {
+                b[r] += a0[r * 3 + c] * x_true[c];
+            }
+        }
+        let m = |r: usize, c: usize| a0[r * 3 + c];
+        let det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1))
+            - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0))
+            + m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+        let mut a = a0;
+        let lu = ComplexLu::factor(&mut a, 3).unwrap();
+        lu.solve(&a, &mut b);
+        for i in 0..3 {
+            assert!((b[i] - x_true[i]).norm() < 1e-12);
+        }
+        let (la, ph) = lu.log_det(&a);
+        let d = C64::from_polar(la.exp(), ph);
+        assert!((d - det).norm() < 1e-12 * det.norm());
+    }
+}

@@ -1,0 +1,414 @@
+//! Stability of harmonic-balance steady states: Hill's method on the
+//! 2-torus ([`hill`]), checked against Floquet multipliers of the monodromy
+//! matrix ([`monodromy`]) where the response is periodic (rational λ).
+//!
+//! # Which exponents, and the selection rule
+//!
+//! The condensed Hill problem `T(s) x = 0` ([`hill::HillOperator`]) has,
+//! for every physical exponent s, the copies s + iΩ_k; truncation to
+//! |k1| + |k2| ≤ Nh also makes copies whose eigenvector sits on the
+//! outermost harmonics inaccurate. The exponents reported here are chosen
+//! by **continuation from the linear eigenvalues**:
+//!
+//! * Without contact (Ĵ = 0) the exponents are exactly the 16 eigenvalues
+//!   of the linear rotor ([`crate::campbell::modes`]) and their copies. For
+//!   each conjugate pair s0, s̄0 one copy s0 − iΩ_k is kept: the one nearest
+//!   the real axis over the harmonics k of the set (lowest order on ties);
+//!   its eigenvector is the mode's rub-DOF shape on harmonic k alone, well
+//!   inside the truncation. A complex family that turns real (a fold-type
+//!   instability) therefore turns real on this copy.
+//! * With contact, each of these 8 families is followed by Newton's method
+//!   on `T(s; ε) = D(s) + ε Ĵ` as the contact coupling ε goes from 0 to 1
+//!   (a homotopy, [`analyse`]) or, along a sweep, from path point to path
+//!   point ([`Tracker`]).
+//! * Real exponents are also found directly on the real axis: det T(σ) is
+//!   real for real σ and positive as σ → +∞, and det T(0) has the sign of
+//!   the harmonic-balance Jacobian's determinant. So det T(0) < 0 means an
+//!   odd number of positive real exponents (a saddle, between two folds);
+//!   the largest is bracketed and bisected. A sign change of det T between
+//!   the families' largest real part and 0 locates a real exponent there.
+//!
+//! The largest real part over the families and the real roots is
+//! [`Stability::max_exponent`]; the point is stable when it is negative.
+
+pub mod changes;
+pub mod hill;
+pub mod monodromy;
+
+use dualrub_core::aft::Aft;
+use dualrub_core::dft::SparseDft;
+use dualrub_core::layout::{Dims, Nh5};
+use dualrub_core::layout::{XH, YH};
+use dualrub_core::RotorModel;
+use num_complex::Complex64 as C64;
+use serde::Serialize;
+
+use crate::campbell;
+use crate::error::HostError;
+use hill::{HillOperator, HILL_HARMONICS, HILL_LEN};
+
+/// The kind of the exponent with the largest real part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExponentKind {
+    /// A real exponent: it crosses zero at a fold (saddle-node).
+    Real,
+    /// A complex pair: it crosses zero at a secondary Hopf (torus)
+    /// bifurcation, e.g. friction-driven whirl.
+    Complex,
+}
+
+/// Stability of one steady state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stability {
+    /// `max_exponent < 0`.
+    pub stable: bool,
+    /// Largest real part of the selected exponents [1/s].
+    pub max_exponent: f64,
+    /// Kind of that exponent.
+    pub kind: ExponentKind,
+    /// The selected exponents (one per conjugate pair of families, plus the
+    /// real roots found on the real axis) [1/s].
+    pub exponents: Vec<C64>,
+}
+
+/// One followed family: exponent and condensed Hill eigenvector.
+#[derive(Debug, Clone)]
+struct Family {
+    s: C64,
+    x: Vec<C64>,
+}
+
+/// The families followed along a path (see the module docs).
+#[derive(Debug, Clone, Default)]
+pub struct Tracker {
+    families: Vec<Family>,
+    /// Real parts of linear modes that do not move the rub DOFs (the contact
+    /// cannot change them).
+    fixed: Vec<f64>,
+}
+
+/// Newton tolerance on the exponent, relative to ω1.
+const NEWTON_TOL: f64 = 1e-9;
+/// Newton iteration cap per step.
+const NEWTON_MAX: usize = 20;
+/// Smallest homotopy step in ε before giving up.
+const MIN_EPS_STEP: f64 = 1.0 / 1024.0;
+
+/// AFT grid of the stability kernel (the Jacobian kernel Ĵ_m on a
+/// `STABILITY_GRID`² torus grid; see the module docs for why it is finer
+/// than the solver's 32).
+pub const STABILITY_GRID: usize = 128;
+
+/// The Hill operator at the condensed solution `u` (length NQ) with the
+/// rub-force Jacobian kernel on an `N × N` AFT grid.
+pub fn operator_on_grid<const N: usize>(
+    model: &RotorModel,
+    omega1: f64,
+    u: &[f64],
+) -> Result<HillOperator, HostError> {
+    let n = <Nh5 as Dims>::NQ;
+    if u.len() != n {
+        return Err(HostError::InvalidOption {
+            option: "u",
+            message: format!("condensed solution has {} entries, expected {n}", u.len()),
+        });
+    }
+    if !(omega1.is_finite() && omega1 >= 0.0) {
+        return Err(HostError::InvalidOption {
+            option: "omega1",
+            message: format!("must be finite and non-negative, got {omega1}"),
+        });
+    }
+    let mut aft = Box::new(Aft::<SparseDft<f64>, Nh5, N>::new());
+    aft.set_contact(model);
+    let mut f = vec![0.0; n];
+    aft.evaluate(u, &mut f, true);
+    Ok(HillOperator::new(model, omega1, &aft))
+}
+
+/// [`operator_on_grid`] with [`STABILITY_GRID`].
+pub fn operator_at(model: &RotorModel, omega1: f64, u: &[f64]) -> Result<HillOperator, HostError> {
+    operator_on_grid::<STABILITY_GRID>(model, omega1, u)
+}
+
+/// Newton from a family's last value. A real exponent stays real under
+/// Newton (T(s̄) is T(s) conjugated and permuted), so where two real
+/// exponents merge into a complex pair the iteration is restarted off the
+/// real axis.
+fn refine(op: &HillOperator, fam: &Family, eps: f64, tol: f64) -> Option<(C64, Vec<C64>, usize)> {
+    let first = op.refine(fam.s, &fam.x, eps, tol, NEWTON_MAX);
+    let out = if first.is_some() || fam.s.im.abs() > 1e-6 * op.omega1().max(1.0) {
+        first
+    } else {
+        let kick = C64::new(0.0, (0.1 * fam.s.norm()).max(1.0));
+        op.refine(fam.s + kick, &fam.x, eps, tol, NEWTON_MAX)
+    }?;
+    Some(out)
+}
+
+/// Selection rule for the reported value: the copy of a family whose
+/// eigenvector is centred on the harmonic set (most accurate under
+/// truncation); the followed copy if it already is, or if the centred one
+/// does not converge.
+fn centred(op: &HillOperator, fam: &Family) -> C64 {
+    let tol = NEWTON_TOL * op.omega1().max(1.0);
+    op.recentre(fam.s, &fam.x)
+        .and_then(|(s, x)| op.refine(s, &x, 1.0, tol, NEWTON_MAX))
+        .map(|r| r.0)
+        .unwrap_or(fam.s)
+}
+
+/// The linear families at `omega1` (no contact), as homotopy seeds.
+fn seeds(model: &RotorModel, op: &HillOperator) -> Result<Tracker, HostError> {
+    let omega1 = op.omega1();
+    let modes = campbell::modes(model, omega1)?;
+    let mut t = Tracker::default();
+    for m in modes {
+        let s0 = m.eigenvalue;
+        let rub = [m.shape[XH], m.shape[YH]];
+        let weight = (rub[0].norm_sqr() + rub[1].norm_sqr()).sqrt();
+        if weight < 1e-9 * m.shape.norm() {
+            t.fixed.push(s0.re);
+            continue;
+        }
+        // Copy nearest the real axis (lowest |k1|+|k2| on ties).
+        let (h, _) = op
+            .frequencies()
+            .iter()
+            .enumerate()
+            .map(|(h, &w)| {
+                let (k1, k2) = op.harmonics()[h];
+                (h, ((s0.im - w).abs(), k1.abs() + k2.abs()))
+            })
+            .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0).then(a.1 .1.cmp(&b.1 .1)))
+            .expect("non-empty harmonic list");
+        let s = s0 - C64::new(0.0, op.frequencies()[h]);
+        let mut x = vec![C64::new(0.0, 0.0); HILL_LEN];
+        x[2 * h] = rub[0];
+        x[2 * h + 1] = rub[1];
+        t.families.push(Family { s, x });
+    }
+    Ok(t)
+}
+
+impl Tracker {
+    /// Seeds at the linear eigenvalues and follows them through the contact
+    /// homotopy ε = 0 → 1 on `op`.
+    pub fn homotopy(model: &RotorModel, op: &HillOperator) -> Result<Self, HostError> {
+        let mut t = seeds(model, op)?;
+        let tol = NEWTON_TOL * op.omega1().max(1.0);
+        if op.kernel_norm() == 0.0 {
+            return Ok(t);
+        }
+        for fam in t.families.iter_mut() {
+            let (mut eps, mut step) = (0.0f64, 0.125f64);
+            while eps < 1.0 {
+                let next = (eps + step).min(1.0);
+                match refine(op, fam, next, tol) {
+                    Some((s, x, _)) if (s - fam.s).norm() <= 0.05 * op.omega1().max(1.0) => {
+                        fam.s = s;
+                        fam.x = x;
+                        eps = next;
+                        step = (step * 1.5).min(0.25);
+                    }
+                    _ => {
+                        step *= 0.5;
+                        if step < MIN_EPS_STEP {
+                            return Err(HostError::Eigen {
+                                omega1: op.omega1(),
+                                message: format!(
+                                    "Hill exponent lost in the contact homotopy at eps = {eps}"
+                                ),
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        Ok(t)
+    }
+
+    /// Follows the families to the operator `op` (a nearby path point);
+    /// `false` if one fails to converge or two merge (then re-seed with
+    /// [`Tracker::homotopy`]).
+    pub fn follow(&mut self, op: &HillOperator) -> bool {
+        let tol = NEWTON_TOL * op.omega1().max(1.0);
+        for fam in self.families.iter_mut() {
+            match refine(op, fam, 1.0, tol) {
+                Some((s, x, _)) => {
+                    fam.s = s;
+                    fam.x = x;
+                }
+                None => return false,
+            }
+        }
+        // Two complex families on one exponent (or on conjugates) means one
+        // was lost. Real ones may coincide (handled on the real axis).
+        let w = op.omega1().max(1.0);
+        for i in 0..self.families.len() {
+            for j in (i + 1)..self.families.len() {
+                let (a, b) = (self.families[i].s, self.families[j].s);
+                let real = a.im.abs() <= 1e-6 * w && b.im.abs() <= 1e-6 * w;
+                if !real && ((a - b).norm() <= 1e-6 * w || (a - b.conj()).norm() <= 1e-6 * w) {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// The stability verdict at `op` from the followed families and the
+    /// real-axis roots.
+    pub fn stability(&self, op: &HillOperator) -> Stability {
+        let w = op.omega1().max(1.0);
+        let mut exponents: Vec<C64> = self.families.iter().map(|f| centred(op, f)).collect();
+        let mut best = f64::NEG_INFINITY;
+        let mut kind = ExponentKind::Complex;
+        for (f, e) in self.families.iter().zip(&exponents) {
+            if e.re > best {
+                best = e.re;
+                kind = if f.s.im.abs() <= 1e-6 * w {
+                    ExponentKind::Real
+                } else {
+                    ExponentKind::Complex
+                };
+            }
+        }
+        for &r in &self.fixed {
+            if r > best {
+                best = r;
+                kind = ExponentKind::Complex;
+            }
+        }
+        if op.kernel_norm() > 0.0 {
+            if let Some(r) = largest_real_root(op, best) {
+                exponents.push(C64::new(r, 0.0));
+                if r >= best {
+                    best = r;
+                    kind = ExponentKind::Real;
+                }
+            }
+        }
+        Stability {
+            stable: best < 0.0,
+            max_exponent: best,
+            kind,
+            exponents,
+        }
+    }
+}
+
+/// A real root of det T(σ) above `floor` (see the module docs), or `None`.
+fn largest_real_root(op: &HillOperator, floor: f64) -> Option<f64> {
+    let sign = |s: f64| op.det_sign(s, 1.0).map(|v| v.0);
+    let s0 = sign(0.0)?;
+    let (mut lo, mut hi);
+    if s0 < 0.0 {
+        // Odd count in (0, ∞): find σ_hi with det > 0.
+        lo = 0.0;
+        hi = floor.abs().max(1.0);
+        let mut n = 0;
+        while sign(hi)? < 0.0 {
+            lo = hi;
+            hi *= 2.0;
+            n += 1;
+            if n > 40 {
+                return None;
+            }
+        }
+    } else if floor.is_finite() && floor < 0.0 && sign(floor)? < 0.0 {
+        lo = floor;
+        hi = 0.0;
+    } else {
+        return None;
+    }
+    // Bisection keeps det(lo) < 0 < det(hi).
+    let tol = 1e-12 * op.omega1().max(1.0);
+    for _ in 0..200 {
+        if hi - lo <= tol {
+            break;
+        }
+        let mid = 0.5 * (lo + hi);
+        if sign(mid)? < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
+
+/// Stability of the steady state with condensed coefficients `u` at LP
+/// speed `omega1` (contact homotopy from the linear eigenvalues).
+pub fn analyse(model: &RotorModel, omega1: f64, u: &[f64]) -> Result<Stability, HostError> {
+    let op = operator_at(model, omega1, u)?;
+    let t = Tracker::homotopy(model, &op)?;
+    Ok(t.stability(&op))
+}
+
+/// Number of unknowns of the condensed Hill problem and harmonics used.
+pub const HILL_SIZE: (usize, usize) = (HILL_LEN, HILL_HARMONICS);
+
+/// Stability of a point without contact: the linear rotor's largest
+/// eigenvalue real part (damped by construction for positive damping).
+pub fn linear_stability(model: &RotorModel, omega1: f64) -> Result<Stability, HostError> {
+    let modes = campbell::modes(model, omega1)?;
+    let exponents: Vec<C64> = modes.iter().map(|m| m.eigenvalue).collect();
+    let best = exponents
+        .iter()
+        .map(|s| s.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    Ok(Stability {
+        stable: best < 0.0,
+        max_exponent: best,
+        kind: ExponentKind::Complex,
+        exponents,
+    })
+}
+
+/// Stability of every path point (in order): linear points from the linear
+/// eigenvalues; contact points by following the Hill exponents from point
+/// to point within a contact stretch, re-seeded by the contact homotopy at
+/// the start of a stretch or whenever a family is lost.
+pub fn assess_path(
+    model: &RotorModel,
+    points: &[crate::continuation::BranchPoint],
+) -> Result<Vec<Stability>, HostError> {
+    let mut out = Vec::with_capacity(points.len());
+    let mut tracker: Option<Tracker> = None;
+    for p in points {
+        if !p.in_contact || p.contact_points == 0 {
+            tracker = None;
+            out.push(linear_stability(model, p.omega1)?);
+            continue;
+        }
+        let op = operator_at(model, p.omega1, &p.u)?;
+        let followed = match tracker.as_mut() {
+            Some(t) => t.follow(&op),
+            None => false,
+        };
+        if !followed {
+            tracker = Some(Tracker::homotopy(model, &op)?);
+        }
+        out.push(tracker.as_ref().expect("set above").stability(&op));
+    }
+    Ok(out)
+}
+
+/// A change of stability along the path.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StabilityChange {
+    /// LP speed [rad/s].
+    pub omega1: f64,
+    /// HP amplitude [m] (interpolated between the bracketing path points
+    /// at the located crossing).
+    pub r_h: f64,
+    /// Kind of the exponent that crosses zero.
+    pub kind: ExponentKind,
+    /// `true` when the path becomes stable there, `false` when it loses
+    /// stability.
+    pub becomes_stable: bool,
+    /// Index of the path point before the change.
+    pub after_point: usize,
+}
