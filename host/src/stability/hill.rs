@@ -46,22 +46,34 @@ use num_complex::Complex64 as C64;
 
 /// Condensed DOFs per harmonic (x_h, y_h).
 const NC: usize = 2;
-/// Harmonics of the Hill ansatz for Nh = 5: 1 + 2 · 30.
+/// Harmonics of the Hill ansatz of order Nh = 5: 1 + 2 · 30.
 pub const HILL_HARMONICS: usize = 1 + 2 * <Nh5 as Dims>::NC;
-/// Unknowns of the condensed Hill problem (122 for Nh = 5).
+/// Unknowns of the condensed Hill problem of order 5 (122).
 pub const HILL_LEN: usize = NC * HILL_HARMONICS;
 
 type CMat8 = SMatrix<C64, 8, 8>;
 type CMat8x2 = SMatrix<C64, 8, 2>;
 type CMat2 = SMatrix<C64, 2, 2>;
 
-/// The full-diamond harmonic list (k1, k2): (0, 0) first, then each
-/// harmonic of the set followed by its negative.
-pub fn hill_harmonics() -> Vec<(i32, i32)> {
+/// The full-diamond harmonic list (k1, k2), |k1| + |k2| ≤ `nh`: (0, 0)
+/// first, then by order, each harmonic with k1 + λ k2 > 0 followed by its
+/// negative (for `nh` = 5 the harmonic-balance set in its order).
+pub fn hill_harmonics(nh: usize) -> Vec<(i32, i32)> {
     let mut v = vec![(0, 0)];
-    for h in <Nh5 as Dims>::SET.iter().skip(1) {
-        v.push((h.k1 as i32, h.k2 as i32));
-        v.push((-(h.k1 as i32), -(h.k2 as i32)));
+    let nh = nh as i32;
+    for order in 1..=nh {
+        for k1 in (-order..=order).rev() {
+            let rest = order - k1.abs();
+            for k2 in [rest, -rest] {
+                if dualrub_core::layout::is_positive(k1, k2) {
+                    v.push((k1, k2));
+                    v.push((-k1, -k2));
+                }
+                if rest == 0 {
+                    break;
+                }
+            }
+        }
     }
     v
 }
@@ -91,22 +103,51 @@ impl HillOperator {
         omega1: f64,
         aft: &Aft<SparseDft<f64>, Nh5, N>,
     ) -> Self {
-        let harmonics = hill_harmonics();
+        let ker = aft.kernel();
+        let p = 2 * <Nh5 as Dims>::NH as i32;
+        Self::assemble(model, omega1, <Nh5 as Dims>::NH, |m1, m2, e| {
+            diamond_get(ker[e], p as usize, m1, m2)
+        })
+    }
+
+    /// The operator of Hill order `nh` (harmonics |k1| + |k2| ≤ nh of the
+    /// perturbation, independent of the solution's order) at the condensed
+    /// Nh = 5 solution `u`, with the kernel Ĵ_m, |m1| + |m2| ≤ 2 nh, computed
+    /// on a `grid × grid` torus grid.
+    pub fn from_solution(
+        model: &RotorModel,
+        omega1: f64,
+        u: &[f64],
+        nh: usize,
+        grid: usize,
+    ) -> Self {
+        let kernel = torus_kernel(model, u, 2 * nh as i32, grid);
+        let p = 2 * nh as i32;
+        let w = (2 * p + 1) as usize;
+        Self::assemble(model, omega1, nh, |m1, m2, e| {
+            kernel[((m1 + p) as usize * w + (m2 + p) as usize) * 4 + e]
+        })
+    }
+
+    fn assemble(
+        model: &RotorModel,
+        omega1: f64,
+        nh: usize,
+        kernel: impl Fn(i32, i32, usize) -> C64,
+    ) -> Self {
+        let harmonics = hill_harmonics(nh);
         let lam = model.lambda();
         let freqs = harmonics
             .iter()
             .map(|&(k1, k2)| (k1 as f64 + lam * k2 as f64) * omega1)
             .collect();
-        let ker = aft.kernel();
-        let p = 2 * <Nh5 as Dims>::NH;
-        let n = HILL_LEN;
+        let n = NC * harmonics.len();
         let mut jhat = vec![C64::new(0.0, 0.0); n * n];
         for (r, &(a1, a2)) in harmonics.iter().enumerate() {
             for (c, &(b1, b2)) in harmonics.iter().enumerate() {
                 for i in 0..NC {
                     for d in 0..NC {
-                        jhat[(NC * r + i) * n + NC * c + d] =
-                            diamond_get(ker[NC * i + d], p, a1 - b1, a2 - b2);
+                        jhat[(NC * r + i) * n + NC * c + d] = kernel(a1 - b1, a2 - b2, NC * i + d);
                     }
                 }
             }
@@ -121,6 +162,16 @@ impl HillOperator {
             jhat,
             scale: model.params().kc.max(1.0),
         }
+    }
+
+    /// Unknowns of the condensed problem (2 per harmonic).
+    pub fn len(&self) -> usize {
+        NC * self.harmonics.len()
+    }
+
+    /// `false` (there is always the constant harmonic).
+    pub fn is_empty(&self) -> bool {
+        self.harmonics.is_empty()
     }
 
     /// LP speed of the solution [rad/s].
@@ -178,11 +229,11 @@ impl HillOperator {
     /// T(s) = D(s) + ε Ĵ (row-major, scaled by 1/K_c) and the blocks of
     /// T'(s) (also scaled), or `None` if a pencil is singular at s.
     pub fn matrix(&self, s: C64, eps: f64, derivative: bool) -> Option<(Vec<C64>, Vec<CMat2>)> {
-        let n = HILL_LEN;
+        let n = self.len();
         let inv = 1.0 / self.scale;
         let mut t: Vec<C64> = self.jhat.iter().map(|z| z * (eps * inv)).collect();
-        let mut dt = Vec::with_capacity(HILL_HARMONICS);
-        for h in 0..HILL_HARMONICS {
+        let mut dt = Vec::with_capacity(self.harmonics.len());
+        for h in 0..self.harmonics.len() {
             let (d, dd) = self.block(s, h, derivative)?;
             for i in 0..NC {
                 for j in 0..NC {
@@ -198,7 +249,7 @@ impl HillOperator {
     /// in the cos/sin basis), and log |det|. `None` if singular.
     pub fn det_sign(&self, sigma: f64, eps: f64) -> Option<(f64, f64)> {
         let (mut t, _) = self.matrix(C64::new(sigma, 0.0), eps, false)?;
-        let lu = ComplexLu::factor(&mut t, HILL_LEN)?;
+        let lu = ComplexLu::factor(&mut t, self.len())?;
         let (log_abs, phase) = lu.log_det(&t);
         Some((phase.cos().signum(), log_abs))
     }
@@ -214,7 +265,7 @@ impl HillOperator {
         tol: f64,
         max_iter: usize,
     ) -> Option<(C64, Vec<C64>, usize)> {
-        let n = HILL_LEN;
+        let n = self.len();
         let mut s = s0;
         let mut x = x0.to_vec();
         normalise(&mut x);
@@ -222,7 +273,7 @@ impl HillOperator {
             let (mut t, dt) = self.matrix(s, eps, true)?;
             let lu = ComplexLu::factor(&mut t, n)?;
             let mut y = vec![C64::new(0.0, 0.0); n];
-            for h in 0..HILL_HARMONICS {
+            for h in 0..self.harmonics.len() {
                 for i in 0..NC {
                     let mut acc = C64::new(0.0, 0.0);
                     for j in 0..NC {
@@ -283,10 +334,69 @@ impl HillOperator {
     /// Weight of each Hill harmonic in `x` (sums to 1).
     pub fn harmonic_weights(&self, x: &[C64]) -> Vec<f64> {
         let total: f64 = x.iter().map(|z| z.norm_sqr()).sum();
-        (0..HILL_HARMONICS)
+        (0..self.harmonics.len())
             .map(|h| (x[NC * h].norm_sqr() + x[NC * h + 1].norm_sqr()) / total)
             .collect()
     }
+}
+
+/// Ĵ_m = G⁻² Σ J(τ) e^{−i m·τ} for |m1|, |m2| ≤ p (dense (2p+1)² × 4,
+/// entry `2c + d` = ∂F_c/∂u_d) of the rub-force derivative along the
+/// Nh = 5 solution `u` on a `grid × grid` torus grid (separable DFT).
+fn torus_kernel(model: &RotorModel, u: &[f64], p: i32, grid: usize) -> Vec<C64> {
+    use dualrub_core::aft::Contact;
+    use dualrub_core::layout::{cond_index, cos_coef, sin_coef};
+    let contact = Contact::<f64>::from_model(model);
+    let w = (2 * p + 1) as usize;
+    let mut out = vec![C64::new(0.0, 0.0); w * w * 4];
+    let tw: Vec<C64> = (0..grid)
+        .map(|n| C64::from_polar(1.0, -2.0 * std::f64::consts::PI * n as f64 / grid as f64))
+        .collect();
+    let e = |k: i32, n: usize| tw[((k as i64 * n as i64).rem_euclid(grid as i64)) as usize];
+    let set = <Nh5 as Dims>::SET;
+    let mut row = vec![C64::new(0.0, 0.0); w * 4];
+    for n1 in 0..grid {
+        row.iter_mut().for_each(|z| *z = C64::new(0.0, 0.0));
+        let mut any = false;
+        for n2 in 0..grid {
+            let (mut x, mut y) = (u[cond_index(0, 0)], u[cond_index(0, 1)]);
+            for (j, h) in set.iter().enumerate().skip(1) {
+                // e^{−iθ}: cos θ = re, sin θ = −im.
+                let z = e(h.k1 as i32, n1) * e(h.k2 as i32, n2);
+                x += u[cond_index(cos_coef(j), 0)] * z.re - u[cond_index(sin_coef(j), 0)] * z.im;
+                y += u[cond_index(cos_coef(j), 1)] * z.re - u[cond_index(sin_coef(j), 1)] * z.im;
+            }
+            if let Some((_, d)) = contact.force(x, y) {
+                any = true;
+                for m2 in -p..=p {
+                    let z = e(m2, n2);
+                    let base = (m2 + p) as usize * 4;
+                    for k in 0..4 {
+                        row[base + k] += z * d[k];
+                    }
+                }
+            }
+        }
+        if !any {
+            continue;
+        }
+        for m1 in -p..=p {
+            let z = e(m1, n1);
+            for m2 in -p..=p {
+                if (m1.abs() + m2.abs()) > p {
+                    continue;
+                }
+                let dst = ((m1 + p) as usize * w + (m2 + p) as usize) * 4;
+                let src = (m2 + p) as usize * 4;
+                for k in 0..4 {
+                    out[dst + k] += z * row[src + k];
+                }
+            }
+        }
+    }
+    let inv = 1.0 / (grid * grid) as f64;
+    out.iter_mut().for_each(|z| *z *= inv);
+    out
 }
 
 fn normalise(x: &mut [C64]) {

@@ -45,6 +45,8 @@ use serde::Serialize;
 
 use crate::campbell;
 use crate::error::HostError;
+#[allow(unused_imports)]
+use hill::ComplexLu;
 use hill::{HillOperator, HILL_HARMONICS, HILL_LEN};
 
 /// The kind of the exponent with the largest real part.
@@ -177,6 +179,10 @@ fn seeds(model: &RotorModel, op: &HillOperator) -> Result<Tracker, HostError> {
             .frequencies()
             .iter()
             .enumerate()
+            .filter(|(h, _)| {
+                let (k1, k2) = op.harmonics()[*h];
+                (k1.abs() + k2.abs()) as usize <= <Nh5 as Dims>::NH
+            })
             .map(|(h, &w)| {
                 let (k1, k2) = op.harmonics()[h];
                 (h, ((s0.im - w).abs(), k1.abs() + k2.abs()))
@@ -184,7 +190,7 @@ fn seeds(model: &RotorModel, op: &HillOperator) -> Result<Tracker, HostError> {
             .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0).then(a.1 .1.cmp(&b.1 .1)))
             .expect("non-empty harmonic list");
         let s = s0 - C64::new(0.0, op.frequencies()[h]);
-        let mut x = vec![C64::new(0.0, 0.0); HILL_LEN];
+        let mut x = vec![C64::new(0.0, 0.0); op.len()];
         x[2 * h] = rub[0];
         x[2 * h + 1] = rub[1];
         t.families.push(Family { s, x });

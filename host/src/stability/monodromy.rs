@@ -61,6 +61,18 @@ pub fn period(model: &RotorModel, omega1: f64) -> Option<f64> {
 /// Integrates the variational equation over one period with `steps` RK4
 /// steps, along the solution with condensed coefficients `u` at `omega1`.
 pub fn floquet(model: &RotorModel, omega1: f64, u: &[f64], steps: usize) -> Option<Floquet> {
+    floquet_at_phase(model, omega1, u, steps, 0.0)
+}
+
+/// [`floquet`] along the orbit τ = (ω1 t, ω2 t + `phase`) of the torus
+/// (the HP unbalance phase relative to the LP one).
+pub fn floquet_at_phase(
+    model: &RotorModel,
+    omega1: f64,
+    u: &[f64],
+    steps: usize,
+    phase: f64,
+) -> Option<Floquet> {
     let t_end = period(model, omega1)?;
     let omega2 = model.lambda() * omega1;
     let contact = Contact::<f64>::from_model(model);
@@ -80,7 +92,7 @@ pub fn floquet(model: &RotorModel, omega1: f64, u: &[f64], steps: usize) -> Opti
         let mut x = u[cond_index(0, 0)];
         let mut y = u[cond_index(0, 1)];
         for (j, h) in set.iter().enumerate().skip(1) {
-            let th = (h.k1 as f64 * omega1 + h.k2 as f64 * omega2) * t;
+            let th = (h.k1 as f64 * omega1 + h.k2 as f64 * omega2) * t + h.k2 as f64 * phase;
             let (s, c) = th.sin_cos();
             x += u[cond_index(cos_coef(j), 0)] * c + u[cond_index(sin_coef(j), 0)] * s;
             y += u[cond_index(cos_coef(j), 1)] * c + u[cond_index(sin_coef(j), 1)] * s;

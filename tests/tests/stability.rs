@@ -1,0 +1,273 @@
+//! Stability of the steady states (Hill's method on the 2-torus) against
+//! independent routes: Floquet multipliers of the monodromy matrix, time
+//! integration of the nonlinear equation of motion, and the folds located
+//! by the continuation.
+
+use std::f64::consts::PI;
+use std::sync::OnceLock;
+
+use dualrub::continuation::{sweep, Branch, BranchPoint, Silent, SweepSettings};
+use dualrub::simulate::{hbm_state, InitialState, SimulateOptions, Simulator};
+use dualrub::stability::changes::locate_changes;
+use dualrub::stability::{analyse, assess_path, monodromy, ExponentKind};
+use dualrub_core::{solve, Guess, NewtonOptions, RotorModel, Workspace64};
+
+fn reference_path() -> &'static Branch {
+    static B: OnceLock<Branch> = OnceLock::new();
+    B.get_or_init(|| {
+        let model = RotorModel::reference();
+        let s = SweepSettings::new(0.0, 1500.0).unwrap();
+        let b = sweep(&model, &s, &mut Silent);
+        assert!(b.termination.is_success());
+        b
+    })
+}
+
+/// The path point nearest `omega` with the sign of dω1/ds given.
+fn point_near(omega: f64, forward: bool) -> &'static BranchPoint {
+    reference_path()
+        .points
+        .iter()
+        .filter(|p| p.in_contact && (p.d_omega_ds > 0.0) == forward)
+        .min_by(|a, b| {
+            (a.omega1 - omega)
+                .abs()
+                .total_cmp(&(b.omega1 - omega).abs())
+        })
+        .unwrap()
+}
+
+#[test]
+fn reference_path_is_unstable_strictly_between_the_folds_only() {
+    let model = RotorModel::reference();
+    let b = reference_path();
+    assert_eq!(b.folds.len(), 2);
+    let (hi, lo) = (b.folds[0].omega1, b.folds[1].omega1);
+    let st = assess_path(&model, &b.points).unwrap();
+    let fold_arcs = [b.folds[0].arc_length, b.folds[1].arc_length];
+    let mut middle = 0;
+    for (p, s) in b.points.iter().zip(&st) {
+        // A path point that *is* a fold (to the continuation's precision)
+        // has an exponent ≈ 0 of either sign: not classified here.
+        if b.folds.iter().any(|f| (f.omega1 - p.omega1).abs() < 1e-3) {
+            continue;
+        }
+        let between = p.arc_length > fold_arcs[0] && p.arc_length < fold_arcs[1];
+        middle += between as usize;
+        assert_eq!(
+            s.stable, !between,
+            "omega1 = {} (between folds {lo}..{hi}: {between}): max exponent {}",
+            p.omega1, s.max_exponent
+        );
+        if between {
+            assert!(p.omega1 > lo && p.omega1 < hi);
+            assert_eq!(s.kind, ExponentKind::Real);
+        }
+    }
+    assert!(middle >= 3, "{middle} points on the middle branch");
+    // The stability changes: real exponents crossing zero, located by the
+    // root solve on the path within 0.01 rad/s of the continuation's folds
+    // (both are zeros of det J at s = 0; the residual gap is the fold
+    // secant's own tolerance).
+    let changes = locate_changes(&model, &b.points, &st).unwrap();
+    assert_eq!(changes.len(), 2, "{changes:?}");
+    assert!(!changes[0].becomes_stable && changes[1].becomes_stable);
+    for (c, f) in changes.iter().zip(&b.folds) {
+        assert_eq!(c.kind, ExponentKind::Real);
+        assert!(
+            (c.omega1 - f.omega1).abs() < 0.01,
+            "change at {} vs fold at {}",
+            c.omega1,
+            f.omega1
+        );
+        assert!(
+            (c.r_h - f.r_h).abs() < 1e-3 * f.r_h,
+            "{} vs {}",
+            c.r_h,
+            f.r_h
+        );
+    }
+}
+
+#[test]
+fn one_real_exponent_crosses_zero_at_each_fold() {
+    // On both sides of each fold the largest exponent is real, small, and of
+    // opposite sign (stable outer branch, unstable middle branch).
+    let model = RotorModel::reference();
+    for (outer, inner) in [
+        (point_near(1113.6, true), point_near(1113.6, false)),
+        (point_near(1108.3, true), point_near(1107.8, false)),
+    ] {
+        let a = analyse(&model, outer.omega1, &outer.u).unwrap();
+        let b = analyse(&model, inner.omega1, &inner.u).unwrap();
+        assert_eq!((a.kind, b.kind), (ExponentKind::Real, ExponentKind::Real));
+        assert!(a.max_exponent < 0.0 && b.max_exponent > 0.0, "{a:?} {b:?}");
+        // Exactly one positive real exponent on the middle branch.
+        let positive = b.exponents.iter().filter(|s| s.re > 0.0).count();
+        assert!(positive >= 1);
+        let distinct_real: Vec<_> = b
+            .exponents
+            .iter()
+            .filter(|s| s.re > 0.0 && s.im.abs() < 1e-6 * inner.omega1)
+            .collect();
+        assert!(distinct_real
+            .windows(2)
+            .all(|w| (w[0].re - w[1].re).abs() < 1e-6 * inner.omega1));
+    }
+}
+
+/// Largest exponent real part of single periodic orbits of the torus,
+/// τ = (ω1 t, ω2 t + φ), over the distinct HP phases φ ∈ [0, 2π/5).
+fn monodromy_range(model: &RotorModel, omega1: f64, u: &[f64]) -> (f64, f64) {
+    let mut range = (f64::INFINITY, f64::NEG_INFINITY);
+    for j in 0..8 {
+        let phi = 2.0 * PI / 5.0 * j as f64 / 8.0;
+        // 20000 RK4 steps per period: 80000 changes the exponent by < 1e-3 1/s.
+        let f = monodromy::floquet_at_phase(model, omega1, u, 20000, phi).unwrap();
+        let s = f.max_exponent();
+        range = (range.0.min(s), range.1.max(s));
+    }
+    range
+}
+
+#[test]
+fn hill_exponents_against_monodromy_floquet_multipliers() {
+    let model = RotorModel::reference();
+    let mut cases: Vec<(String, f64, Vec<f64>)> = vec![
+        ("first band", point_near(886.0, true)),
+        ("second band", point_near(1085.0, true)),
+        ("upper branch near fold", point_near(1113.6, true)),
+        ("middle branch", point_near(1111.0, false)),
+        ("lower branch near fold", point_near(1108.3, true)),
+    ]
+    .into_iter()
+    .map(|(n, p)| (n.to_string(), p.omega1, p.u.clone()))
+    .collect();
+    let mut ws = Box::new(Workspace64::new());
+    let sol = solve(
+        &model,
+        &mut ws,
+        2700.0,
+        Guess::Linear,
+        &NewtonOptions::default_for::<f64>(),
+    )
+    .unwrap();
+    assert!(sol.r_h > model.params().delta);
+    cases.push(("2700 rad/s".into(), 2700.0, ws.condensed().to_vec()));
+    for (name, omega1, u) in &cases {
+        let hill = analyse(&model, *omega1, u).unwrap();
+        let (lo, hi) = monodromy_range(&model, *omega1, u);
+        // λ = 6/5: the Nh = 5 torus solution is a family of periodic
+        // orbits (phase φ); the exact variational equation along one orbit
+        // feels the phase-locked harmonics k + t(6, −5) that the torus
+        // ansatz does not, so single-orbit exponents spread with φ. The
+        // torus exponent must lie in that spread, widened by 1 % (or
+        // 1e-3 ω1 near zero), and the verdicts must agree.
+        let tol = (0.01 * hill.max_exponent.abs()).max(1e-3 * omega1);
+        println!(
+            "{name}: omega1 = {omega1:.3}, Hill {:.3} ({:?}), monodromy {lo:.3} .. {hi:.3}",
+            hill.max_exponent, hill.kind
+        );
+        assert!(
+            hill.max_exponent >= lo - tol && hill.max_exponent <= hi + tol,
+            "{name}: Hill {} outside [{lo}, {hi}] ± {tol}",
+            hill.max_exponent
+        );
+        if lo > 0.0 || hi < 0.0 {
+            assert_eq!(hill.stable, hi < 0.0, "{name}");
+        }
+    }
+}
+
+/// Distance between two simulations of the full nonlinear EOM, one from the
+/// harmonic-balance state and one from it plus `d0` on x_h, strobed every
+/// period T = 10π/ω1: (times, distances).
+fn perturbation_history(
+    model: &RotorModel,
+    omega1: f64,
+    u: &[f64],
+    d0: f64,
+    periods: usize,
+) -> Vec<(f64, f64)> {
+    let (x, v) = hbm_state(model, omega1, u, 0.0, 0.0).unwrap();
+    let mut y0 = [0.0; 16];
+    y0[..8].copy_from_slice(&x);
+    y0[8..].copy_from_slice(&v);
+    let mut y1 = y0;
+    y1[4] += d0;
+    let opts = |y: [f64; 16]| SimulateOptions {
+        rtol: 1e-11,
+        atol: 1e-16,
+        initial: InitialState::State(y),
+        max_steps: 50_000_000,
+        ..SimulateOptions::default()
+    };
+    let mut a = Simulator::new(model, omega1, 0.0, &opts(y0)).unwrap();
+    let mut b = Simulator::new(model, omega1, 0.0, &opts(y1)).unwrap();
+    let period = 10.0 * PI / omega1;
+    let mut out = Vec::new();
+    for n in 1..=periods {
+        a.advance(period).unwrap();
+        b.advance(period).unwrap();
+        let d = (0..8)
+            .map(|i| (a.state()[i] - b.state()[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        out.push((n as f64 * period, d));
+    }
+    out
+}
+
+#[test]
+fn time_integration_departs_on_the_middle_branch() {
+    let model = RotorModel::reference();
+    let p = point_near(1111.0, false);
+    let hill = analyse(&model, p.omega1, &p.u).unwrap();
+    assert!(!hill.stable);
+    let d0 = 1e-9;
+    let h = perturbation_history(&model, p.omega1, &p.u, d0, 8);
+    // Rate over periods 3..8: the stable components (Re s ≤ −8 1/s) have
+    // decayed by ≥ e^{-0.7}, d ≪ δ (linear), and the unperturbed run has
+    // not yet left the unstable orbit (it does after ≈ 0.3 s: the
+    // harmonic-balance state is not an exact orbit).
+    let (t1, d1) = h[2];
+    let (t2, d2) = h[7];
+    assert!(
+        d2 < 1e-3 * model.params().delta,
+        "left the linear regime: {d2}"
+    );
+    assert!(d2 > 5.0 * d0, "no departure: {h:?}");
+    let rate = (d2 / d1).ln() / (t2 - t1);
+    let (lo, hi) = monodromy_range(&model, p.omega1, &p.u);
+    println!(
+        "omega1 = {}: growth rate {rate:.3} 1/s, Hill exponent {:.3} 1/s (ratio {:.3}), single-orbit monodromy {lo:.3} .. {hi:.3}",
+        p.omega1,
+        hill.max_exponent,
+        rate / hill.max_exponent
+    );
+    // The simulated orbit (φ = 0) grows at a single-orbit rate: within 20 %
+    // of the monodromy spread over the orbit family.
+    assert!(
+        rate >= 0.8 * lo && rate <= 1.2 * hi,
+        "rate {rate} vs monodromy {lo} .. {hi}"
+    );
+}
+
+#[test]
+fn time_integration_perturbation_decays_on_stable_branches() {
+    let model = RotorModel::reference();
+    for p in [point_near(1113.6, true), point_near(1085.0, true)] {
+        let hill = analyse(&model, p.omega1, &p.u).unwrap();
+        assert!(hill.stable);
+        let h = perturbation_history(&model, p.omega1, &p.u, 1e-9, 16);
+        let (t2, d2) = h[15];
+        // The perturbation must shrink; at the predicted rate it would be
+        // d0 e^{s t}; allow the slowest decay of the spread seen above (×3).
+        println!(
+            "omega1 = {}: d(t = {t2:.3}) = {d2:.3e}, predicted {:.3e}",
+            p.omega1,
+            1e-9 * (hill.max_exponent * t2).exp()
+        );
+        assert!(d2 < 0.5e-9, "omega1 = {}: {d2}", p.omega1);
+    }
+}
