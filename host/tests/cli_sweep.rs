@@ -127,3 +127,103 @@ fn bad_input_fails_cleanly_without_partial_files() {
     let _ = std::fs::remove_file(&blocker);
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn sweep_stability_columns_changes_and_no_stability_flag() {
+    let d = tmpdir("stab");
+    let out = dualrub()
+        .args([
+            "sweep",
+            "--from",
+            "1000",
+            "--to",
+            "1200",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(d.join("sweep.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.ends_with(",d_omega_ds,stable,max_exponent"),
+        "{header}"
+    );
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    // The middle branch (dω1/ds < 0) is unstable, with a positive exponent.
+    let middle: Vec<_> = rows
+        .iter()
+        .filter(|r| r[8].parse::<f64>().unwrap() < -0.01)
+        .collect();
+    assert!(!middle.is_empty());
+    for r in &middle {
+        assert_eq!(r[9], "false", "{r:?}");
+        assert!(r[10].parse::<f64>().unwrap() > 0.0);
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("sweep.json")).unwrap()).unwrap();
+    let ch = json["stability_changes"].as_array().unwrap();
+    assert_eq!(ch.len(), 2);
+    assert_eq!(ch[0]["kind"], "real");
+    let fold = json["folds"][0]["omega1"].as_f64().unwrap();
+    assert!((ch[0]["omega1"].as_f64().unwrap() - fold).abs() < 0.01);
+    // --no-stability: same columns, empty cells, null changes.
+    let out = dualrub()
+        .args([
+            "sweep",
+            "--from",
+            "1000",
+            "--to",
+            "1200",
+            "--no-plots",
+            "--no-stability",
+            "--out",
+        ])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let csv = std::fs::read_to_string(d.join("sweep.csv")).unwrap();
+    assert!(csv
+        .lines()
+        .next()
+        .unwrap()
+        .ends_with(",stable,max_exponent"));
+    assert!(csv.lines().skip(1).all(|l| l.ends_with(",,")));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("sweep.json")).unwrap()).unwrap();
+    assert!(json["stability_changes"].is_null());
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn solve_json_reports_stability() {
+    // 3000 rad/s: the friction-driven whirl (unstable, complex exponent);
+    // 1100 rad/s lower branch: stable.
+    for (omega, stable) in [("3000", false), ("1100", true)] {
+        let out = dualrub()
+            .args(["solve", "--omega", omega, "--json"])
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["stable"], stable, "{v}");
+        assert_eq!(v["max_exponent"].as_f64().unwrap() < 0.0, stable);
+    }
+    let out = dualrub()
+        .args(["solve", "--omega", "3000", "--json", "--no-stability"])
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["stable"].is_null() && v["max_exponent"].is_null());
+}

@@ -271,3 +271,71 @@ fn time_integration_perturbation_decays_on_stable_branches() {
         assert!(d2 < 0.5e-9, "omega1 = {}: {d2}", p.omega1);
     }
 }
+
+#[test]
+fn high_speed_flags_agree_with_time_integration() {
+    // sweep 1500–3400: the flags at five path points between 2600 and
+    // 3100 rad/s against the nonlinear EOM started on the harmonic-balance
+    // state with a 1e-8 m perturbation: an unstable point departs (the
+    // perturbation grows ≥ 100× within 30 periods), a stable one settles
+    // (it shrinks ≥ 2×).
+    let model = RotorModel::reference();
+    let s = SweepSettings::new(1500.0, 3400.0).unwrap();
+    let b = sweep(&model, &s, &mut Silent);
+    assert!(b.termination.is_success());
+    let st = assess_path(&model, &b.points).unwrap();
+    let mut checked = 0;
+    for target in [2650.0, 2800.0, 2900.0, 2990.0, 3110.0] {
+        let (i, p) = b
+            .points
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.in_contact)
+            .min_by(|a, b| {
+                (a.1.omega1 - target)
+                    .abs()
+                    .total_cmp(&(b.1.omega1 - target).abs())
+            })
+            .unwrap();
+        assert!((2600.0..=3100.0).contains(&p.omega1) || (p.omega1 - target).abs() < 20.0);
+        let d0 = 1e-8;
+        let h = perturbation_history(&model, p.omega1, &p.u, d0, 30);
+        let growth = h.last().unwrap().1 / d0;
+        println!(
+            "omega1 = {:.2}: stable {} (max exponent {:.3} 1/s), perturbation ×{growth:.3e} after {:.3} s",
+            p.omega1,
+            st[i].stable,
+            st[i].max_exponent,
+            h.last().unwrap().0
+        );
+        if st[i].stable {
+            assert!(
+                growth < 0.5,
+                "omega1 = {}: stable but grew ×{growth}",
+                p.omega1
+            );
+        } else {
+            assert!(
+                growth > 100.0,
+                "omega1 = {}: unstable but ×{growth}",
+                p.omega1
+            );
+            // Initial growth rate (Must-show: within 20 % of the predicted
+            // exponent); the average over the 30 periods includes the
+            // projection of d0 on the growing mode (a constant factor).
+            let rate = growth.ln() / h.last().unwrap().0;
+            println!(
+                "  growth rate {rate:.3} 1/s vs Hill {:.3} 1/s",
+                st[i].max_exponent
+            );
+            assert!(
+                (rate - st[i].max_exponent).abs() <= 0.2 * st[i].max_exponent,
+                "omega1 = {}: rate {rate} vs {}",
+                p.omega1,
+                st[i].max_exponent
+            );
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 5);
+}

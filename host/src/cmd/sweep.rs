@@ -20,8 +20,8 @@ use crate::continuation::{
 };
 use crate::error::HostError;
 use crate::output::OutputSet;
-use crate::stability::changes::locate_changes;
-use crate::stability::{assess_path, Stability, StabilityChange};
+use crate::stability::changes::locate_changes_from;
+use crate::stability::{assess_path_tracked, Stability, StabilityChange};
 
 /// Arguments of `dualrub sweep`.
 #[derive(Debug, Clone, clap::Args)]
@@ -169,8 +169,8 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     let stability = if args.no_stability {
         None
     } else {
-        let st = assess_path(&model, &branch.points)?;
-        let changes = locate_changes(&model, &branch.points, &st)?;
+        let (st, trackers) = assess_path_tracked(&model, &branch.points)?;
+        let changes = locate_changes_from(&model, &branch.points, &st, &trackers)?;
         Some((st, changes))
     };
     write_outputs_with_stability(

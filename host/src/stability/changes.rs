@@ -142,6 +142,18 @@ pub fn locate_changes(
     points: &[BranchPoint],
     stab: &[Stability],
 ) -> Result<Vec<StabilityChange>, HostError> {
+    locate_changes_from(model, points, stab, &[])
+}
+
+/// [`locate_changes`] continuing from the families `trackers[i]` followed
+/// at point i (from [`super::assess_path_tracked`]; missing entries are
+/// re-seeded by the contact homotopy).
+pub fn locate_changes_from(
+    model: &RotorModel,
+    points: &[BranchPoint],
+    stab: &[Stability],
+    trackers: &[Option<Tracker>],
+) -> Result<Vec<StabilityChange>, HostError> {
     let mut out = Vec::new();
     for i in 1..points.len().min(stab.len()) {
         if stab[i - 1].stable == stab[i].stable {
@@ -150,9 +162,12 @@ pub fn locate_changes(
         let (a, b) = (&points[i - 1], &points[i]);
         let mut seg = Segment::new(model, a, b);
         // Families at a (if a has no contact, its linear modes seed them).
-        let base = {
-            let op = operator_at(model, a.omega1, &a.u)?;
-            Tracker::homotopy(model, &op)?
+        let base = match trackers.get(i - 1) {
+            Some(Some(t)) => t.clone(),
+            _ => {
+                let op = operator_at(model, a.omega1, &a.u)?;
+                Tracker::homotopy(model, &op)?
+            }
         };
         let (mut t0, mut f0) = (0.0, stab[i - 1].max_exponent);
         let (mut t1, mut f1) = (1.0, stab[i].max_exponent);

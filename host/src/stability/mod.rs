@@ -94,6 +94,10 @@ pub struct Tracker {
 const NEWTON_TOL: f64 = 1e-9;
 /// Newton iteration cap per step.
 const NEWTON_MAX: usize = 20;
+/// Families whose linear real part is below this multiple of the least
+/// damped one's (the reference rotor: −475 … −3020 1/s against −35 1/s)
+/// are not followed; they enter the verdict with their linear value.
+const DAMPED_CUTOFF: f64 = 5.0;
 /// Smallest homotopy step in ε before giving up.
 const MIN_EPS_STEP: f64 = 1.0 / 1024.0;
 
@@ -166,8 +170,17 @@ fn seeds(model: &RotorModel, op: &HillOperator) -> Result<Tracker, HostError> {
     let omega1 = op.omega1();
     let modes = campbell::modes(model, omega1)?;
     let mut t = Tracker::default();
+    let least = modes
+        .iter()
+        .map(|m| m.eigenvalue.re)
+        .fold(f64::NEG_INFINITY, f64::max);
     for m in modes {
         let s0 = m.eigenvalue;
+        if s0.re < DAMPED_CUTOFF * least.min(-1.0) {
+            // Far from the boundary: not followed, kept at its linear value.
+            t.fixed.push(s0.re);
+            continue;
+        }
         let rub = [m.shape[XH], m.shape[YH]];
         let weight = (rub[0].norm_sqr() + rub[1].norm_sqr()).sqrt();
         if weight < 1e-9 * m.shape.norm() {
@@ -208,7 +221,9 @@ impl Tracker {
             return Ok(t);
         }
         for fam in t.families.iter_mut() {
-            let (mut eps, mut step) = (0.0f64, 0.125f64);
+            // Full coupling in one step where the contact is light; halved
+            // on failure.
+            let (mut eps, mut step) = (0.0f64, 1.0f64);
             while eps < 1.0 {
                 let next = (eps + step).min(1.0);
                 match refine(op, fam, next, tol) {
@@ -216,7 +231,7 @@ impl Tracker {
                         fam.s = s;
                         fam.x = x;
                         eps = next;
-                        step = (step * 1.5).min(0.25);
+                        step = (step * 1.5).min(1.0);
                     }
                     _ => {
                         step *= 0.5;
@@ -305,44 +320,134 @@ impl Tracker {
     }
 }
 
-/// A real root of det T(σ) above `floor` (see the module docs), or `None`.
+/// The largest real root of det T(σ) above `floor`: a root in the bracket
+/// of [`real_root_in`], then the interval above it sampled at 8 points for
+/// further sign changes (a pair of roots closer than 1/8 of the bracket
+/// can be missed).
 fn largest_real_root(op: &HillOperator, floor: f64) -> Option<f64> {
-    let sign = |s: f64| op.det_sign(s, 1.0).map(|v| v.0);
-    let s0 = sign(0.0)?;
-    let (mut lo, mut hi);
+    let (mut r, hi) = real_root_in(op, floor)?;
+    for _ in 0..8 {
+        let (s_hi, _) = op.det_sign(hi, 1.0)?;
+        let mut found = None;
+        let n = 8;
+        for j in (0..n).rev() {
+            let a = r + (hi - r) * j as f64 / n as f64;
+            let a = if j == 0 { r + 1e-6 * (hi - r) } else { a };
+            if op.det_sign(a, 1.0)?.0 != s_hi {
+                found = Some(a);
+                break;
+            }
+        }
+        match found {
+            Some(a) => match real_root_between(op, a, hi) {
+                Some(x) if x > r => r = x,
+                _ => break,
+            },
+            None => break,
+        }
+    }
+    Some(r)
+}
+
+/// A real root in (a, b) where det T changes sign between a and b.
+fn real_root_between(op: &HillOperator, a: f64, b: f64) -> Option<f64> {
+    let (_, ref_log) = op.det_sign(a, 1.0)?;
+    let value = |s: f64| {
+        op.det_sign(s, 1.0)
+            .map(|(sg, la)| sg * (la - ref_log).clamp(-700.0, 700.0).exp())
+    };
+    let (fa, fb) = (value(a)?, value(b)?);
+    if fa.signum() == fb.signum() {
+        return None;
+    }
+    // Orient so that f(lo) < 0 < f(hi).
+    let (lo, hi, flo, fhi) = if fa < 0.0 {
+        (a, b, fa, fb)
+    } else {
+        (b, a, fb, fa)
+    };
+    illinois(op, value, lo, hi, flo, fhi)
+}
+
+fn illinois(
+    op: &HillOperator,
+    value: impl Fn(f64) -> Option<f64>,
+    mut lo: f64,
+    mut hi: f64,
+    mut flo: f64,
+    mut fhi: f64,
+) -> Option<f64> {
+    let tol = 1e-10 * op.omega1().max(1.0);
+    let mut side = 0;
+    let mut mid = 0.5 * (lo + hi);
+    for _ in 0..100 {
+        mid = (lo * fhi - hi * flo) / (fhi - flo);
+        if !(mid > lo.min(hi) && mid < lo.max(hi)) {
+            mid = 0.5 * (lo + hi);
+        }
+        let f = value(mid)?;
+        if f < 0.0 {
+            lo = mid;
+            flo = f;
+            if side == -1 {
+                fhi *= 0.5;
+            }
+            side = -1;
+        } else {
+            hi = mid;
+            fhi = f;
+            if side == 1 {
+                flo *= 0.5;
+            }
+            side = 1;
+        }
+        if (hi - lo).abs() <= tol || f == 0.0 {
+            break;
+        }
+    }
+    Some(mid)
+}
+
+/// A real root of det T(σ) above `floor` and the bracket's upper end.
+fn real_root_in(op: &HillOperator, floor: f64) -> Option<(f64, f64)> {
+    // det T(σ) relative to |det T(0)|: sign · exp(log|det| − ref).
+    let (s0, ref_log) = op.det_sign(0.0, 1.0)?;
+    let value = |s: f64| {
+        op.det_sign(s, 1.0)
+            .map(|(sg, la)| sg * (la - ref_log).clamp(-700.0, 700.0).exp())
+    };
+    let (mut lo, mut hi, mut flo, mut fhi);
     if s0 < 0.0 {
         // Odd count in (0, ∞): find σ_hi with det > 0.
         lo = 0.0;
+        flo = -1.0;
         hi = floor.abs().max(1.0);
+        fhi = value(hi)?;
         let mut n = 0;
-        while sign(hi)? < 0.0 {
+        while fhi < 0.0 {
             lo = hi;
+            flo = fhi;
             hi *= 2.0;
+            fhi = value(hi)?;
             n += 1;
             if n > 40 {
                 return None;
             }
         }
-    } else if floor.is_finite() && floor < 0.0 && sign(floor)? < 0.0 {
+    } else if floor.is_finite() && floor < 0.0 {
+        let f = value(floor)?;
+        if f >= 0.0 {
+            return None;
+        }
         lo = floor;
+        flo = f;
         hi = 0.0;
+        fhi = 1.0;
     } else {
         return None;
     }
-    // Bisection keeps det(lo) < 0 < det(hi).
-    let tol = 1e-12 * op.omega1().max(1.0);
-    for _ in 0..200 {
-        if hi - lo <= tol {
-            break;
-        }
-        let mid = 0.5 * (lo + hi);
-        if sign(mid)? < 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    Some(0.5 * (lo + hi))
+    let top = hi;
+    Some((illinois(op, value, lo, hi, flo, fhi)?, top))
 }
 
 /// Stability of the steady state with condensed coefficients `u` at LP
@@ -381,12 +486,23 @@ pub fn assess_path(
     model: &RotorModel,
     points: &[crate::continuation::BranchPoint],
 ) -> Result<Vec<Stability>, HostError> {
+    Ok(assess_path_tracked(model, points)?.0)
+}
+
+/// [`assess_path`], also returning the followed families at each contact
+/// point (to continue from them, e.g. in [`changes::locate_changes`]).
+pub fn assess_path_tracked(
+    model: &RotorModel,
+    points: &[crate::continuation::BranchPoint],
+) -> Result<(Vec<Stability>, Vec<Option<Tracker>>), HostError> {
     let mut out = Vec::with_capacity(points.len());
+    let mut kept = Vec::with_capacity(points.len());
     let mut tracker: Option<Tracker> = None;
     for p in points {
         if !p.in_contact || p.contact_points == 0 {
             tracker = None;
             out.push(linear_stability(model, p.omega1)?);
+            kept.push(None);
             continue;
         }
         let op = operator_at(model, p.omega1, &p.u)?;
@@ -398,8 +514,9 @@ pub fn assess_path(
             tracker = Some(Tracker::homotopy(model, &op)?);
         }
         out.push(tracker.as_ref().expect("set above").stability(&op));
+        kept.push(tracker.clone());
     }
-    Ok(out)
+    Ok((out, kept))
 }
 
 /// A change of stability along the path.
