@@ -9,7 +9,7 @@ use std::sync::OnceLock;
 use dualrub::continuation::{sweep, Branch, BranchPoint, Silent, SweepSettings};
 use dualrub::simulate::{hbm_state, InitialState, SimulateOptions, Simulator};
 use dualrub::stability::changes::locate_changes;
-use dualrub::stability::{analyse, assess_path, monodromy, ExponentKind};
+use dualrub::stability::{analyse, assess_path, monodromy, operator_at, ExponentKind};
 use dualrub_core::{solve, Guess, NewtonOptions, RotorModel, Workspace64};
 
 fn reference_path() -> &'static Branch {
@@ -102,17 +102,17 @@ fn one_real_exponent_crosses_zero_at_each_fold() {
         let b = analyse(&model, inner.omega1, &inner.u).unwrap();
         assert_eq!((a.kind, b.kind), (ExponentKind::Real, ExponentKind::Real));
         assert!(a.max_exponent < 0.0 && b.max_exponent > 0.0, "{a:?} {b:?}");
-        // Exactly one positive real exponent on the middle branch.
-        let positive = b.exponents.iter().filter(|s| s.re > 0.0).count();
-        assert!(positive >= 1);
-        let distinct_real: Vec<_> = b
-            .exponents
-            .iter()
-            .filter(|s| s.re > 0.0 && s.im.abs() < 1e-6 * inner.omega1)
-            .collect();
-        assert!(distinct_real
-            .windows(2)
-            .all(|w| (w[0].re - w[1].re).abs() < 1e-6 * inner.omega1));
+        // det(D(0) + Ĵ) (the harmonic-balance Jacobian) changes sign across
+        // the fold: the number of positive real exponents changes parity,
+        // so an odd number (one) of real exponents crossed zero.
+        let sign = |p: &BranchPoint| {
+            operator_at(&model, p.omega1, &p.u)
+                .unwrap()
+                .det_sign(0.0, 1.0)
+                .unwrap()
+                .0
+        };
+        assert_eq!((sign(outer), sign(inner)), (1.0, -1.0));
     }
 }
 

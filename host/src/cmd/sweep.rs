@@ -252,7 +252,12 @@ pub fn write_outputs_with_stability(
     let json = serde_json::to_string_pretty(&summary).map_err(HostError::Json)?;
     files.stage("sweep.json", json.as_bytes())?;
     if plots {
-        crate::cmd::sweep_plot::stage_plots(files, model, branch)?;
+        crate::cmd::sweep_plot::stage_plots_with_stability(
+            files,
+            model,
+            branch,
+            stability.map(|s| s.0),
+        )?;
     }
     Ok(())
 }
