@@ -17,10 +17,13 @@ pub fn sweep_plot(model: &RotorModel, branch: &Branch) -> LinePlot {
     sweep_plot_with_stability(model, branch, None)
 }
 
+/// A polyline (NaN points break it).
+type Curve = Vec<(f64, f64)>;
+
 /// Splits a path curve at the stability verdicts: (stable part, unstable
 /// part), each with NaN breaks; a segment is unstable when either end is,
 /// so both parts meet at the boundary points.
-fn split_by_stability(pts: &[(f64, f64)], stable: &[bool]) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+fn split_by_stability(pts: &[(f64, f64)], stable: &[bool]) -> (Curve, Curve) {
     let nan = (f64::NAN, f64::NAN);
     let (mut a, mut b) = (Vec::new(), Vec::new());
     for i in 1..pts.len().min(stable.len()) {
