@@ -220,10 +220,11 @@ fn solve_json_reports_stability() {
         assert_eq!(v["stable"], stable, "{v}");
         assert_eq!(v["max_exponent"].as_f64().unwrap() < 0.0, stable);
     }
+    // Without --stability the record keeps its documented keys only.
     let out = dualrub()
-        .args(["solve", "--omega", "3000", "--json", "--no-stability"])
+        .args(["solve", "--omega", "3000", "--json"])
         .output()
         .unwrap();
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert!(v["stable"].is_null() && v["max_exponent"].is_null());
+    assert!(v.get("stable").is_none() && v.get("max_exponent").is_none());
 }

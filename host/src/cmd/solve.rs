@@ -26,21 +26,25 @@ pub struct Args {
     #[arg(long, value_name = "N", default_value_t = 50,
           value_parser = clap::value_parser!(u16).range(1..=1000))]
     pub max_iterations: u16,
-    /// Skip the stability analysis (Hill's method); `stable` and
-    /// `max_exponent` are then `null` in `--json`.
+    /// Also analyse the stability of the steady state (Hill's method):
+    /// a `stability` line in the text output, and the keys `stable`,
+    /// `max_exponent`, `stability_kind` in `--json`.
     #[arg(long)]
-    pub no_stability: bool,
+    pub stability: bool,
 }
 
-/// The `--json` object on success: the [`SolveRecord`] keys plus the
-/// stability of the steady state (`stable`, `max_exponent` [1/s],
-/// `stability_kind` "real"/"complex"; `null` with `--no-stability`).
+/// The `--json` object on success: the [`SolveRecord`] keys plus, with
+/// `--stability`, the stability of the steady state (`stable`,
+/// `max_exponent` [1/s], `stability_kind` "real"/"complex").
 #[derive(Debug, Serialize)]
 struct SolveOutput<'a> {
     #[serde(flatten)]
     record: &'a SolveRecord,
+    #[serde(skip_serializing_if = "Option::is_none")]
     stable: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     max_exponent: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     stability_kind: Option<crate::stability::ExponentKind>,
 }
 
@@ -150,10 +154,10 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     let mut ws = Box::new(Workspace64::new());
     match solve(&model, &mut ws, omega1, Guess::Linear, &opts) {
         Ok(sol) => {
-            let stability = if args.no_stability {
-                None
-            } else {
+            let stability = if args.stability {
                 Some(crate::stability::analyse(&model, omega1, ws.condensed())?)
+            } else {
+                None
             };
             if args.json {
                 let record = SolveRecord::converged(&sol);
