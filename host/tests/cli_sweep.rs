@@ -212,7 +212,7 @@ fn solve_json_reports_stability() {
     // 1100 rad/s lower branch: stable.
     for (omega, stable) in [("3000", false), ("1100", true)] {
         let out = dualrub()
-            .args(["solve", "--omega", omega, "--json"])
+            .args(["solve", "--omega", omega, "--json", "--stability"])
             .output()
             .unwrap();
         assert!(out.status.success());
