@@ -45,8 +45,6 @@ use serde::Serialize;
 
 use crate::campbell;
 use crate::error::HostError;
-#[allow(unused_imports)]
-use hill::ComplexLu;
 use hill::{HillOperator, HILL_HARMONICS, HILL_LEN};
 
 /// The kind of the exponent with the largest real part.
