@@ -144,12 +144,6 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Workspace<E, D, N> {
         self.u.as_ref()
     }
 
-    /// The AFT evaluator (contact set at the prepared speed), e.g. to build
-    /// the Jacobian kernel at a solution for a stability analysis.
-    pub fn aft_mut(&mut self) -> &mut Aft<E, D, N> {
-        &mut self.aft
-    }
-
     /// Mutable condensed coefficients (to set an initial guess).
     pub fn condensed_mut(&mut self) -> &mut [E::Scalar] {
         self.u.as_mut()
