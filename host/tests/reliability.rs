@@ -647,11 +647,14 @@ fn item10_argument_validation_exits_2_everywhere() {
             o
         };
         assert_eq!(o.status.code(), Some(2), "{argv:?}: {}", stderr(&o));
-        // A plausibility warning (e.g. for `--to 1e6`) may come first.
+        // A plausibility warning (e.g. for `--to 1e6`) may come first;
+        // speeds are parsed by clap's value parser, whose message is
+        // "error: invalid value 'nan' for '--from <SPEED>': …".
         assert!(
             stderr(&o)
                 .lines()
-                .any(|l| l.starts_with("dualrub: error: invalid"))
+                .any(|l| l.starts_with("dualrub: error: invalid")
+                    || l.starts_with("error: invalid value"))
                 || stderr(&o).contains("uncertain parameter"),
             "{argv:?}: {}",
             stderr(&o)

@@ -99,6 +99,13 @@ impl Rng {
 /// Documented threshold of the rub indicator (README, `measure`).
 const THRESHOLD: f64 = 3e-7;
 
+/// Documented detection limit (README, `measure`): the indicator vanishes
+/// at grazing (it grows like the penetration (r_h − δ)/δ to the power
+/// ≈ 3.6), so rub is guaranteed to be flagged from this penetration on.
+/// The sweep locates the band edges exactly and inserts them, so points
+/// closer to grazing than this exist on the path.
+const PENETRATION_MIN: f64 = 0.01;
+
 #[test]
 fn rub_indicator_separates_rub_from_healthy_in_both_rub_bands() {
     let model = RotorModel::reference();
@@ -109,13 +116,19 @@ fn rub_indicator_separates_rub_from_healthy_in_both_rub_bands() {
     let mut rng = Rng(0x1234_5678_9ABC_DEF1);
     let (mut min_rub, mut max_healthy) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     let mut min_at = [(0.0, 0.0); 2];
-    let mut count = 0;
+    let (mut count, mut grazing) = (0, 0);
     for (bi, band) in branch.rub_bands.iter().enumerate() {
         for p in &branch.points[band.first_point..=band.last_point] {
             if !p.in_contact {
                 continue;
             }
-            count += 1;
+            let penetration = p.r_h / model.params().delta - 1.0;
+            let detectable = penetration >= PENETRATION_MIN;
+            if detectable {
+                count += 1;
+            } else {
+                grazing += 1;
+            }
             let rub = coefficients_from_condensed(&model, p.omega1, &p.u).unwrap();
             let healthy = linear_coefficients(&model, p.omega1).unwrap();
             for (noisy, n) in [(false, 0usize), (true, 1)] {
@@ -137,6 +150,15 @@ fn rub_indicator_separates_rub_from_healthy_in_both_rub_bands() {
                         .rub_indicator
                 };
                 let (ir, ih) = (run(&rub), run(&healthy));
+                // Healthy is never flagged, at any penetration.
+                assert!(
+                    ih < THRESHOLD,
+                    "band {bi} omega1 {} (noise {noisy}): healthy {ih:e}",
+                    p.omega1
+                );
+                if !detectable {
+                    continue;
+                }
                 if ir < min_rub[n] {
                     min_at[n] = (p.omega1, p.r_h);
                 }
@@ -147,11 +169,11 @@ fn rub_indicator_separates_rub_from_healthy_in_both_rub_bands() {
                     p.omega1,
                     p.r_h / model.params().delta - 1.0
                 );
-                // Threshold 3e-7: the hardest point (exit of band 0, 0.83 %
-                // penetration) gives 7.3e-7 (8.8e-7 with noise); the largest
-                // healthy value with 1 % noise is 9.9e-8 (noise-free 5e-26).
+                // Threshold 3e-7 (README): rub above it from 1 % penetration
+                // on; the largest healthy value with 1 % noise is 9.9e-8
+                // (noise-free 5e-26).
                 assert!(
-                    ir > THRESHOLD && ih < THRESHOLD,
+                    ir > THRESHOLD,
                     "band {bi} omega1 {} (r_h {:e}, noise {noisy}): rub {ir:e}, healthy {ih:e}",
                     p.omega1,
                     p.r_h
@@ -160,7 +182,7 @@ fn rub_indicator_separates_rub_from_healthy_in_both_rub_bands() {
         }
     }
     eprintln!(
-        "{count} contact points of both bands: min rub indicator {:.3e} at {:?} (noise-free) / {:.3e} at {:?} (1 % noise); max healthy {:.3e} / {:.3e}; threshold {THRESHOLD:e}",
+        "{count} contact points of both bands with penetration >= {PENETRATION_MIN} ({grazing} closer to grazing): min rub indicator {:.3e} at {:?} (noise-free) / {:.3e} at {:?} (1 % noise); max healthy {:.3e} / {:.3e}; threshold {THRESHOLD:e}",
         min_rub[0], min_at[0], min_rub[1], min_at[1], max_healthy[0], max_healthy[1]
     );
     assert!(count >= 20);

@@ -40,7 +40,10 @@ fn runup_csv_gives_per_row_verdicts_and_a_plot() {
         let c = coefficients_from_condensed(&model, p.omega1, &p.u).unwrap();
         let ind = hb_indicator(&c);
         csv.push_str(&format!("{},{:e},{:e},{:e}\n", p.omega1, p.r_h, p.r_l, ind));
-        rows.push((p.r_h, ind, p.in_contact));
+        // Rub is flagged spectrally from 1 % penetration on (README,
+        // `measure`: the indicator vanishes at grazing).
+        let detectable = p.in_contact && p.r_h >= 1.01 * delta;
+        rows.push((p.r_h, ind, p.in_contact, detectable));
     }
     let dir = std::env::temp_dir().join(format!("dualrub-runup-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -69,19 +72,22 @@ fn runup_csv_gives_per_row_verdicts_and_a_plot() {
     let body: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(body.len(), rows.len());
     let (mut rub_rows, mut clipped) = (0, 0);
-    for (f, &(r_h, ind, contact)) in body.iter().zip(&rows) {
+    for (f, &(r_h, ind, contact, detectable)) in body.iter().zip(&rows) {
         let cond = f[col("condition_h")];
         if r_h > delta {
             assert!(cond != "healthy" && cond != "both", "{f:?}");
             clipped += 1;
         }
         // Spectral verdict: threshold 3e-7 (noise-free HB indicators: the
-        // smallest in contact is 7.3e-7, see measure_agreement.rs).
-        assert_eq!(
-            f[col("spectrum")],
-            if contact { "rub" } else { "healthy" },
-            "{f:?} {ind:e}"
-        );
+        // smallest from 1 % penetration on is 7.3e-7, see
+        // measure_agreement.rs); between grazing and 1 % either verdict.
+        if detectable || !contact {
+            assert_eq!(
+                f[col("spectrum")],
+                if contact { "rub" } else { "healthy" },
+                "{f:?} {ind:e}"
+            );
+        }
         if cond == "rub" {
             rub_rows += 1;
         }

@@ -33,6 +33,26 @@ pub struct Args {
     /// x_l, y_l, x_h, y_h), DIR/orbit.png and DIR/spectrum.png.
     #[arg(long, value_name = "DIR")]
     pub out: Option<std::path::PathBuf>,
+    /// Also analyse the stability of the steady state (Hill's method):
+    /// a `stability` line in the text output, and the keys `stable`,
+    /// `max_exponent`, `stability_kind` in `--json`.
+    #[arg(long)]
+    pub stability: bool,
+}
+
+/// The `--json` object on success: the [`SolveRecord`] keys plus, with
+/// `--stability`, the stability of the steady state (`stable`,
+/// `max_exponent` [1/s], `stability_kind` "real"/"complex").
+#[derive(Debug, Serialize)]
+struct SolveOutput<'a> {
+    #[serde(flatten)]
+    record: &'a SolveRecord,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stable: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_exponent: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stability_kind: Option<crate::stability::ExponentKind>,
 }
 
 /// The JSON record of one solve (`--json`). The field names are a public
@@ -190,12 +210,33 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
                 set.stage("spectrum.png", &spectrum_plot(&title, &c, lam).png_bytes()?)?;
                 set.commit()?;
             }
+            let stability = if args.stability {
+                Some(crate::stability::analyse(&model, omega1, ws.condensed())?)
+            } else {
+                None
+            };
             if args.json {
                 let record = SolveRecord::converged(&sol);
-                let text = serde_json::to_string(&record).map_err(HostError::Json)?;
+                let text = serde_json::to_string(&SolveOutput {
+                    record: &record,
+                    stable: stability.as_ref().map(|s| s.stable),
+                    max_exponent: stability.as_ref().map(|s| s.max_exponent),
+                    stability_kind: stability.as_ref().map(|s| s.kind),
+                })
+                .map_err(HostError::Json)?;
                 writeln!(out, "{text}").map_err(HostError::Output)?;
             } else {
                 write_text(&model, &sol, out).map_err(HostError::Output)?;
+                if let Some(st) = &stability {
+                    writeln!(
+                        out,
+                        "  stability  = {} (largest exponent real part {:.4} 1/s, {:?})",
+                        if st.stable { "stable" } else { "UNSTABLE" },
+                        st.max_exponent,
+                        st.kind
+                    )
+                    .map_err(HostError::Output)?;
+                }
             }
             Ok(())
         }

@@ -12,6 +12,7 @@ use crate::continuation::{Branch, BranchPoint, FoldKind};
 use crate::error::HostError;
 use crate::output::OutputSet;
 use crate::plot::{Annotation, Color, Figure, LegendPosition, LinePlot, RefLine, Series, ZoomBox};
+use crate::stability::Stability;
 
 /// Amplitudes are plotted in millimetres (the paper's unit).
 const MM: f64 = 1e3;
@@ -68,12 +69,74 @@ impl Rotor {
 /// The curve of one rotor (mm vs rad/s, path order) as plot series; the
 /// first carries the legend name.
 pub fn rotor_series(branch: &Branch, rotor: Rotor) -> Vec<Series> {
+    rotor_series_with_stability(branch, rotor, None)
+}
+
+/// [`rotor_series`] with the unstable parts (where `stability` says so)
+/// as a second, dashed and lighter series named "r_h unstable" /
+/// "r_l unstable".
+pub fn rotor_series_with_stability(
+    branch: &Branch,
+    rotor: Rotor,
+    stability: Option<&[Stability]>,
+) -> Vec<Series> {
     let pts: Vec<(f64, f64)> = branch
         .points
         .iter()
         .map(|p| (p.omega1, rotor.amplitude(p) * MM))
         .collect();
-    vec![Series::line(rotor.name(), pts, rotor.color())]
+    match stability {
+        Some(st) if st.iter().any(|s| !s.stable) => {
+            let flags: Vec<bool> = st.iter().map(|s| s.stable).collect();
+            let (stable, unstable) = split_by_stability(&pts, &flags);
+            let short = match rotor {
+                Rotor::Hp => "r_h",
+                Rotor::Lp => "r_l",
+            };
+            vec![
+                Series::line(rotor.name(), stable, rotor.color()),
+                Series::dashed(
+                    &format!("{short} unstable"),
+                    unstable,
+                    lighter(rotor.color()),
+                ),
+            ]
+        }
+        _ => vec![Series::line(rotor.name(), pts, rotor.color())],
+    }
+}
+
+/// A polyline (NaN points break it).
+type Curve = Vec<(f64, f64)>;
+
+/// Splits a path curve at the stability verdicts: (stable part, unstable
+/// part), each with NaN breaks; a segment is unstable when either end is,
+/// so both parts meet at the boundary points.
+fn split_by_stability(pts: &[(f64, f64)], stable: &[bool]) -> (Curve, Curve) {
+    let nan = (f64::NAN, f64::NAN);
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    for i in 1..pts.len().min(stable.len()) {
+        let seg_stable = stable[i - 1] && stable[i];
+        let dst = if seg_stable { &mut a } else { &mut b };
+        if dst.last() != Some(&pts[i - 1]) {
+            if !dst.is_empty() {
+                dst.push(nan);
+            }
+            dst.push(pts[i - 1]);
+        }
+        dst.push(pts[i]);
+    }
+    (a, b)
+}
+
+/// A lighter shade of `c` (half way to white), for unstable parts.
+fn lighter(c: Color) -> Color {
+    let l = |v: u8| ((v as u16 + 255) / 2) as u8;
+    Color {
+        r: l(c.r),
+        g: l(c.g),
+        b: l(c.b),
+    }
 }
 
 /// The hysteresis loops of a branch: consecutive folds turning opposite
@@ -148,13 +211,24 @@ fn clearance(model: &RotorModel) -> RefLine {
 /// The full-range plot of a branch (both rotors, clearance, folds on both
 /// curves, a labelled box around every zoomed loop).
 pub fn sweep_plot(model: &RotorModel, branch: &Branch) -> LinePlot {
+    sweep_plot_with_stability(model, branch, None)
+}
+
+/// [`sweep_plot`] with unstable parts dashed and lighter.
+pub fn sweep_plot_with_stability(
+    model: &RotorModel,
+    branch: &Branch,
+    stability: Option<&[Stability]>,
+) -> LinePlot {
     let mut plot = LinePlot::new(
         "Steady-state response (MHBM, arc-length continuation)",
         "LP speed omega1 [rad/s]",
         "amplitude [mm]",
     );
-    plot.series.extend(rotor_series(branch, Rotor::Hp));
-    plot.series.extend(rotor_series(branch, Rotor::Lp));
+    plot.series
+        .extend(rotor_series_with_stability(branch, Rotor::Hp, stability));
+    plot.series
+        .extend(rotor_series_with_stability(branch, Rotor::Lp, stability));
     plot.hlines.push(clearance(model));
     if !branch.folds.is_empty() {
         plot.series.push(fold_markers(branch, Rotor::Hp, "folds"));
@@ -184,6 +258,17 @@ fn panel_label(i: usize, j: usize) -> String {
 
 /// The zoom panel of loop `i` for one rotor.
 pub fn zoom_panel(model: &RotorModel, branch: &Branch, i: usize, rotor: Rotor) -> Option<LinePlot> {
+    zoom_panel_with_stability(model, branch, i, rotor, None)
+}
+
+/// [`zoom_panel`] with unstable parts dashed and lighter.
+pub fn zoom_panel_with_stability(
+    model: &RotorModel,
+    branch: &Branch,
+    i: usize,
+    rotor: Rotor,
+    stability: Option<&[Stability]>,
+) -> Option<LinePlot> {
     let loops = hysteresis_loops(branch);
     let &((lo, hi), (fa, fb)) = loops.get(i)?;
     let j = usize::from(rotor == Rotor::Lp);
@@ -205,7 +290,8 @@ pub fn zoom_panel(model: &RotorModel, branch: &Branch, i: usize, rotor: Rotor) -
     p.title_size = 18;
     p.x_range = Some(w);
     p.y_range = Some(zoom_y(branch, rotor, w));
-    p.series.extend(rotor_series(branch, rotor));
+    p.series
+        .extend(rotor_series_with_stability(branch, rotor, stability));
     if rotor == Rotor::Hp {
         let mut c = clearance(model);
         c.label = format!("δ = {:.3} mm", model.params().delta * MM);
@@ -234,10 +320,21 @@ pub fn zoom_panel(model: &RotorModel, branch: &Branch, i: usize, rotor: Rotor) -
 /// The figure: the full view on top, the zoom panels (r_h, r_l) of every
 /// hysteresis loop below, one loop per row.
 pub fn sweep_figure(model: &RotorModel, branch: &Branch) -> Figure {
-    let mut fig = Figure::new(sweep_plot(model, branch));
+    sweep_figure_with_stability(model, branch, None)
+}
+
+/// [`sweep_figure`] with unstable parts dashed and lighter.
+pub fn sweep_figure_with_stability(
+    model: &RotorModel,
+    branch: &Branch,
+    stability: Option<&[Stability]>,
+) -> Figure {
+    let mut fig = Figure::new(sweep_plot_with_stability(model, branch, stability));
     for i in 0..hysteresis_loops(branch).len() {
         for rotor in [Rotor::Hp, Rotor::Lp] {
-            fig.panels.extend(zoom_panel(model, branch, i, rotor));
+            fig.panels.extend(zoom_panel_with_stability(
+                model, branch, i, rotor, stability,
+            ));
         }
     }
     fig.columns = 2;
@@ -250,7 +347,17 @@ pub fn stage_plots(
     model: &RotorModel,
     branch: &Branch,
 ) -> Result<(), HostError> {
-    let fig = sweep_figure(model, branch);
+    stage_plots_with_stability(files, model, branch, None)
+}
+
+/// [`stage_plots`] with unstable parts dashed and lighter.
+pub fn stage_plots_with_stability(
+    files: &mut OutputSet,
+    model: &RotorModel,
+    branch: &Branch,
+    stability: Option<&[Stability]>,
+) -> Result<(), HostError> {
+    let fig = sweep_figure_with_stability(model, branch, stability);
     files.stage("sweep.svg", fig.svg_string()?.as_bytes())?;
     files.stage("sweep.png", &fig.png_bytes()?)?;
     Ok(())
@@ -360,5 +467,27 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn unstable_parts_split_at_the_verdicts_and_meet_at_boundaries() {
+        let pts: Vec<(f64, f64)> = (0..6).map(|i| (i as f64, 10.0 * i as f64)).collect();
+        let flags = [true, true, false, false, true, true];
+        let (s, u) = split_by_stability(&pts, &flags);
+        // Stable: 0-1 and the break, then 4-5; unstable: 1..4 (the
+        // segments touching an unstable point).
+        assert_eq!(s.len(), 5);
+        assert!(s[2].0.is_nan());
+        assert_eq!((s[1], s[3]), (pts[1], pts[4]));
+        assert_eq!(u, pts[1..=4].to_vec());
+        assert_eq!(
+            lighter(Color {
+                r: 0,
+                g: 255,
+                b: 100
+            })
+            .g,
+            255
+        );
     }
 }
