@@ -124,6 +124,9 @@ class Sweep:
     in_contact: np.ndarray
     contact_points: np.ndarray
     d_omega_ds: np.ndarray
+    stable: Optional[np.ndarray]
+    max_exponent: Optional[np.ndarray]
+    stability_changes: Optional[List[Dict[str, Any]]]
     folds: List[Dict[str, Any]]
     rub_bands: List[Dict[str, Any]]
     termination: str
@@ -138,14 +141,24 @@ def sweep(
     *,
     out: Optional[PathLike] = None,
     plots: bool = True,
+    stability: bool = True,
 ) -> Sweep:
     """Arc-length continuation over ω1 from ``start`` to ``stop`` [rad/s]
     (``dualrub sweep --from start --to stop``). With ``out``, also writes the
     CLI's ``sweep.csv``, ``sweep.json`` (and with ``plots`` the SVG/PNG)
     there, all-or-nothing. An incomplete sweep is returned with ``complete``
-    False (the CLI exits 1 then)."""
-    text, (real, its, contact, cpts, dwds) = _core.sweep(
-        rotor, float(start), float(stop), None if out is None else os.fspath(out), plots
+    False (the CLI exits 1 then) and nothing is written. With ``stability``
+    (default, like the CLI; ``stability=False`` is ``--no-stability``) the
+    stability of every point is computed by Hill's method: ``stable`` and
+    ``max_exponent`` [1/s] are arrays, ``stability_changes`` a list (else
+    None)."""
+    text, (real, its, contact, cpts, dwds, st) = _core.sweep(
+        rotor,
+        float(start),
+        float(stop),
+        None if out is None else os.fspath(out),
+        plots,
+        bool(stability),
     )
     summary = json.loads(text)
     r = np.asarray(real, dtype=np.float64).reshape(-1, 5)
@@ -159,6 +172,9 @@ def sweep(
         in_contact=np.asarray(contact, dtype=bool),
         contact_points=np.asarray(cpts, dtype=np.int64),
         d_omega_ds=np.asarray(dwds, dtype=np.float64),
+        stable=None if st is None else np.asarray(st[0], dtype=bool),
+        max_exponent=None if st is None else np.asarray(st[1], dtype=np.float64),
+        stability_changes=summary.get("stability_changes"),
         folds=summary["folds"],
         rub_bands=summary["rub_bands"],
         termination=summary["termination"],

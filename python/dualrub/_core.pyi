@@ -61,8 +61,23 @@ class Envelope:
 
 def solve(rotor: Rotor, omega1: float, max_iterations: int = 50) -> Tuple[str, List[Tuple[int, int]], List[List[float]]]: ...
 def sweep(
-    rotor: Rotor, start: float = 0.0, stop: float = 1500.0, out: Optional[str] = None, plots: bool = True
-) -> Tuple[str, Tuple[List[List[float]], List[int], List[bool], List[int], List[float]]]: ...
+    rotor: Rotor,
+    start: float = 0.0,
+    stop: float = 1500.0,
+    out: Optional[str] = None,
+    plots: bool = True,
+    stability: bool = True,
+) -> Tuple[
+    str,
+    Tuple[
+        List[List[float]],
+        List[int],
+        List[bool],
+        List[int],
+        List[float],
+        Optional[Tuple[List[bool], List[float]]],
+    ],
+]: ...
 def campbell(rotor: Rotor, to: float = 3500.0) -> str: ...
 def uq(
     rotor: Rotor,

@@ -55,12 +55,19 @@ pub(crate) fn solve(
     Ok((json, set, coefs))
 }
 
-type Columns = (Vec<[f64; 5]>, Vec<u32>, Vec<bool>, Vec<u32>, Vec<f64>);
+type Columns = (
+    Vec<[f64; 5]>,
+    Vec<u32>,
+    Vec<bool>,
+    Vec<u32>,
+    Vec<f64>,
+    Option<(Vec<bool>, Vec<f64>)>,
+);
 
 /// A continuation sweep: (sweep.json text, columns of sweep.csv); with
 /// `out`, the CLI's files are written there (all-or-nothing).
 #[pyfunction]
-#[pyo3(signature = (rotor, start = 0.0, stop = 1500.0, out = None, plots = true))]
+#[pyo3(signature = (rotor, start = 0.0, stop = 1500.0, out = None, plots = true, stability = true))]
 pub(crate) fn sweep(
     py: Python<'_>,
     rotor: &PyRotor,
@@ -68,6 +75,7 @@ pub(crate) fn sweep(
     stop: f64,
     out: Option<PathBuf>,
     plots: bool,
+    stability: bool,
 ) -> PyResult<(String, Columns)> {
     let settings = SweepSettings::new(start, stop).map_err(|e| {
         invalid(
@@ -79,13 +87,23 @@ pub(crate) fn sweep(
     py.detach(move || -> Result<(String, Columns), HostError> {
         let files = out.as_deref().map(OutputSet::new).transpose()?;
         let branch = run_sweep(&model, &settings, &mut Silent);
-        if let Some(mut files) = files {
-            dualrub::cmd::sweep::write_outputs(&mut files, &model, &settings, &branch, plots)?;
+        let complete = branch.termination.is_success();
+        let st = if stability && complete {
+            Some(dualrub::cmd::sweep::stability_pass(&model, &branch)?)
+        } else {
+            None
+        };
+        let st_ref = st.as_ref().map(|(a, b)| (&a[..], &b[..]));
+        // Like the CLI, an incomplete sweep writes nothing.
+        if let (Some(mut files), true) = (files, complete) {
+            dualrub::cmd::sweep::write_outputs_with_stability(
+                &mut files, &model, &settings, &branch, plots, st_ref,
+            )?;
             files.commit()?;
         }
-        let json =
-            serde_json::to_string_pretty(&dualrub::cmd::sweep::summary(&model, &settings, &branch))
-                .map_err(HostError::Json)?;
+        let mut doc = dualrub::cmd::sweep::summary(&model, &settings, &branch);
+        doc.stability_changes = st_ref.map(|s| s.1);
+        let json = serde_json::to_string_pretty(&doc).map_err(HostError::Json)?;
         let p = &branch.points;
         let cols = (
             p.iter()
@@ -95,6 +113,12 @@ pub(crate) fn sweep(
             p.iter().map(|q| q.in_contact).collect(),
             p.iter().map(|q| q.contact_points).collect(),
             p.iter().map(|q| q.d_omega_ds).collect(),
+            st.as_ref().map(|(a, _)| {
+                (
+                    a.iter().map(|x| x.stable).collect(),
+                    a.iter().map(|x| x.max_exponent).collect(),
+                )
+            }),
         );
         Ok((json, cols))
     })

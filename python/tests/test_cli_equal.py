@@ -62,7 +62,7 @@ def test_sweep_equals_cli_csv_and_json(tmp_path):
     assert len(rows) == len(s.omega1)
     for j, name in enumerate(header):
         col = getattr(s, name)
-        if name == "in_contact":
+        if name in ("in_contact", "stable"):
             want = np.array([r[j] == "true" for r in rows])
         elif name in ("newton_iterations", "contact_points"):
             want = np.array([int(r[j]) for r in rows])

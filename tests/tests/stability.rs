@@ -94,10 +94,20 @@ fn one_real_exponent_crosses_zero_at_each_fold() {
     // On both sides of each fold the largest exponent is real, small, and of
     // opposite sign (stable outer branch, unstable middle branch).
     let model = RotorModel::reference();
-    for (outer, inner) in [
-        (point_near(1113.6, true), point_near(1113.6, false)),
-        (point_near(1108.3, true), point_near(1107.8, false)),
-    ] {
+    // The path points next to each fold along the path (by arc length), so
+    // the choice does not depend on the step sizes: fold 0 turns back (the
+    // stable upper branch comes before it), fold 1 turns forward (the
+    // stable lower branch comes after it).
+    let b = reference_path();
+    assert_eq!(b.folds.len(), 2);
+    let next_to = |k: usize| {
+        let s = b.folds[k].arc_length;
+        let before = b.points.iter().rev().find(|p| p.arc_length < s).unwrap();
+        let after = b.points.iter().find(|p| p.arc_length > s).unwrap();
+        (before, after)
+    };
+    let ((up, mid0), (mid1, low)) = (next_to(0), next_to(1));
+    for (outer, inner) in [(up, mid0), (low, mid1)] {
         let a = analyse(&model, outer.omega1, &outer.u).unwrap();
         let b = analyse(&model, inner.omega1, &inner.u).unwrap();
         assert_eq!((a.kind, b.kind), (ExponentKind::Real, ExponentKind::Real));

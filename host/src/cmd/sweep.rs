@@ -187,9 +187,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     let stability = if args.no_stability {
         None
     } else {
-        let (st, trackers) = assess_path_tracked(&model, &branch.points)?;
-        let changes = locate_changes_from(&model, &branch.points, &st, &trackers)?;
-        Some((st, changes))
+        Some(stability_pass(&model, &branch)?)
     };
     write_outputs_with_stability(
         &mut files,
@@ -261,6 +259,17 @@ pub fn write_outputs_with_stability(
         )?;
     }
     Ok(())
+}
+
+/// The stability of every path point (Hill's method) and the stability
+/// changes along the path, each located by a root solve.
+pub fn stability_pass(
+    model: &RotorModel,
+    branch: &Branch,
+) -> Result<(Vec<Stability>, Vec<StabilityChange>), HostError> {
+    let (st, trackers) = assess_path_tracked(model, &branch.points)?;
+    let changes = locate_changes_from(model, &branch.points, &st, &trackers)?;
+    Ok((st, changes))
 }
 
 /// The `sweep.json` document of a branch (`stability_changes` unset).
