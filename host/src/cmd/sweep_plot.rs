@@ -490,4 +490,57 @@ mod tests {
             255
         );
     }
+
+    #[test]
+    fn unstable_parts_are_dashed_in_the_full_view_and_every_zoom_panel() {
+        // Verdicts from the path itself (independent of Hill's method): the
+        // points strictly between the two folds by arc length are marked
+        // unstable, as the stability analysis finds for the reference rotor.
+        let (model, b) = reference();
+        assert_eq!(b.folds.len(), 2);
+        let (s0, s1) = (b.folds[0].arc_length, b.folds[1].arc_length);
+        let st: Vec<Stability> = b
+            .points
+            .iter()
+            .map(|p| {
+                let stable = !(p.arc_length > s0 && p.arc_length < s1);
+                Stability {
+                    stable,
+                    max_exponent: if stable { -1.0 } else { 1.0 },
+                    kind: crate::stability::ExponentKind::Real,
+                    exponents: Vec::new(),
+                }
+            })
+            .collect();
+        let unstable_pts = st.iter().filter(|s| !s.stable).count();
+        assert!(unstable_pts >= 3);
+        let fig = sweep_figure_with_stability(&model, &b, Some(&st));
+        assert_eq!(fig.panels.len(), 2);
+        for (plot, names) in std::iter::once((&fig.main, &["r_h unstable", "r_l unstable"][..]))
+            .chain([
+                (&fig.panels[0], &["r_h unstable"][..]),
+                (&fig.panels[1], &["r_l unstable"][..]),
+            ])
+        {
+            for name in names {
+                let s = plot
+                    .series
+                    .iter()
+                    .find(|s| s.name == *name)
+                    .unwrap_or_else(|| panic!("no series {name}"));
+                assert_eq!(s.style, crate::plot::Style::Dashed, "{name}");
+                // Every unstable point lies on the dashed series (its
+                // segments on both sides are drawn dashed).
+                let finite = s.points.iter().filter(|q| q.0.is_finite()).count();
+                assert!(finite >= unstable_pts + 1, "{name}: {finite} points");
+            }
+        }
+        // Without verdicts (or all stable) there is no unstable series.
+        let plain = sweep_figure(&model, &b);
+        assert!(plain
+            .main
+            .series
+            .iter()
+            .all(|s| !s.name.contains("unstable")));
+    }
 }
