@@ -532,7 +532,7 @@ mod tests {
                 // Every unstable point lies on the dashed series (its
                 // segments on both sides are drawn dashed).
                 let finite = s.points.iter().filter(|q| q.0.is_finite()).count();
-                assert!(finite >= unstable_pts + 1, "{name}: {finite} points");
+                assert!(finite > unstable_pts, "{name}: {finite} points");
             }
         }
         // Without verdicts (or all stable) there is no unstable series.
