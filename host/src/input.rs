@@ -1,6 +1,6 @@
 //! Input files read with a size cap: a path such as `/dev/urandom` or a
 //! huge file is an error naming the path and the limit, never an
-//! unbounded read.
+//! unbounded read; and the one parser of a numeric CSV field.
 
 use std::io::Read;
 use std::path::Path;
@@ -43,4 +43,22 @@ pub fn read_text_capped(path: &Path, limit: u64) -> Result<String, HostError> {
             "stream did not contain valid UTF-8",
         ),
     })
+}
+
+/// Field `c` (column `name`) of a CSV data row on 0-based line `ln`, as a
+/// finite number; the error names the line, the column and the text.
+pub fn csv_number(fields: &[&str], c: usize, name: &str, ln: usize) -> Result<f64, String> {
+    let s = fields
+        .get(c)
+        .ok_or_else(|| format!("line {}: missing column `{name}`", ln + 1))?;
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("line {}: column `{name}`: `{s}` is not a number", ln + 1))?;
+    if !v.is_finite() {
+        return Err(format!(
+            "line {}: column `{name}` = {v} is not finite",
+            ln + 1
+        ));
+    }
+    Ok(v)
 }

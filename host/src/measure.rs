@@ -279,21 +279,7 @@ pub fn parse_signal_csv(text: &str) -> Result<SignalFile, String> {
     let mut x = Vec::new();
     for (ln, line) in lines {
         let fields: Vec<&str> = line.split(',').map(|s| s.trim()).collect();
-        let get = |c: usize, name: &str| -> Result<f64, String> {
-            let f = fields
-                .get(c)
-                .ok_or_else(|| format!("line {}: missing column `{name}`", ln + 1))?;
-            let v: f64 = f
-                .parse()
-                .map_err(|_| format!("line {}: column `{name}`: `{f}` is not a number", ln + 1))?;
-            if !v.is_finite() {
-                return Err(format!(
-                    "line {}: column `{name}` = {v} is not finite",
-                    ln + 1
-                ));
-            }
-            Ok(v)
-        };
+        let get = |c: usize, name: &str| crate::input::csv_number(&fields, c, name, ln);
         let mut row = [0.0; CHANNELS];
         for (i, name) in CHANNEL_NAMES.iter().enumerate() {
             row[i] = get(idx[i], name)?;

@@ -47,21 +47,7 @@ pub fn parse_runup_csv(text: &str) -> Result<Vec<RunRow>, String> {
     let mut rows = Vec::new();
     for (ln, line) in lines {
         let f: Vec<&str> = line.split(',').map(|s| s.trim()).collect();
-        let get = |c: usize, name: &str| -> Result<f64, String> {
-            let s = f
-                .get(c)
-                .ok_or_else(|| format!("line {}: missing column `{name}`", ln + 1))?;
-            let v: f64 = s
-                .parse()
-                .map_err(|_| format!("line {}: column `{name}`: `{s}` is not a number", ln + 1))?;
-            if !v.is_finite() {
-                return Err(format!(
-                    "line {}: column `{name}` = {v} is not finite",
-                    ln + 1
-                ));
-            }
-            Ok(v)
-        };
+        let get = |c: usize, name: &str| crate::input::csv_number(&f, c, name, ln);
         rows.push(RunRow {
             omega1: get(cw, "omega1")?,
             r_h: get(ch, "r_h")?,
