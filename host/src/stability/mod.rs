@@ -370,40 +370,19 @@ fn real_root_between(op: &HillOperator, a: f64, b: f64) -> Option<f64> {
 fn illinois(
     op: &HillOperator,
     value: impl Fn(f64) -> Option<f64>,
-    mut lo: f64,
-    mut hi: f64,
-    mut flo: f64,
-    mut fhi: f64,
+    lo: f64,
+    hi: f64,
+    flo: f64,
+    fhi: f64,
 ) -> Option<f64> {
-    let tol = 1e-10 * op.omega1().max(1.0);
-    let mut side = 0;
-    let mut mid = 0.5 * (lo + hi);
-    for _ in 0..100 {
-        mid = (lo * fhi - hi * flo) / (fhi - flo);
-        if !(mid > lo.min(hi) && mid < lo.max(hi)) {
-            mid = 0.5 * (lo + hi);
-        }
-        let f = value(mid)?;
-        if f < 0.0 {
-            lo = mid;
-            flo = f;
-            if side == -1 {
-                fhi *= 0.5;
-            }
-            side = -1;
-        } else {
-            hi = mid;
-            fhi = f;
-            if side == 1 {
-                flo *= 0.5;
-            }
-            side = 1;
-        }
-        if (hi - lo).abs() <= tol || f == 0.0 {
-            break;
-        }
-    }
-    Some(mid)
+    let tol = dualrub_core::root::RootTolerance {
+        x: 1e-10 * op.omega1().max(1.0),
+        f: 0.0,
+        max_evaluations: 100,
+    };
+    dualrub_core::root::illinois(|x| value(x).ok_or(()), lo, hi, flo, fhi, tol)
+        .ok()
+        .map(|br| br.best)
 }
 
 /// A real root of det T(σ) above `floor` and the bracket's upper end.
