@@ -398,8 +398,16 @@ class Envelope:
         """The file's bytes."""
         return bytes(self._inner.to_bytes())
 
-    def check(self, rotor: str, omega: float, amp: float) -> Dict[str, Any]:
+    def check(
+        self, rotor: str, omega: float, amp: float, delta: Optional[float] = None
+    ) -> Dict[str, Any]:
         """Verdict of a measured LP speed ``omega`` [rad/s] and amplitude
         ``amp`` [m] of ``rotor`` ("hp" or "lp"): the CLI's ``envelope check
-        --json`` object (``condition``, ``rub``, ``healthy``, …)."""
-        return json.loads(self._inner.check(rotor, float(omega), float(amp)))
+        --json`` object (``condition``, ``rub``, ``healthy``, …). The HP
+        healthy band is clipped at the clearance ``delta`` [m] (default: the
+        reference rotor's), so an HP amplitude above it is never healthy."""
+        return json.loads(
+            self._inner.check(
+                rotor, float(omega), float(amp), None if delta is None else float(delta)
+            )
+        )

@@ -81,7 +81,8 @@ impl PyEnvelope {
 
     /// The verdict of a measured (ω1, amplitude) of `rotor` (`hp`/`lp`):
     /// the CLI's `envelope check --json` object, as JSON text.
-    fn check(&self, rotor: &str, omega: f64, amp: f64) -> PyResult<String> {
+    #[pyo3(signature = (rotor, omega, amp, delta = None))]
+    fn check(&self, rotor: &str, omega: f64, amp: f64, delta: Option<f64>) -> PyResult<String> {
         let r = match rotor {
             "hp" | "r_h" => EnvRotor::Hp,
             "lp" | "r_l" => EnvRotor::Lp,
@@ -92,10 +93,18 @@ impl PyEnvelope {
                 ))
             }
         };
-        for (name, v) in [("--omega", omega), ("--amp", amp)] {
-            dualrub::cmd::envelope::parse_finite(&v.to_string()).map_err(|m| invalid(name, m))?;
-        }
-        serde_json::to_string(&self.set.check(r, omega, amp))
+        dualrub::cmd::envelope::parse_finite(&omega.to_string())
+            .map_err(|m| invalid("--omega", m))?;
+        dualrub::cmd::envelope::parse_amplitude(&amp.to_string())
+            .map_err(|m| invalid("--amp", m))?;
+        // Like `envelope check`: the HP healthy band is clipped at the
+        // clearance, by default the reference rotor's.
+        let delta = match delta {
+            Some(d) if d.is_finite() && d > 0.0 => d,
+            Some(d) => return Err(invalid("--delta", format!("must be > 0, got `{d}`"))),
+            None => dualrub::core::RotorModel::reference().params().delta,
+        };
+        serde_json::to_string(&self.set.check_with_clearance(r, omega, amp, delta))
             .map_err(|e| py_err(HostError::Json(e)))
     }
 }

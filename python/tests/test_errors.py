@@ -110,7 +110,7 @@ def test_unrepresentable_values_raise_not_crash():
     "call, argv, msg",
     [
         (lambda: dualrub.solve(dualrub.Rotor.reference(), -1.0), ["solve", "--omega", "-1"], "omega must be finite and in [0, 100000] rad/s, got -1"),
-        (lambda: dualrub.solve(dualrub.Rotor.reference(), float("nan")), ["solve", "--omega", "NaN"], "omega must be finite"),
+        (lambda: dualrub.solve(dualrub.Rotor.reference(), float("nan")), ["solve", "--omega", "NaN"], "the speed must be finite"),
         (lambda: dualrub.sweep(dualrub.Rotor.reference(), 100.0, 50.0), ["sweep", "--from", "100", "--to", "50", "--no-plots", "--out", "/nonexistent-dir/x"], None),
         (lambda: dualrub.campbell(dualrub.Rotor.reference(), -5.0), ["campbell", "--to", "-5"], None),
         (lambda: dualrub.uq(dualrub.Rotor.reference(), case=10), ["uq", "--case", "10", "--no-plots", "--out", "/nonexistent-dir/x"], "the cases are numbered 1 to 9, got 10"),
