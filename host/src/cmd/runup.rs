@@ -111,9 +111,12 @@ pub fn runup_csv(set: &EnvelopeSet, rows: &[RunRow], delta: f64) -> String {
 /// drawn by the PAI back-transform), with δ.
 pub fn runup_plot(set: &EnvelopeSet, rows: &[RunRow], delta: f64) -> LinePlot {
     let mut plot = LinePlot::new("run-up over the HP envelope", "omega1 [rad/s]", "r_h [mm]");
-    for (k, (kind, name)) in [(Kind::Rub, "rub envelope"), (Kind::Healthy, "healthy band")]
-        .into_iter()
-        .enumerate()
+    for (k, (kind, name)) in [
+        (Kind::Rub, "rub envelope"),
+        (Kind::Healthy, "healthy band (clipped at δ)"),
+    ]
+    .into_iter()
+    .enumerate()
     {
         let Some(b) = set.band(BandId::new(Rotor::Hp, kind)) else {
             continue;
@@ -131,6 +134,13 @@ pub fn runup_plot(set: &EnvelopeSet, rows: &[RunRow], delta: f64) -> LinePlot {
                     .zip(rho.iter())
                     .map(|(&a, &r)| {
                         let (w, amp) = p.to_plane(a, r);
+                        // As in the verdicts: an HP amplitude above δ is
+                        // never healthy.
+                        let amp = if kind == Kind::Healthy {
+                            amp.min(delta)
+                        } else {
+                            amp
+                        };
                         (w, amp * 1e3)
                     })
                     .collect();
@@ -148,11 +158,12 @@ pub fn runup_plot(set: &EnvelopeSet, rows: &[RunRow], delta: f64) -> LinePlot {
         }
     }
     let pts = rows.iter().map(|r| (r.omega1, r.r_h * 1e3)).collect();
-    plot.series
-        .push(Series::markers("run-up r_h", pts, Color::palette(2)));
+    let mut run = Series::markers("run-up r_h", pts, Color::palette(2));
+    run.size = 3;
+    plot.series.push(run);
     plot.hlines.push(RefLine::new(
         delta * 1e3,
-        "clearance delta",
+        &format!("clearance δ = {:.3} mm", delta * 1e3),
         Color::palette(3),
     ));
     plot
