@@ -64,22 +64,8 @@ fn measure_on_simulation_recovers_hb_coefficients_at_three_contact_speeds() {
     }
 }
 
-/// The rub indicator of HB coefficients (same definition as the core).
-fn indicator(c: &ProbeCoefficients) -> f64 {
-    let set = <dualrub_core::Nh5 as dualrub_core::Dims>::SET;
-    let (mut fund, mut comb) = (0.0, 0.0);
-    for (j, h) in set.iter().enumerate().skip(1) {
-        for ch in 2..4 {
-            let e = c[ch][2 * j - 1].powi(2) + c[ch][2 * j].powi(2);
-            if matches!((h.k1, h.k2), (1, 0) | (0, 1)) {
-                fund += e;
-            } else {
-                comb += e;
-            }
-        }
-    }
-    comb / fund
-}
+mod common;
+use common::hb_rub_indicator as indicator;
 
 /// Deterministic xorshift64* normal deviates.
 struct Rng(u64);

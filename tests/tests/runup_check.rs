@@ -8,22 +8,10 @@ use std::path::PathBuf;
 
 use dualrub::continuation::{sweep, Silent, SweepSettings};
 use dualrub::measure::coefficients_from_condensed;
-use dualrub_core::{Dims, Nh5, RotorModel};
+use dualrub_core::RotorModel;
 
-fn hb_indicator(c: &dualrub::measure::ProbeCoefficients) -> f64 {
-    let (mut fund, mut comb) = (0.0, 0.0);
-    for (j, h) in <Nh5 as Dims>::SET.iter().enumerate().skip(1) {
-        for ch in 2..4 {
-            let e = c[ch][2 * j - 1].powi(2) + c[ch][2 * j].powi(2);
-            if matches!((h.k1, h.k2), (1, 0) | (0, 1)) {
-                fund += e;
-            } else {
-                comb += e;
-            }
-        }
-    }
-    comb / fund
-}
+mod common;
+use common::hb_rub_indicator as hb_indicator;
 
 #[test]
 fn runup_csv_gives_per_row_verdicts_and_a_plot() {

@@ -1,5 +1,6 @@
-//! Independent references shared by the sweep tests: the exact linear
-//! steady state (nalgebra) and a brute-force torus maximum.
+//! Independent references shared by the sweep and measure tests: the exact
+//! linear steady state (nalgebra), a brute-force torus maximum and the rub
+//! indicator of harmonic-balance coefficients.
 #![allow(dead_code)]
 
 use dualrub_core::RotorModel;
@@ -115,4 +116,23 @@ pub fn grazing_speed(model: &RotorModel, lo: f64, hi: f64) -> f64 {
         }
     }
     0.5 * (a + b)
+}
+
+/// The rub indicator of HB probe coefficients, written here from its
+/// definition (energy of the HP combination tones over the HP
+/// fundamentals), independent of the core's `measure`.
+pub fn hb_rub_indicator(c: &dualrub::measure::ProbeCoefficients) -> f64 {
+    use dualrub_core::{Dims, Nh5};
+    let (mut fund, mut comb) = (0.0, 0.0);
+    for (j, h) in <Nh5 as Dims>::SET.iter().enumerate().skip(1) {
+        for ch in 2..4 {
+            let e = c[ch][2 * j - 1].powi(2) + c[ch][2 * j].powi(2);
+            if matches!((h.k1, h.k2), (1, 0) | (0, 1)) {
+                fund += e;
+            } else {
+                comb += e;
+            }
+        }
+    }
+    comb / fund
 }
