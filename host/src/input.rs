@@ -45,6 +45,17 @@ pub fn read_text_capped(path: &Path, limit: u64) -> Result<String, HostError> {
     })
 }
 
+/// The header fields (trimmed) and the numbered data lines (0-based line
+/// numbers) of a CSV text; blank lines and `#` comments are skipped.
+pub fn csv_lines(text: &str) -> Result<(Vec<&str>, impl Iterator<Item = (usize, &str)>), String> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let (_, header) = lines.next().ok_or("the file is empty")?;
+    Ok((header.split(',').map(|s| s.trim()).collect(), lines))
+}
+
 /// Field `c` (column `name`) of a CSV data row on 0-based line `ln`, as a
 /// finite number; the error names the line, the column and the text.
 pub fn csv_number(fields: &[&str], c: usize, name: &str, ln: usize) -> Result<f64, String> {

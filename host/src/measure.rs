@@ -261,12 +261,8 @@ pub struct SignalFile {
 /// x_h, y_h` and optionally `t` (any order; other columns are ignored) —
 /// then one row per sample. Errors name the line and column.
 pub fn parse_signal_csv(text: &str) -> Result<SignalFile, String> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-    let (_, header) = lines.next().ok_or("the file is empty")?;
-    let names: Vec<&str> = header.split(',').map(|s| s.trim()).collect();
+    let (names, lines) = crate::input::csv_lines(text)?;
+    let header = names.join(",");
     let col = |n: &str| names.iter().position(|c| *c == n);
     let mut idx = [0usize; CHANNELS];
     for (i, name) in CHANNEL_NAMES.iter().enumerate() {

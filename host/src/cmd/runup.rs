@@ -32,12 +32,8 @@ pub struct RunRow {
 /// Parses a run-up CSV (header with `omega1`, `r_h`, optional `r_l`,
 /// `rub_indicator`; other columns ignored). Errors name line and column.
 pub fn parse_runup_csv(text: &str) -> Result<Vec<RunRow>, String> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-    let (_, header) = lines.next().ok_or("the file is empty")?;
-    let names: Vec<&str> = header.split(',').map(|s| s.trim()).collect();
+    let (names, lines) = crate::input::csv_lines(text)?;
+    let header = names.join(",");
     let col = |n: &str| names.iter().position(|c| *c == n);
     let need = |n: &str| {
         col(n).ok_or_else(|| format!("the header `{header}` has no column `{n}` (need omega1,r_h)"))
