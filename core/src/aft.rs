@@ -51,25 +51,7 @@ impl<S: Scalar> Contact<S> {
     /// derivative [[∂Fx/∂x, ∂Fx/∂y], [∂Fy/∂x, ∂Fy/∂y]]. Zero for r ≤ δ.
     #[inline]
     pub fn force(&self, x: S, y: S) -> Option<([S; 2], [S; 4])> {
-        let r2 = x * x + y * y;
-        if r2 <= self.delta * self.delta {
-            return None;
-        }
-        let r = r2.sqrt();
-        let s = S::ONE - self.delta / r;
-        let u = x - self.mu * y;
-        let v = self.mu * x + y;
-        let q = self.delta / (r2 * r);
-        let kc = self.kc;
-        Some((
-            [kc * s * u, kc * s * v],
-            [
-                kc * (s + q * x * u),
-                kc * (-self.mu * s + q * y * u),
-                kc * (self.mu * s + q * x * v),
-                kc * (s + q * y * v),
-            ],
-        ))
+        crate::rub::force(self.kc, self.delta, self.mu, x, y)
     }
 }
 

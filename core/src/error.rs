@@ -1,5 +1,6 @@
 //! Error types of the core: small `Copy` enums, never a panic.
 
+use crate::speed::SpeedOutOfRange;
 use core::fmt;
 
 /// A field of [`crate::RotorParams`], named as in the `[rotor]` table of `rotor.toml`.
@@ -147,7 +148,7 @@ pub enum Error {
         /// Exclusive upper bound for this Nh (`f64::INFINITY` if none).
         max: f64,
     },
-    /// The LP speed ω1 is non-finite, negative or above [`crate::OMEGA_MAX`].
+    /// The LP speed ω1 is non-finite, negative or above [`OMEGA_MAX`](crate::speed::OMEGA_MAX).
     SpeedOutOfRange {
         /// The rejected ω1 [rad/s].
         omega1: f64,
@@ -205,11 +206,7 @@ impl fmt::Display for Error {
                 f,
                 "parameter `lam` = {lambda}: the harmonic set needs 1 < lam < {max} for this Nh"
             ),
-            Error::SpeedOutOfRange { omega1 } => write!(
-                f,
-                "LP speed omega1 = {omega1} rad/s is out of range [0, {}]",
-                crate::OMEGA_MAX
-            ),
+            Error::SpeedOutOfRange { omega1 } => fmt::Display::fmt(&SpeedOutOfRange { omega1 }, f),
             Error::SingularReceptance { harmonic } => write!(
                 f,
                 "linear dynamic stiffness of harmonic #{harmonic} is singular"

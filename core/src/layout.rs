@@ -17,6 +17,7 @@
 //! checked by the solver (λ = 1 gives k = (−1, 1) zero frequency; at
 //! λ = p/q with p + q ≤ Nh another combination has zero frequency).
 
+pub use crate::scalar::Zeroed;
 use crate::scalar::{Cplx, Scalar};
 
 /// Number of DOFs of the model.
@@ -234,29 +235,6 @@ pub fn diamond_get<S: Scalar>(table: &[Cplx<S>], p: usize, m1: i32, m2: i32) -> 
 #[inline]
 pub const fn twiddle_index(k: i32, n: usize, grid: usize) -> usize {
     ((k as isize).wrapping_mul(n as isize) as usize) & (grid - 1)
-}
-
-/// Types with a compile-time all-zero value (so that workspaces can be
-/// built by a `const fn` and placed in a `static` / `.bss`).
-pub trait Zeroed: Copy + 'static {
-    /// The zero value.
-    const ZEROED: Self;
-}
-
-impl Zeroed for f64 {
-    const ZEROED: Self = 0.0;
-}
-impl Zeroed for f32 {
-    const ZEROED: Self = 0.0;
-}
-impl Zeroed for usize {
-    const ZEROED: Self = 0;
-}
-impl<S: Zeroed> Zeroed for Cplx<S> {
-    const ZEROED: Self = Cplx {
-        re: S::ZEROED,
-        im: S::ZEROED,
-    };
 }
 
 /// Fixed-capacity storage used by the workspaces: an array of any length.

@@ -50,6 +50,7 @@ extern crate std;
 
 pub mod aft;
 pub mod amplitude;
+pub mod crc;
 pub mod dft;
 pub mod envelope;
 pub mod error;
@@ -62,13 +63,15 @@ pub mod params;
 pub mod receptance;
 pub mod residual;
 pub mod root;
+pub mod rub;
 pub mod scalar;
 pub mod solve;
+pub mod speed;
 
 pub use error::{Error, Field, Requirement};
 pub use layout::{Dims, Nh5, Order};
 pub use model::RotorModel;
 pub use newton::{NewtonOptions, NewtonReport};
 pub use params::RotorParams;
-pub use receptance::OMEGA_MAX;
 pub use solve::{solve, Guess, Route, Solution, Workspace, Workspace32, Workspace64};
+pub use speed::OMEGA_MAX;

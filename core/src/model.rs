@@ -144,15 +144,14 @@ impl RotorModel {
     }
 
     /// Rub force (F_x, F_y) on the casing side (Eq. 1/2) for HP deflection
-    /// (x, y); the generalised force on the rotor is the negative.
+    /// (x, y); the generalised force on the rotor is the negative
+    /// ([`crate::rub::force`], shared with the AFT).
     pub fn rub_force(&self, x: f64, y: f64) -> (f64, f64) {
         let p = &self.params;
-        let r = libm::sqrt(x * x + y * y);
-        if r <= p.delta {
-            return (0.0, 0.0);
+        match crate::rub::force(p.kc, p.delta, p.mu, x, y) {
+            Some(([fx, fy], _)) => (fx, fy),
+            None => (0.0, 0.0),
         }
-        let s = p.kc * (1.0 - p.delta / r);
-        (s * (x - p.mu * y), s * (p.mu * x + y))
     }
 
     /// Indices of the LP and HP translational DOFs (x, y).

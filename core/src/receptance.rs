@@ -15,9 +15,6 @@ use crate::model::RotorModel;
 use crate::scalar::Cplx;
 use core::marker::PhantomData;
 
-/// Highest LP speed accepted by the solver [rad/s].
-pub const OMEGA_MAX: f64 = 1.0e5;
-
 type C64 = Cplx<f64>;
 
 /// Linear data of one harmonic at the prepared speed.
@@ -98,9 +95,8 @@ impl<D: Dims> Receptance<D> {
 
     /// Checks ω1 and λ against the solver's preconditions.
     pub fn check_speed(model: &RotorModel, omega1: f64) -> Result<(), Error> {
-        if !(omega1.is_finite() && (0.0..=OMEGA_MAX).contains(&omega1)) {
-            return Err(Error::SpeedOutOfRange { omega1 });
-        }
+        crate::speed::check_omega(omega1)
+            .map_err(|e| Error::SpeedOutOfRange { omega1: e.omega1 })?;
         let lambda = model.lambda();
         let max = lambda_max(D::NH);
         if !(lambda > 1.0 && lambda < max) {

@@ -7,6 +7,29 @@
 use core::fmt::Debug;
 use core::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
+/// Types with a compile-time all-zero value (so that workspaces can be
+/// built by a `const fn` and placed in a `static` / `.bss`).
+pub trait Zeroed: Copy + 'static {
+    /// The zero value.
+    const ZEROED: Self;
+}
+
+impl Zeroed for f64 {
+    const ZEROED: Self = 0.0;
+}
+impl Zeroed for f32 {
+    const ZEROED: Self = 0.0;
+}
+impl Zeroed for usize {
+    const ZEROED: Self = 0;
+}
+impl<S: Zeroed> Zeroed for Cplx<S> {
+    const ZEROED: Self = Cplx {
+        re: S::ZEROED,
+        im: S::ZEROED,
+    };
+}
+
 /// A real floating-point type usable by the AFT, residual and Newton layers.
 pub trait Scalar:
     Copy
@@ -21,7 +44,7 @@ pub trait Scalar:
     + AddAssign
     + SubAssign
     + MulAssign
-    + crate::layout::Zeroed
+    + Zeroed
 {
     /// Additive identity.
     const ZERO: Self;

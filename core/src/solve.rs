@@ -413,8 +413,7 @@ fn grazing_speed<E: RowTransform<N>, D: Dims, const N: usize>(
     let mut k = 1.0;
     loop {
         let w = omega1 + dir * k * step;
-        if !(0.0..=crate::receptance::OMEGA_MAX).contains(&w)
-            || libm::fabs(w - omega1) > GRAZING_REACH * omega1
+        if crate::speed::check_omega(w).is_err() || libm::fabs(w - omega1) > GRAZING_REACH * omega1
         {
             return Ok(None);
         }
