@@ -3,8 +3,11 @@
 //! included; single-valuedness errors.
 
 use dualrub::continuation::{sweep, Silent, SweepSettings};
+use dualrub::core::envelope::Rotor;
 use dualrub::core::RotorModel;
-use dualrub::pai::{Curve, OriginChoice, PaiLayout, PaiSettings, Rotor, PAPER_ORIGINS};
+use dualrub::pai::{
+    curve_name, Curve, OriginChoice, PaiLayout, PaiSettings, CURVES, PAPER_ORIGINS,
+};
 use dualrub::HostError;
 
 fn reference_curve() -> (RotorModel, dualrub::continuation::Branch, Curve) {
@@ -82,7 +85,7 @@ fn round_trip_reproduces_the_sweep_curve_both_rotors() {
     let (model, _branch, curve) = reference_curve();
     let fine = fine_branch(&model);
     let delta = model.params().delta;
-    for rotor in Rotor::BOTH {
+    for rotor in CURVES {
         let layout = PaiLayout::new(&curve, rotor, delta, &PaiSettings::default()).unwrap();
         assert_eq!(layout.len(), 8000, "{rotor:?}");
         let origins: Vec<f64> = layout.parts.iter().map(|p| p.omega0).collect();
@@ -104,7 +107,7 @@ fn round_trip_reproduces_the_sweep_curve_both_rotors() {
         }
         eprintln!(
             "{}: max |dr| = {:.3e} delta at omega1 = {at:.2}",
-            rotor.name(),
+            curve_name(rotor),
             worst / delta
         );
         assert!(worst <= 1e-3 * delta, "{rotor:?}: {worst:e} at {at}");
@@ -182,7 +185,7 @@ fn automatic_origins_and_r0() {
         let o: Vec<f64> = l.parts.iter().map(|p| p.omega0).collect();
         eprintln!(
             "{}: auto r0 = {:.4} delta, origins {o:?}",
-            rotor.name(),
+            curve_name(rotor),
             l.r0 / delta
         );
         assert_eq!(o.len(), 5);
@@ -231,4 +234,67 @@ fn a_curve_that_is_not_single_valued_is_an_error_naming_the_sector() {
     };
     let e = PaiLayout::new(&curve, Rotor::Hp, delta, &s).unwrap_err();
     assert!(e.to_string().contains("4 times"), "{e}");
+}
+
+/// The typed form of a curve (`CurveData`, JSON) and the flat checkpoint
+/// encoding give back a curve that samples to the same radii, bit for bit;
+/// the flat layout is the one checkpoints written before the typed form
+/// hold (built here by hand from its documented layout, not by `encode`).
+#[test]
+fn curve_typed_form_and_flat_checkpoint_layout() {
+    use dualrub::pai::{CurveData, Segment};
+    let (model, _, curve) = reference_curve();
+    let delta = model.params().delta;
+    let layouts: Vec<PaiLayout> = CURVES
+        .iter()
+        .map(|&r| PaiLayout::new(&curve, r, delta, &PaiSettings::default()).unwrap())
+        .collect();
+    let radii = |c: &Curve| -> Vec<Vec<u64>> {
+        layouts
+            .iter()
+            .map(|l| l.sample(c).unwrap().iter().map(|x| x.to_bits()).collect())
+            .collect()
+    };
+    let want = radii(&curve);
+    let data = curve.to_data(false);
+    assert!(data.segments.len() >= 3, "{}", data.segments.len());
+    // JSON round trip of the typed form.
+    let json = serde_json::to_string(&data).unwrap();
+    assert!(json.contains("\"kind\":\"contact\"") && json.contains("\"kind\":\"linear\""));
+    let back: CurveData = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, data);
+    assert_eq!(radii(&Curve::from_data(back, None).unwrap()), want);
+    // The flat layout, written out by hand.
+    let mut flat = vec![data.from, data.to, data.segments.len() as f64];
+    for s in &data.segments {
+        match s {
+            Segment::Linear { w_a, w_b } => flat.extend([0.0, *w_a, *w_b]),
+            Segment::Contact { pts } => {
+                flat.extend([1.0, pts.len() as f64]);
+                flat.extend(pts.iter().flat_map(|p| [p.0, p.1, p.2]));
+            }
+        }
+    }
+    let knots = data.linear.as_ref().unwrap();
+    flat.push(knots.len() as f64);
+    flat.extend(knots.iter().flat_map(|p| [p.0, p.1, p.2]));
+    assert_eq!(curve.encode(false), flat);
+    assert_eq!(radii(&Curve::decode(&flat, None).unwrap()), want);
+    // Shared linear response: marker −1, the response given on decoding.
+    let shared =
+        std::sync::Arc::new(dualrub::pai::LinearResponse::from_points(knots.clone()).unwrap());
+    let enc = curve.encode(true);
+    assert_eq!(enc[enc.len() - 1], -1.0);
+    assert_eq!(enc[..enc.len() - 1], flat[..enc.len() - 1]);
+    assert_eq!(radii(&Curve::decode(&enc, Some(&shared)).unwrap()), want);
+    assert!(Curve::decode(&enc, None).is_err());
+    // Malformed: a segment tag other than 0 or 1, a count past the end.
+    let mut bad = flat.clone();
+    bad[3] = 0.5;
+    let e = Curve::decode(&bad, None).unwrap_err().to_string();
+    assert!(e.contains("segment tag 0.5"), "{e}");
+    let e = Curve::decode(&flat[..flat.len() - 2], None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("linear knot count"), "{e}");
 }

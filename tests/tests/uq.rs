@@ -2,7 +2,7 @@
 //! scanning method, the paper's qualitative findings, and bad input.
 
 use dualrub::core::{Field, RotorParams};
-use dualrub::pai::Rotor;
+use dualrub::pai::{curve_name, CURVES};
 use dualrub::uq::chebyshev::{collocation_points, Basis, Surrogate};
 use dualrub::uq::ism::{self, IsmSettings};
 use dualrub::uq::{self, IntervalModel, Uncertain, UqResult, UqSettings};
@@ -84,9 +84,9 @@ fn case_2_surrogate_against_ism_21() {
     )
     .unwrap();
     assert!(i.complete && i.total == 21 && i.kept.len() == 21);
-    for (k, rotor) in Rotor::BOTH.iter().enumerate() {
+    for (k, rotor) in CURVES.iter().enumerate() {
         let e = ism::eta(
-            rotor.name(),
+            curve_name(*rotor),
             &r.bounds[k],
             &i.envelope.lo[k],
             &i.envelope.hi[k],
@@ -134,9 +134,9 @@ fn two_variable_case_against_ism_21_by_21() {
     )
     .unwrap();
     assert_eq!(i.total, 441);
-    for (k, rotor) in Rotor::BOTH.iter().enumerate() {
+    for (k, rotor) in CURVES.iter().enumerate() {
         let e = ism::eta(
-            rotor.name(),
+            curve_name(*rotor),
             &r.bounds[k],
             &i.envelope.lo[k],
             &i.envelope.hi[k],

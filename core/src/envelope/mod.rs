@@ -1081,8 +1081,11 @@ pub struct Location {
 }
 
 /// Radius at which the ray at `theta` (α1 ≤ θ ≤ α2, α2 − α1 < π) meets the
-/// chord from (α1, ρ1) to (α2, ρ2).
-fn chord_radius(a1: f64, r1: f64, a2: f64, r2: f64, theta: f64) -> f64 {
+/// chord from (α1, ρ1) to (α2, ρ2) in the scaled polar plane: the band
+/// between samples as [`check`] and [`locate`] see it. Outside [α1, α2] the
+/// nearer end's radius; 0 if the chord does not meet the ray. The host
+/// builds its envelope sectors with this same function.
+pub fn chord_radius(a1: f64, r1: f64, a2: f64, r2: f64, theta: f64) -> f64 {
     if theta <= a1 {
         return r1;
     }

@@ -211,7 +211,7 @@ pub fn stage_ism(
             None => interval::describe(&res.space.vars),
         };
         for k in 0..2 {
-            let name = format!("ism_{}", crate::pai::Rotor::BOTH[k].name());
+            let name = format!("ism_{}", crate::pai::curve_name(crate::pai::CURVES[k]));
             output::stage_plot(
                 files,
                 &name,
@@ -232,7 +232,7 @@ pub fn stage_ism(
 /// `ir`, r_h then r_l.
 pub fn eta_reports(res: &UqResult, ir: &IsmResult) -> [ism::EtaReport; 2] {
     [0, 1].map(|k| {
-        let rotor = crate::pai::Rotor::BOTH[k].name();
+        let rotor = crate::pai::curve_name(crate::pai::CURVES[k]);
         ism::eta(
             rotor,
             &res.bounds[k],

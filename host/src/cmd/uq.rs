@@ -189,7 +189,7 @@ pub fn report(res: &UqResult) -> String {
         let w = output::sector_widths(l, &res.bounds[k]);
         s.push_str(&format!(
             "{}: r0 = {:.4e} m, origins {:?} rad/s, max band width per sector [um]: {}\n",
-            l.rotor.name(),
+            crate::pai::curve_name(l.rotor),
             l.r0,
             l.parts
                 .iter()

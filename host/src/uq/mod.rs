@@ -32,8 +32,9 @@ use rayon::prelude::*;
 
 use crate::continuation::{sweep, Branch, Silent, SweepSettings};
 use crate::error::HostError;
-use crate::pai::{Curve, LinearResponse, OriginChoice, PaiLayout, PaiSettings, Rotor};
+use crate::pai::{Curve, LinearResponse, OriginChoice, PaiLayout, PaiSettings};
 pub use chebyshev::{Basis, Surrogate};
+use dualrub_core::envelope::Rotor;
 pub use interval::{case, IntervalModel, Uncertain};
 
 /// Default surrogate order q for n variables.
@@ -344,7 +345,7 @@ impl Bounds {
 }
 
 /// Timings of a UQ run [s].
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Timings {
     /// Nominal sweep, curve and layouts.
     pub nominal_s: f64,

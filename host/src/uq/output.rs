@@ -3,13 +3,13 @@
 
 use std::collections::BTreeMap;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::ism::{EtaReport, IsmResult};
 use super::{Bounds, UqResult};
 use crate::error::HostError;
 use crate::output::OutputSet;
-use crate::pai::{PaiLayout, Rotor};
+use crate::pai::{curve_name, PaiLayout, CURVES};
 use crate::plot::{Color, LegendPosition, LinePlot, RefLine, Series};
 
 /// Amplitudes are plotted in millimetres (the paper's unit).
@@ -31,7 +31,7 @@ pub fn bounds_csv(res: &UqResult) -> String {
     let mut s = String::from(
         "rotor,sample,origin,omega0,alpha,rho_lo,rho_hi,omega_lo,r_lo,omega_hi,r_hi,rho_nominal\n",
     );
-    for (k, rotor) in Rotor::BOTH.iter().enumerate() {
+    for (k, rotor) in CURVES.iter().enumerate() {
         let l = &res.nominal.layouts[k];
         let b = &res.bounds[k];
         for j in 0..l.len() {
@@ -40,7 +40,7 @@ pub fn bounds_csv(res: &UqResult) -> String {
             let (wh, rh) = l.to_cartesian(j, b.rho_hi[j]);
             s.push_str(&format!(
                 "{},{j},{part},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
-                rotor.name(),
+                curve_name(*rotor),
                 l.parts[part].omega0,
                 alpha,
                 b.rho_lo[j],
@@ -56,66 +56,89 @@ pub fn bounds_csv(res: &UqResult) -> String {
     s
 }
 
+/// A name from a fixed set (a parameter or curve name), `&'static str`:
+/// read back by looking it up among the known names (`de::…`). The alias
+/// keeps the derived `Deserialize` from borrowing the name from the input.
+pub type KnownName = &'static str;
+
 /// One uncertain parameter in the JSON documents.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct VarDoc {
     /// Parameter name (`[rotor]` key).
-    pub name: &'static str,
+    #[serde(deserialize_with = "de::field_name")]
+    pub name: KnownName,
     /// Nominal value.
+    #[serde(default)]
     pub nominal: f64,
     /// Relative half-width β.
     pub beta: f64,
     /// Lower and upper value.
+    #[serde(default)]
     pub interval: [f64; 2],
 }
 
 /// A rotor's layout summary.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct LayoutDoc {
     /// `r_h` or `r_l`.
-    pub rotor: &'static str,
+    #[serde(deserialize_with = "de::curve")]
+    pub rotor: KnownName,
     /// Origin ordinate r0 [m].
     pub r0: f64,
     /// Amplification [rad/s per metre].
     pub a_scale: f64,
     /// Origin speeds ω0 [rad/s].
+    #[serde(default)]
     pub omega0: Vec<f64>,
     /// Angle samples per sector.
+    #[serde(default)]
     pub samples: Vec<usize>,
     /// Largest band width (ρ_hi − ρ_lo)/A per sector [m].
+    #[serde(default)]
     pub max_width_m: Vec<f64>,
     /// Largest RMS residual of the least-squares fit (ρ units).
+    #[serde(default)]
     pub max_fit_rms: f64,
 }
 
 /// The `uq.json` document.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct UqDoc {
     /// Case number, if run by `--case`.
     pub case: Option<u32>,
     /// Uncertain parameters.
     pub uncertain: Vec<VarDoc>,
     /// Number of variables n.
+    #[serde(default)]
     pub variables: usize,
     /// Surrogate order q.
+    #[serde(default)]
     pub order: usize,
     /// Basis terms n̂.
+    #[serde(default)]
     pub terms: usize,
     /// Collocation samples (sweeps).
+    #[serde(default)]
     pub sample_count: usize,
     /// Seed of the collocation choice.
+    #[serde(default)]
     pub seed: u64,
     /// The collocation points γ.
+    #[serde(default)]
     pub collocation_points: Vec<Vec<f64>>,
     /// Per-rotor layouts.
     pub layouts: Vec<LayoutDoc>,
     /// Why the origins differ from the configured ones (empty if not).
+    #[serde(default)]
     pub origins_note: String,
     /// Bounds method.
+    #[serde(skip_deserializing)]
     pub bounds_method: &'static str,
     /// Timings [s].
+    #[serde(default)]
     pub timings: super::Timings,
     /// Nominal rotor parameters.
+    #[serde(default, deserialize_with = "de::parameter_map")]
     pub parameters: BTreeMap<&'static str, f64>,
 }
 
@@ -159,7 +182,7 @@ pub fn uq_doc(res: &UqResult, case: Option<u32>, seed: u64) -> UqDoc {
             .map(|k| {
                 let l = &res.nominal.layouts[k];
                 LayoutDoc {
-                    rotor: l.rotor.name(),
+                    rotor: curve_name(l.rotor),
                     r0: l.r0,
                     a_scale: l.a_scale,
                     omega0: l.parts.iter().map(|p| p.omega0).collect(),
@@ -312,13 +335,13 @@ pub fn envelopes(l: &PaiLayout, b: &Bounds) -> (super::Polyline, super::Polyline
 /// Fig. 13–21 style: red band = surrogate range, blue = deterministic
 /// response, clearance line.
 pub fn band_plot(res: &UqResult, k: usize, title: &str) -> LinePlot {
-    let rotor = Rotor::BOTH[k];
+    let rotor = CURVES[k];
     let l = &res.nominal.layouts[k];
     let (lo, hi) = res.bounds[k].cartesian(l);
     let mut p = LinePlot::new(
         title,
         "LP speed omega1 [rad/s]",
-        &format!("{} [mm]", rotor.name()),
+        &format!("{} [mm]", curve_name(rotor)),
     );
     p.series.push(band_series(l, &lo, &hi));
     let det: Vec<(f64, f64)> = res
@@ -334,7 +357,7 @@ pub fn band_plot(res: &UqResult, k: usize, title: &str) -> LinePlot {
         Color::BLUE,
     ));
     // The rub is on the HP rotor: the clearance belongs on its plot only.
-    if rotor == Rotor::Hp {
+    if rotor == dualrub_core::envelope::Rotor::Hp {
         let delta = res.nominal.model.params().delta;
         p.hlines.push(RefLine::new(
             delta * MM,
@@ -356,7 +379,7 @@ pub fn polar_plot(res: &UqResult, k: usize, part: usize) -> LinePlot {
     let mut plot = LinePlot::new(
         &format!(
             "{}: polar sector {part} (origin {:.1} rad/s, r0 = {:.4} mm, A = {:.0e} rad/s/m)",
-            l.rotor.name(),
+            curve_name(l.rotor),
             p.omega0,
             l.r0 * MM,
             l.a_scale
@@ -398,7 +421,7 @@ pub fn ism_plot(res: &UqResult, ism: &IsmResult, k: usize, title: &str) -> LineP
     let mut p = LinePlot::new(
         title,
         "LP speed omega1 [rad/s]",
-        &format!("{} [mm]", l.rotor.name()),
+        &format!("{} [mm]", curve_name(l.rotor)),
     );
     for (i, s) in ism.kept.iter().enumerate() {
         let mut ser = Series::line(
@@ -418,7 +441,7 @@ pub fn ism_plot(res: &UqResult, ism: &IsmResult, k: usize, title: &str) -> LineP
         s.size = 3;
         p.series.push(s);
     }
-    if l.rotor == Rotor::Hp {
+    if l.rotor == dualrub_core::envelope::Rotor::Hp {
         let delta = res.nominal.model.params().delta;
         p.hlines
             .push(RefLine::new(delta * MM, "clearance", Color::GREY));
@@ -475,12 +498,12 @@ pub fn stage_uq_plots(
     title: &str,
 ) -> Result<Vec<String>, HostError> {
     let mut names = Vec::new();
-    for (k, rotor) in Rotor::BOTH.iter().enumerate() {
-        let name = format!("uq_{}", rotor.name());
+    for (k, rotor) in CURVES.iter().enumerate() {
+        let name = format!("uq_{}", curve_name(*rotor));
         stage_plot(
             files,
             &name,
-            &band_plot(res, k, &format!("{title}: {}", rotor.name())),
+            &band_plot(res, k, &format!("{title}: {}", curve_name(*rotor))),
         )?;
         names.push(name);
     }
@@ -493,4 +516,43 @@ pub fn stage_uq_plots(
         }
     }
     Ok(names)
+}
+
+/// Reading the documents back: the `&'static str` names of the writer are
+/// the known parameter and curve names, so a name read from a file is
+/// looked up among them (an unknown one is an error naming it).
+mod de {
+    use std::collections::BTreeMap;
+
+    use dualrub_core::Field;
+    use serde::{Deserialize, Deserializer};
+
+    fn field(name: &str) -> Result<&'static str, String> {
+        Field::from_name(name)
+            .map(Field::name)
+            .ok_or_else(|| format!("unknown parameter `{name}`"))
+    }
+
+    /// A parameter name ([`Field::name`]).
+    pub fn field_name<'de, D: Deserializer<'de>>(d: D) -> Result<&'static str, D::Error> {
+        field(&String::deserialize(d)?).map_err(serde::de::Error::custom)
+    }
+
+    /// A curve name ([`crate::pai::curve_name`]).
+    pub fn curve<'de, D: Deserializer<'de>>(d: D) -> Result<&'static str, D::Error> {
+        let name = String::deserialize(d)?;
+        crate::pai::rotor_of_curve(&name)
+            .map(crate::pai::curve_name)
+            .ok_or_else(|| serde::de::Error::custom(format!("unknown rotor `{name}`")))
+    }
+
+    /// A map from parameter names.
+    pub fn parameter_map<'de, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<BTreeMap<&'static str, f64>, D::Error> {
+        BTreeMap::<String, f64>::deserialize(d)?
+            .into_iter()
+            .map(|(k, v)| Ok((field(&k).map_err(serde::de::Error::custom)?, v)))
+            .collect()
+    }
 }

@@ -1,0 +1,128 @@
+//! The host's verdicts of a measured point against an [`EnvelopeSet`]
+//! (`dualrub envelope check`).
+
+use dualrub_core::envelope::{self as env, BandId, Condition, Kind, Rotor, Verdict};
+use serde::{Deserialize, Serialize};
+
+use super::EnvelopeSet;
+
+impl EnvelopeSet {
+    /// [`EnvelopeSet::check`] with the HP healthy band clipped at the
+    /// clearance `delta` \[m\] ([`env::clip_healthy`]): an HP amplitude above
+    /// δ is never `healthy`. The report's `healthy` is the clipped verdict.
+    pub fn check_with_clearance(
+        &self,
+        rotor: Rotor,
+        omega1: f64,
+        amplitude: f64,
+        delta: f64,
+    ) -> CheckReport {
+        let mut report = self.check(rotor, omega1, amplitude);
+        let band = |kind| self.band(BandId { rotor, kind });
+        let rub = band(Kind::Rub).map_or(Verdict::OutOfRange, |b| b.check(omega1, amplitude));
+        let healthy = band(Kind::Healthy).map(|b| {
+            let v = env::clip_healthy(b.check(omega1, amplitude), rotor, amplitude, delta);
+            let loc = (v == Verdict::Inside)
+                .then(|| env::locate(b, omega1, amplitude))
+                .flatten();
+            (v, loc)
+        });
+        let condition = env::assess(rub, healthy.map_or(Verdict::OutOfRange, |h| h.0));
+        report.healthy = healthy.map(|(v, l)| VerdictRecord::new(v, l));
+        report.condition = condition.code().to_string();
+        report.condition_text = condition.to_string();
+        report
+    }
+
+    /// The host's check of (ω1, amplitude) against the rub envelope and the
+    /// healthy band of `rotor` (a missing band counts as `OutOfRange`),
+    /// without the clearance (see [`EnvelopeSet::check_with_clearance`]).
+    pub fn check(&self, rotor: Rotor, omega1: f64, amplitude: f64) -> CheckReport {
+        let one = |kind| {
+            self.band(BandId { rotor, kind }).map(|b| {
+                (
+                    b.check(omega1, amplitude),
+                    env::locate(b, omega1, amplitude),
+                )
+            })
+        };
+        let rub = one(Kind::Rub);
+        let healthy = one(Kind::Healthy);
+        let condition = env::assess(
+            rub.map_or(Verdict::OutOfRange, |r| r.0),
+            healthy.map_or(Verdict::OutOfRange, |r| r.0),
+        );
+        CheckReport {
+            omega1,
+            amplitude,
+            rotor: rotor.name().to_string(),
+            rub: rub.map(|(v, l)| VerdictRecord::new(v, l)),
+            healthy: healthy.map(|(v, l)| VerdictRecord::new(v, l)),
+            condition: condition.code().to_string(),
+            condition_text: condition.to_string(),
+        }
+    }
+}
+
+/// One band's verdict, as in `dualrub envelope check --json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VerdictRecord {
+    /// `inside`, `above`, `below`, `between`, `out_of_range`, `invalid_input`.
+    pub verdict: String,
+    /// r − nearest admissible amplitude below r \[m\] (0 if none):
+    /// [`Verdict::distances`].
+    pub above: f64,
+    /// Nearest admissible amplitude above r − r \[m\] (0 if none).
+    pub below: f64,
+    /// The sector whose band contains the point ([`env::locate`]), if any.
+    pub sector: Option<usize>,
+    /// The point's polar angle in that sector \[rad\].
+    pub alpha: Option<f64>,
+}
+
+impl VerdictRecord {
+    fn new(v: Verdict, loc: Option<env::Location>) -> Self {
+        let (above, below) = v.distances();
+        VerdictRecord {
+            verdict: v.code().to_string(),
+            above,
+            below,
+            sector: loc.map(|l| l.sector),
+            alpha: loc.map(|l| l.alpha),
+        }
+    }
+}
+
+/// The result of `dualrub envelope check`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckReport {
+    /// LP speed \[rad/s\].
+    pub omega1: f64,
+    /// Measured amplitude \[m\].
+    pub amplitude: f64,
+    /// `hp` or `lp`.
+    pub rotor: String,
+    /// Against the rub envelope (`null` if the file has none for the rotor).
+    pub rub: Option<VerdictRecord>,
+    /// Against the healthy (no-rub) band (`null` if none).
+    pub healthy: Option<VerdictRecord>,
+    /// [`Condition::code`]: `healthy`, `rub`, `both`, `anomalous`,
+    /// `out_of_range`, `invalid_input`.
+    pub condition: String,
+    /// The condition in words.
+    pub condition_text: String,
+}
+
+/// Parses a [`Condition::code`].
+pub fn parse_condition(code: &str) -> Option<Condition> {
+    [
+        Condition::Healthy,
+        Condition::Rub,
+        Condition::Both,
+        Condition::Anomalous,
+        Condition::OutOfRange,
+        Condition::InvalidInput,
+    ]
+    .into_iter()
+    .find(|c| c.code() == code)
+}

@@ -1,0 +1,216 @@
+//! Envelopes from a UQ run (PAI + Chebyshev surrogate, docs/model.md
+//! §4–5): the rub envelope from the surrogate bounds on the PAI grid, the
+//! healthy band from the interval model's linear responses.
+
+use dualrub_core::envelope::{BandId, Kind, Precision, Rotor};
+use dualrub_core::{Field, RotorModel};
+
+use super::{polar_sectors, BandData, EnvelopeSet, SectorData, DEFAULT_A_SCALE, NO_RUB_CLEARANCE};
+use crate::continuation::{sweep, Silent, SweepSettings};
+use crate::error::HostError;
+
+// From a UQ run (PAI + Chebyshev surrogate, docs/model.md §4–5)
+// ---------------------------------------------------------------------------
+
+/// One PAI sector from its angle samples (uniform, in path order, α_end
+/// not included) and bounds: reversed if α decreases, and closed at α_end
+/// by linear extrapolation of the last two samples (clamped to
+/// 0 ≤ ρ_lo ≤ ρ_hi), so that neighbouring sectors meet on r = r0 without
+/// the one-step gap the PAI's sampling leaves.
+pub(super) fn pai_sector(
+    omega0: f64,
+    r0: f64,
+    a_scale: f64,
+    mut alpha: Vec<f64>,
+    mut rho_lo: Vec<f64>,
+    mut rho_hi: Vec<f64>,
+    alpha_end: f64,
+) -> SectorData {
+    let extend = |v: &mut Vec<f64>| {
+        let e = match v.as_slice() {
+            [.., a, b] => 2.0 * b - a,
+            [b] => *b,
+            [] => 0.0,
+        };
+        v.push(e);
+    };
+    if alpha.last() != Some(&alpha_end) {
+        alpha.push(alpha_end);
+        extend(&mut rho_lo);
+        extend(&mut rho_hi);
+        let n = rho_lo.len() - 1;
+        rho_lo[n] = rho_lo[n].max(0.0);
+        rho_hi[n] = rho_hi[n].max(rho_lo[n]);
+    }
+    if alpha.len() >= 2 && alpha[alpha.len() - 1] < alpha[0] {
+        alpha.reverse();
+        rho_lo.reverse();
+        rho_hi.reverse();
+    }
+    SectorData {
+        omega0,
+        r0,
+        a_scale,
+        alpha,
+        rho_lo,
+        rho_hi,
+    }
+}
+
+/// The rub envelope of one rotor from a UQ result: one sector per PAI part
+/// (origin ω0, r0 and A of the layout), the part's angle samples with the
+/// surrogate bounds ρ_lo, ρ_hi. The PAI samples a part at
+/// α_start + i·(α_end − α_start)/N, i < N, so α_end (where the part meets
+/// the next one on r = r0, or the curve's end) is not a sample; the sector
+/// is closed there by linear extrapolation (`pai_sector`).
+pub fn band_from_uq(res: &crate::uq::UqResult, rotor: Rotor) -> Result<BandData, HostError> {
+    let k = match rotor {
+        Rotor::Hp => 0,
+        Rotor::Lp => 1,
+    };
+    let layout = &res.nominal.layouts[k];
+    let bounds = &res.bounds[k];
+    let mut sectors = Vec::with_capacity(layout.parts.len());
+    for (pi, part) in layout.parts.iter().enumerate() {
+        let range = part.offset..part.offset + part.samples;
+        let (Some(lo), Some(hi)) = (bounds.rho_lo.get(range.clone()), bounds.rho_hi.get(range))
+        else {
+            return Err(HostError::EnvelopeBuild {
+                message: format!(
+                    "UQ bounds of {} part {pi}: fewer samples than the layout",
+                    rotor.name()
+                ),
+            });
+        };
+        let n = part.samples;
+        let step = (part.alpha_end - part.alpha_start) / n as f64;
+        let alpha: Vec<f64> = (0..n).map(|i| part.alpha_start + i as f64 * step).collect();
+        sectors.push(pai_sector(
+            part.omega0,
+            layout.r0,
+            layout.a_scale,
+            alpha,
+            lo.to_vec(),
+            hi.to_vec(),
+            part.alpha_end,
+        ));
+    }
+    Ok(BandData {
+        id: BandId::new(rotor, Kind::Rub),
+        sectors,
+    })
+}
+
+/// The healthy (no-rub) band for a UQ case: the linear responses (clearance
+/// [`NO_RUB_CLEARANCE`]) of the nominal parameters and of every vertex of
+/// the interval box (2^n + 1 sweeps), merged ray by ray ([`polar_sectors`]:
+/// the band is their radial span, as the PAI's bounds are of the samples).
+/// Exact for responses monotone in each parameter over the interval (the
+/// eccentricities, damping), an inner approximation otherwise.
+pub fn healthy_band_for_uq(
+    space: &crate::uq::IntervalModel,
+    rotor: Rotor,
+    r0: f64,
+    a_scale: f64,
+    samples: usize,
+) -> Result<BandData, HostError> {
+    let n = space.dim();
+    let mut gammas = vec![vec![0.0; n]];
+    for mask in 0..(1usize << n) {
+        gammas.push(
+            (0..n)
+                .map(|i| if mask >> i & 1 == 1 { 1.0 } else { -1.0 })
+                .collect(),
+        );
+    }
+    let settings = SweepSettings::paper();
+    let mut curves = Vec::with_capacity(gammas.len());
+    for g in &gammas {
+        let mut p = space.params(g);
+        *p.get_mut(Field::Delta) = NO_RUB_CLEARANCE;
+        let m = RotorModel::new(p).map_err(HostError::InvalidParams)?;
+        let branch = sweep(&m, &settings, &mut Silent);
+        if !branch.termination.is_success() {
+            return Err(HostError::Sweep {
+                message: format!(
+                    "no-rub sweep at gamma = [{}]: {}",
+                    g.iter()
+                        .map(|x| format!("{x:.6}"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    branch.termination
+                ),
+            });
+        }
+        curves.push(
+            branch
+                .points
+                .iter()
+                .map(|q| (q.omega1, if rotor == Rotor::Hp { q.r_h } else { q.r_l }))
+                .collect::<Vec<_>>(),
+        );
+    }
+    let names: Vec<String> = gammas
+        .iter()
+        .map(|g| format!("linear at gamma = {g:?}"))
+        .collect();
+    let list: Vec<(&str, &[(f64, f64)])> = names
+        .iter()
+        .zip(&curves)
+        .map(|(n, c)| (n.as_str(), c.as_slice()))
+        .collect();
+    Ok(BandData {
+        id: BandId::new(rotor, Kind::Healthy),
+        sectors: polar_sectors(&list, r0, a_scale, samples)?,
+    })
+}
+
+/// Options of [`from_uq_case`] and [`from_uq_dir`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct UqEnvelopeOptions {
+    /// File precision.
+    pub precision: Precision,
+    /// Rotors to include.
+    pub rotors: Vec<Rotor>,
+    /// Angle samples per sector of the healthy band (the rub envelope keeps
+    /// the PAI's grid).
+    pub samples: usize,
+}
+
+/// Envelopes of the paper's UQ case `case` (1..=9) for `model`: per rotor
+/// the rub envelope from the surrogate bounds ([`band_from_uq`], default
+/// [`crate::uq::UqSettings`]) and the healthy band ([`healthy_band_for_uq`]).
+pub fn from_uq_case(
+    model: &RotorModel,
+    case: u32,
+    opts: &UqEnvelopeOptions,
+) -> Result<EnvelopeSet, HostError> {
+    let space = crate::uq::IntervalModel::new(*model.params(), crate::uq::case(case)?)?;
+    let res = crate::uq::run_uq(&space, &crate::uq::UqSettings::default(), &|_, _| {})?;
+    from_uq_result(&res, opts)
+}
+
+/// Envelopes of a finished UQ run: per rotor the rub envelope from its
+/// surrogate bounds ([`band_from_uq`]) and the healthy band
+/// ([`healthy_band_for_uq`]) of its interval model (what [`from_uq_case`]
+/// does after running the case).
+pub fn from_uq_result(
+    res: &crate::uq::UqResult,
+    opts: &UqEnvelopeOptions,
+) -> Result<EnvelopeSet, HostError> {
+    let space = &res.space;
+    let model = &res.nominal.model;
+    let mut bands = Vec::new();
+    for &rotor in &opts.rotors {
+        let rub = band_from_uq(res, rotor)?;
+        let (r0, a) = rub
+            .sectors
+            .first()
+            .map_or((model.params().delta, DEFAULT_A_SCALE), |s| {
+                (s.r0, s.a_scale)
+            });
+        bands.push(rub);
+        bands.push(healthy_band_for_uq(space, rotor, r0, a, opts.samples)?);
+    }
+    EnvelopeSet::new(opts.precision, bands)
+}

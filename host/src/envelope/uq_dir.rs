@@ -1,0 +1,192 @@
+//! Envelopes from the files of a `dualrub uq` run (`envelope export
+//! --from-uq DIR`), read typed: `uq.json` as the [`UqDoc`] its writer
+//! produced, `bounds.csv` row by row into [`BoundsRow`] with the `csv`
+//! crate (columns by header name, so added columns are ignored).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use dualrub_core::envelope::{BandId, Kind};
+use dualrub_core::Field;
+use serde::Deserialize;
+
+use super::uq::{healthy_band_for_uq, pai_sector, UqEnvelopeOptions};
+use super::{BandData, EnvelopeSet};
+use crate::error::HostError;
+use crate::pai::{curve_name, rotor_of_curve};
+use crate::uq::output::UqDoc;
+
+/// One row of `bounds.csv` as the envelope reads it (the columns it needs;
+/// the file has more, see [`crate::uq::output::bounds_csv`]).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct BoundsRow {
+    /// `r_h` or `r_l`.
+    pub rotor: String,
+    /// Angle-sample index within the rotor (0, 1, 2, … in file order);
+    /// absent in files without the column.
+    #[serde(default)]
+    pub sample: Option<u64>,
+    /// Sector index.
+    pub origin: usize,
+    /// Polar angle α \[rad\].
+    pub alpha: f64,
+    /// Lower bound ρ_lo [rad/s, scaled plane].
+    pub rho_lo: f64,
+    /// Upper bound ρ_hi.
+    pub rho_hi: f64,
+}
+
+/// Bound samples per (rotor name, sector index): (α, ρ_lo, ρ_hi) in file
+/// order.
+pub type BoundsByPart = BTreeMap<(String, usize), Vec<[f64; 3]>>;
+
+/// The rows of a `bounds.csv` text per (rotor name, sector), each as
+/// (α, ρ_lo, ρ_hi) in file order. The angle samples of each rotor must be
+/// numbered 0, 1, 2, … in file order: a gap is a missing row.
+pub fn read_bounds_csv(text: &str) -> Result<BoundsByPart, String> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(text.as_bytes());
+    let mut next_sample: BTreeMap<String, u64> = BTreeMap::new();
+    let mut rows = BoundsByPart::new();
+    for (i, row) in reader.deserialize::<BoundsRow>().enumerate() {
+        // Header is line 1.
+        let line = i + 2;
+        let row = row.map_err(|e| format!("bounds.csv line {line}: {e}"))?;
+        if let Some(got) = row.sample {
+            let want = next_sample.entry(row.rotor.clone()).or_insert(0);
+            if got != *want {
+                return Err(format!(
+                    "bounds.csv line {line}: {} sample {got}, expected {want} (a row is missing or out of order)",
+                    row.rotor
+                ));
+            }
+            *want += 1;
+        }
+        rows.entry((row.rotor, row.origin))
+            .or_default()
+            .push([row.alpha, row.rho_lo, row.rho_hi]);
+    }
+    if rows.is_empty() && reader.headers().map_or(true, |h| h.is_empty()) {
+        return Err("bounds.csv is empty".into());
+    }
+    Ok(rows)
+}
+
+/// Envelopes from the output directory of any `dualrub uq` run:
+/// `DIR/bounds.csv` (columns `rotor, origin, alpha, rho_lo, rho_hi` and
+/// optionally `sample`, per angle sample: [`read_bounds_csv`]) and
+/// `DIR/uq.json` ([`UqDoc`]: per rotor `r0`, `a_scale`, `omega0` of the
+/// layouts; the nominal `parameters` and the `uncertain` list). The rub
+/// envelope per rotor is the surrogate bounds (sectors closed at α_end, one
+/// uniform step past the last sample: `pai_sector`); the healthy band is
+/// rebuilt from the interval model as for `--case` ([`healthy_band_for_uq`]).
+pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, HostError> {
+    let read = |name: &str| {
+        let path = dir.join(name);
+        crate::input::read_text_capped(&path, crate::input::UQ_TEXT_MAX_BYTES)
+    };
+    let bad = |message: String| HostError::EnvelopeBuild {
+        message: format!("UQ run in `{}`: {message}", dir.display()),
+    };
+    let doc: UqDoc =
+        serde_json::from_str(&read("uq.json")?).map_err(|e| bad(format!("uq.json: {e}")))?;
+    let rows = read_bounds_csv(&read("bounds.csv")?).map_err(bad)?;
+    // The interval model, for the healthy band.
+    let mut params = dualrub_core::RotorParams::REFERENCE;
+    for (k, v) in &doc.parameters {
+        let field = Field::from_name(k).ok_or_else(|| bad(format!("unknown parameter `{k}`")))?;
+        *params.get_mut(field) = *v;
+    }
+    let vars = doc
+        .uncertain
+        .iter()
+        .map(|u| {
+            let field = Field::from_name(u.name)
+                .ok_or_else(|| bad(format!("unknown uncertain parameter `{}`", u.name)))?;
+            crate::uq::Uncertain::new(field, u.beta)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let space = crate::uq::IntervalModel::new(params, vars)?;
+    let mut bands = Vec::new();
+    for &rotor in &opts.rotors {
+        let name = curve_name(rotor);
+        let layout = doc
+            .layouts
+            .iter()
+            .find(|l| rotor_of_curve(l.rotor) == Some(rotor))
+            .ok_or_else(|| bad(format!("uq.json has no layout for {name}")))?;
+        let (r0, a_scale) = (layout.r0, layout.a_scale);
+        let mut sectors = Vec::new();
+        for (k, &w0) in layout.omega0.iter().enumerate() {
+            let part = rows
+                .get(&(name.to_string(), k))
+                .ok_or_else(|| bad(format!("bounds.csv has no samples of {name} sector {k}")))?;
+            let alpha: Vec<f64> = part.iter().map(|r| r[0]).collect();
+            let end = match alpha.as_slice() {
+                [.., a, b] => 2.0 * b - a,
+                _ => return Err(bad(format!("{name} sector {k}: fewer than 2 samples"))),
+            };
+            sectors.push(pai_sector(
+                w0,
+                r0,
+                a_scale,
+                alpha,
+                part.iter().map(|r| r[1]).collect(),
+                part.iter().map(|r| r[2]).collect(),
+                end,
+            ));
+        }
+        bands.push(BandData {
+            id: BandId::new(rotor, Kind::Rub),
+            sectors,
+        });
+        bands.push(healthy_band_for_uq(
+            &space,
+            rotor,
+            r0,
+            a_scale,
+            opts.samples,
+        )?);
+    }
+    EnvelopeSet::new(opts.precision, bands)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEADER: &str =
+        "rotor,sample,origin,omega0,alpha,rho_lo,rho_hi,omega_lo,r_lo,omega_hi,r_hi,rho_nominal\n";
+
+    #[test]
+    fn bounds_rows_are_read_by_header_name() {
+        let text = format!(
+            "{HEADER}r_h,0,0,0e0,1.5e0,2e0,3e0,0,0,0,0,0\nr_h,1,0,0e0,1.25e0,2.5e0,3.5e0,0,0,0,0,0\nr_l,0,1,9e2,-1e0,1e0,4e0,0,0,0,0,0\n"
+        );
+        let rows = read_bounds_csv(&text).unwrap();
+        assert_eq!(
+            rows[&("r_h".to_string(), 0)],
+            vec![[1.5, 2.0, 3.0], [1.25, 2.5, 3.5]]
+        );
+        assert_eq!(rows[&("r_l".to_string(), 1)], vec![[-1.0, 1.0, 4.0]]);
+        // Columns in another order, without `sample` (older files).
+        let rows = read_bounds_csv("alpha,rho_hi,rho_lo,origin,rotor\n0.5,2,1,3,r_l\n").unwrap();
+        assert_eq!(rows[&("r_l".to_string(), 3)], vec![[0.5, 1.0, 2.0]]);
+    }
+
+    #[test]
+    fn bounds_errors_name_line_and_problem() {
+        let gap = format!("{HEADER}r_h,0,0,0,1,2,3,0,0,0,0,0\nr_h,2,0,0,1,2,3,0,0,0,0,0\n");
+        let e = read_bounds_csv(&gap).unwrap_err();
+        assert!(
+            e.contains("line 3") && e.contains("a row is missing"),
+            "{e}"
+        );
+        let e = read_bounds_csv(&format!("{HEADER}r_h,0,0,0,x,2,3,0,0,0,0,0\n")).unwrap_err();
+        assert!(e.contains("line 2"), "{e}");
+        let e = read_bounds_csv("rotor,origin\nr_h,0\n").unwrap_err();
+        assert!(e.contains("alpha"), "{e}");
+        assert!(read_bounds_csv("").unwrap_err().contains("empty"));
+    }
+}
