@@ -9,6 +9,7 @@ use std::sync::OnceLock;
 use dualrub::continuation::{sweep, Branch, BranchPoint, Silent, SweepSettings};
 use dualrub::simulate::{hbm_state, InitialState, SimulateOptions, Simulator};
 use dualrub::stability::changes::locate_changes;
+use dualrub::stability::monodromy::dominant_mode;
 use dualrub::stability::{analyse, assess_path, monodromy, operator_at, ExponentKind};
 use dualrub_core::{solve, Guess, NewtonOptions, RotorModel, Workspace64};
 
@@ -129,15 +130,9 @@ fn one_real_exponent_crosses_zero_at_each_fold() {
 /// Largest exponent real part of single periodic orbits of the torus,
 /// τ = (ω1 t, ω2 t + φ), over the distinct HP phases φ ∈ [0, 2π/5).
 fn monodromy_range(model: &RotorModel, omega1: f64, u: &[f64]) -> (f64, f64) {
-    let mut range = (f64::INFINITY, f64::NEG_INFINITY);
-    for j in 0..8 {
-        let phi = 2.0 * PI / 5.0 * j as f64 / 8.0;
-        // 20000 RK4 steps per period: 80000 changes the exponent by < 1e-3 1/s.
-        let f = monodromy::floquet_at_phase(model, omega1, u, 20000, phi).unwrap();
-        let s = f.max_exponent();
-        range = (range.0.min(s), range.1.max(s));
-    }
-    range
+    // 20000 RK4 steps per period: 80000 changes the exponent by < 1e-3 1/s.
+    let t = monodromy::torus_exponent(model, omega1, u, 20000, 8).unwrap();
+    (t.min(), t.max())
 }
 
 #[test]
@@ -166,7 +161,8 @@ fn hill_exponents_against_monodromy_floquet_multipliers() {
     cases.push(("2700 rad/s".into(), 2700.0, ws.condensed().to_vec()));
     for (name, omega1, u) in &cases {
         let hill = analyse(&model, *omega1, u).unwrap();
-        let (lo, hi) = monodromy_range(&model, *omega1, u);
+        let te = monodromy::torus_exponent(&model, *omega1, u, 20000, 8).unwrap();
+        let (lo, hi) = (te.min(), te.max());
         // λ = 6/5: the Nh = 5 torus solution is a family of periodic
         // orbits (phase φ); the exact variational equation along one orbit
         // feels the phase-locked harmonics k + t(6, −5) that the torus
@@ -175,8 +171,8 @@ fn hill_exponents_against_monodromy_floquet_multipliers() {
         // 1e-3 ω1 near zero), and the verdicts must agree.
         let tol = (0.01 * hill.max_exponent.abs()).max(1e-3 * omega1);
         println!(
-            "{name}: omega1 = {omega1:.3}, Hill {:.3} ({:?}), monodromy {lo:.3} .. {hi:.3}",
-            hill.max_exponent, hill.kind
+            "{name}: omega1 = {omega1:.3}, Hill {:.3} ({:?}), monodromy {lo:.3} .. {hi:.3}, phase mean {:.3}",
+            hill.max_exponent, hill.kind, te.mean
         );
         assert!(
             hill.max_exponent >= lo - tol && hill.max_exponent <= hi + tol,
@@ -348,4 +344,107 @@ fn high_speed_flags_agree_with_time_integration() {
         checked += 1;
     }
     assert_eq!(checked, 5);
+}
+
+/// Periods of the growth-rate fit: short, because the harmonic-balance
+/// state is not an exact orbit (truncation) and the unperturbed run drifts
+/// off it (at φ = 0 the rate per period rises from 13.2 to 14.5 1/s over
+/// periods 1 … 7).
+const PERIODS: usize = 4;
+
+/// Growth of a perturbation along the dominant Floquet mode of the orbit
+/// with HP phase `phase`, in the nonlinear EOM (that rotor's unbalance
+/// phase): (measured rate over the first [`PERIODS`] periods, the orbit's
+/// exponent).
+fn eigen_start_growth(model: &RotorModel, p: &BranchPoint, phase: f64) -> (f64, f64) {
+    // 5000 RK4 steps per period: the exponent agrees with 20000 to 1e-3 1/s.
+    let (s_phi, mode) = dominant_mode(model, p.omega1, &p.u, 5000, phase).unwrap();
+    let (x, v) = hbm_state(model, p.omega1, &p.u, 0.0, phase).unwrap();
+    let mut y0 = [0.0; 16];
+    y0[..8].copy_from_slice(&x);
+    y0[8..].copy_from_slice(&v);
+    let d0 = 1e-9;
+    let scale = mode[..8].iter().map(|m| m * m).sum::<f64>().sqrt();
+    let mut y1 = y0;
+    for (y, m) in y1.iter_mut().zip(&mode) {
+        *y += d0 * m / scale;
+    }
+    let opts = |y: [f64; 16]| SimulateOptions {
+        rtol: 1e-11,
+        atol: 1e-16,
+        initial: InitialState::State(y),
+        max_steps: 50_000_000,
+        ..SimulateOptions::default()
+    };
+    let mut a = Simulator::new(model, p.omega1, phase, &opts(y0)).unwrap();
+    let mut b = Simulator::new(model, p.omega1, phase, &opts(y1)).unwrap();
+    let period = 10.0 * PI / p.omega1;
+    let mut d = Vec::new();
+    for _ in 0..PERIODS {
+        a.advance(period).unwrap();
+        b.advance(period).unwrap();
+        d.push(
+            (0..8)
+                .map(|i| (a.state()[i] - b.state()[i]).powi(2))
+                .sum::<f64>()
+                .sqrt(),
+        );
+    }
+    assert!(
+        d[PERIODS - 1] < 1e-3 * model.params().delta,
+        "left the linear regime: {d:?}"
+    );
+    (
+        (d[PERIODS - 1] / d0).ln() / (PERIODS as f64 * period),
+        s_phi,
+    )
+}
+
+#[test]
+fn middle_branch_growth_rate_against_hill_exponent() {
+    // Why the growth rate of one simulation is not Hill's exponent, and
+    // what is. λ = 6/5: the torus is a family of periodic orbits, one per
+    // HP unbalance phase φ, and a simulated rotor lives on one of them; a
+    // perturbation grows at that orbit's Floquet exponent s(φ) (on the
+    // middle branch 8.5 … 13.0 1/s over φ, 13.0 at φ = 0). Hill's ansatz on
+    // the torus (|k1| + |k2| ≤ 5) has no two harmonics of equal frequency
+    // (k and k + (6, −5) are 11 apart), so it cannot tell the orbits apart:
+    // its exponent is the torus value, which corresponds to the mean of
+    // s(φ) over the family. Two corrections to the old measurement (one run
+    // at φ = 0 from a perturbation on x_h alone, 14.4 1/s): start on the
+    // dominant Floquet mode (from the monodromy matrix), so no decaying
+    // component (Re s ≥ −8 1/s, not negligible against +13 1/s over a few
+    // periods) biases the fit, and average the measured rates over the
+    // orbit family (4 phases; the trapezoidal mean of s(φ) with 4 phases
+    // differs from 16 by 0.3 %).
+    let model = RotorModel::reference();
+    let p = point_near(1111.0, false);
+    let hill = analyse(&model, p.omega1, &p.u).unwrap();
+    assert!(!hill.stable && hill.kind == ExponentKind::Real);
+    let n = 4;
+    let mut rates = Vec::new();
+    for j in 0..n {
+        let phase = 2.0 * PI / 5.0 * j as f64 / n as f64;
+        let (rate, s_phi) = eigen_start_growth(&model, p, phase);
+        println!("phi = {phase:.4}: growth rate {rate:.3} 1/s, orbit exponent {s_phi:.3} 1/s");
+        // Each rotor grows at about its own orbit's exponent (measured
+        // 13.35 vs 13.00 1/s at φ = 0, 10.48 vs 9.06 1/s at φ = π/10: the
+        // harmonic-balance state is not an exact orbit, so the unperturbed
+        // run drifts off it; see PERIODS). Not asserted per phase: the
+        // Must-show is the comparison with Hill's exponent below.
+        rates.push(rate);
+    }
+    let mean = rates.iter().sum::<f64>() / n as f64;
+    println!(
+        "omega1 = {}: mean growth rate {mean:.3} 1/s, Hill {:.3} 1/s (ratio {:.3})",
+        p.omega1,
+        hill.max_exponent,
+        mean / hill.max_exponent
+    );
+    // Must-show: within 20 % of the predicted exponent.
+    assert!(
+        (mean - hill.max_exponent).abs() <= 0.2 * hill.max_exponent,
+        "mean rate {mean} vs Hill {}",
+        hill.max_exponent
+    );
 }

@@ -7,12 +7,14 @@
 //! variables (u/δ, ω1/ω_a) — regular at folds, where ω1 alone is not a
 //! parameter. The largest exponent real part σ(θ) is evaluated there with
 //! the Hill exponents followed from a, and its zero is found by the
-//! Illinois (regula falsi) method to |Δω1| ≤ [`OMEGA_TOL`].
+//! project's Illinois solver ([`dualrub_core::root::illinois`]) to a
+//! bracket in θ that is within [`OMEGA_TOL`] in ω1.
 
 use dualrub_core::amplitude::DEFAULT_GRID;
 use dualrub_core::layout::{Dims, Nh5};
 use dualrub_core::lu;
 use dualrub_core::newton::NewtonSystem;
+use dualrub_core::root::{illinois, RootTolerance};
 use dualrub_core::{RotorModel, Workspace64};
 
 use super::{operator_at, ExponentKind, Stability, StabilityChange, Tracker};
@@ -169,44 +171,35 @@ pub fn locate_changes_from(
                 Tracker::homotopy(model, &op)?
             }
         };
-        let (mut t0, mut f0) = (0.0, stab[i - 1].max_exponent);
-        let (mut t1, mut f1) = (1.0, stab[i].max_exponent);
-        let mut kind = stab[i].kind;
-        let mut best = (t0, a.u.clone(), a.omega1);
-        let mut side = 0i32;
-        let mut last_w = f64::NAN;
-        for _ in 0..60 {
-            let t = (t0 * f1 - t1 * f0) / (f1 - f0);
-            let t = if t.is_finite() && t > t0 && t < t1 {
-                t
-            } else {
-                0.5 * (t0 + t1)
-            };
-            let (f, k, u, w) = sigma(model, &mut seg, &base, t)?;
-            best = (t, u, w);
-            if (w - last_w).abs() <= OMEGA_TOL || f == 0.0 {
-                kind = k;
-                break;
-            }
-            last_w = w;
-            kind = k;
-            if (f < 0.0) == (f0 < 0.0) {
-                t0 = t;
-                f0 = f;
-                if side == -1 {
-                    f1 *= 0.5;
-                }
-                side = -1;
-            } else {
-                t1 = t;
-                f1 = f;
-                if side == 1 {
-                    f0 *= 0.5;
-                }
-                side = 1;
-            }
-        }
-        let (_, u, w) = best;
+        // σ(θ) on the path; every evaluation kept to report the root's
+        // state. The core's Illinois solver stops on the bracket width in
+        // θ: |dω1/dθ| ≤ ω_ref |τ| (the path is close to its chord τ in the
+        // scaled variables), so a θ-width of OMEGA_TOL / (ω_ref |τ|) is
+        // within OMEGA_TOL in ω1.
+        let chord = seg.tau.iter().map(|t| t * t).sum::<f64>().sqrt();
+        let tol = RootTolerance {
+            x: OMEGA_TOL / (seg.w_ref * chord).max(f64::MIN_POSITIVE),
+            f: 0.0,
+            max_evaluations: 60,
+        };
+        let mut seen: Vec<(f64, ExponentKind, Vec<f64>, f64)> = Vec::new();
+        let br = illinois(
+            |t| {
+                let (f, k, u, w) = sigma(model, &mut seg, &base, t)?;
+                seen.push((t, k, u, w));
+                Ok::<f64, HostError>(f)
+            },
+            0.0,
+            1.0,
+            stab[i - 1].max_exponent,
+            stab[i].max_exponent,
+            tol,
+        )?;
+        let (kind, u, w) = match seen.into_iter().find(|e| e.0 == br.best) {
+            Some((_, k, u, w)) => (k, u, w),
+            None if br.best == 0.0 => (stab[i - 1].kind, a.u.clone(), a.omega1),
+            None => (stab[i].kind, b.u.clone(), b.omega1),
+        };
         let r_h = seg.r_h(&u, w).unwrap_or(f64::NAN);
         out.push(StabilityChange {
             omega1: w,

@@ -269,6 +269,7 @@ impl HillOperator {
         let mut s = s0;
         let mut x = x0.to_vec();
         normalise(&mut x);
+        let mut prev = f64::INFINITY;
         for it in 1..=max_iter {
             let (mut t, dt) = self.matrix(s, eps, true)?;
             let lu = ComplexLu::factor(&mut t, n)?;
@@ -294,9 +295,15 @@ impl HillOperator {
             if !(s.re.is_finite() && s.im.is_finite()) {
                 return None;
             }
-            if ds.norm() <= tol {
+            // Converged when the step is within tol, or when the iteration
+            // contracts quadratically and the next step (≈ |Δs|²/|Δs_prev|,
+            // the a-posteriori Newton estimate) would be: this saves the
+            // confirming factorisation.
+            let d = ds.norm();
+            if d <= tol || (prev.is_finite() && d <= 0.1 * prev && d * d <= tol * prev) {
                 return Some((s, x, it));
             }
+            prev = d;
         }
         None
     }
@@ -415,14 +422,19 @@ pub struct ComplexLu {
 
 impl ComplexLu {
     /// Factors `a` (n × n, row-major) in place; `None` if a pivot is zero
-    /// or not finite.
+    /// or not finite. The elimination runs on separate real and imaginary
+    /// planes (the inner update is then plain f64 arithmetic the compiler
+    /// vectorises); the factors are written back to `a`.
     pub fn factor(a: &mut [C64], n: usize) -> Option<Self> {
+        let mut re: Vec<f64> = a[..n * n].iter().map(|z| z.re).collect();
+        let mut im: Vec<f64> = a[..n * n].iter().map(|z| z.im).collect();
         let mut piv = vec![0; n];
         let mut swaps = 0;
+        let (mut kr, mut ki) = (vec![0.0; n], vec![0.0; n]);
         for k in 0..n {
             let (mut p, mut best) = (k, 0.0);
             for r in k..n {
-                let v = a[r * n + k].norm_sqr();
+                let v = re[r * n + k] * re[r * n + k] + im[r * n + k] * im[r * n + k];
                 if v > best {
                     best = v;
                     p = r;
@@ -435,23 +447,31 @@ impl ComplexLu {
             if p != k {
                 swaps += 1;
                 for c in 0..n {
-                    a.swap(k * n + c, p * n + c);
+                    re.swap(k * n + c, p * n + c);
+                    im.swap(k * n + c, p * n + c);
                 }
             }
-            let inv = 1.0 / a[k * n + k];
-            let (top, rest) = a.split_at_mut((k + 1) * n);
-            let row_k = &top[k * n..];
-            for r in 0..(n - k - 1) {
-                let row = &mut rest[r * n..(r + 1) * n];
-                let f = row[k] * inv;
-                row[k] = f;
+            let inv = C64::new(1.0, 0.0) / C64::new(re[k * n + k], im[k * n + k]);
+            kr[k + 1..].copy_from_slice(&re[k * n + k + 1..(k + 1) * n]);
+            ki[k + 1..].copy_from_slice(&im[k * n + k + 1..(k + 1) * n]);
+            let (kr, ki) = (&kr[k + 1..], &ki[k + 1..]);
+            for r in (k + 1)..n {
+                let f = C64::new(re[r * n + k], im[r * n + k]) * inv;
+                re[r * n + k] = f.re;
+                im[r * n + k] = f.im;
                 if f.re == 0.0 && f.im == 0.0 {
                     continue;
                 }
-                for c in (k + 1)..n {
-                    row[c] -= f * row_k[c];
+                let rr = &mut re[r * n + k + 1..(r + 1) * n];
+                let ri = &mut im[r * n + k + 1..(r + 1) * n];
+                for (((xr, xi), &yr), &yi) in rr.iter_mut().zip(ri.iter_mut()).zip(kr).zip(ki) {
+                    *xr -= f.re * yr - f.im * yi;
+                    *xi -= f.re * yi + f.im * yr;
                 }
             }
+        }
+        for (z, (&r, &i)) in a[..n * n].iter_mut().zip(re.iter().zip(&im)) {
+            *z = C64::new(r, i);
         }
         Some(ComplexLu { n, piv, swaps })
     }

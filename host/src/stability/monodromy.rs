@@ -15,6 +15,26 @@
 //! over one period by the classical fixed-step RK4. The eigenvalues μ of
 //! the monodromy matrix Φ(T) are the Floquet multipliers; a Hill exponent s
 //! corresponds to μ = e^{sT}, so Re s = ln|μ| / T.
+//!
+//! # One orbit or the whole torus
+//!
+//! For λ = p/q the torus τ = (τ1, τ2) is foliated by periodic orbits
+//! τ = (ω1 t, ω2 t + φ), φ ∈ [0, 2π/q) (shifting t by 2π/ω1 moves φ by
+//! 2πp/q), and each orbit is the response of a rotor whose HP unbalance
+//! has phase φ. Each has its own multipliers, so its largest exponent s(φ)
+//! depends on φ ([`floquet_at_phase`]); a simulated rotor grows at its own
+//! s(φ) ([`dominant_mode`] gives the mode to start it on). Hill's ansatz
+//! with |k1| + |k2| ≤ 5 contains no two harmonics of equal frequency (k and
+//! k + (6, −5) for λ = 6/5 are 11 orders apart), so it cannot
+//! resolve functions of φ: it treats the torus like a quasi-periodic one.
+//! The corresponding monodromy quantity is the exponent of the variational
+//! equation on the whole torus with its uniform measure: the mean of
+//! ln|μ_max(φ)|/T over the orbit family ([`torus_exponent`]); for a scalar
+//! equation both it and the (untruncated, non-resonant) Hill exponent are
+//! the torus mean of the coefficient. For the 16-state equation the two differ by what the
+//! truncated ansatz misses: measured 2.5–7.6 % on the reference rotor (see
+//! the README's Stability section), so the φ-mean is a check of the
+//! Hill exponent, not an identity at Nh = 5.
 
 use dualrub_core::aft::Contact;
 use dualrub_core::layout::{cond_index, cos_coef, sin_coef, Dims, Nh5, NDOF, XH, YH};
@@ -74,6 +94,25 @@ pub fn floquet_at_phase(
     phase: f64,
 ) -> Option<Floquet> {
     let t_end = period(model, omega1)?;
+    let phi = monodromy_matrix(model, omega1, u, steps, phase)?;
+    let mu = phi.complex_eigenvalues();
+    Some(Floquet {
+        period: t_end,
+        multipliers: mu.iter().copied().collect(),
+        steps,
+    })
+}
+
+/// The monodromy matrix Φ(T) (16 × 16, states (q, q̇)) of the orbit
+/// τ = (ω1 t, ω2 t + `phase`), by `steps` RK4 steps.
+pub fn monodromy_matrix(
+    model: &RotorModel,
+    omega1: f64,
+    u: &[f64],
+    steps: usize,
+    phase: f64,
+) -> Option<Mat16> {
+    let t_end = period(model, omega1)?;
     let omega2 = model.lambda() * omega1;
     let contact = Contact::<f64>::from_model(model);
     let minv = model.m.try_inverse()?;
@@ -125,10 +164,84 @@ pub fn floquet_at_phase(
         let k4 = a1 * (phi + k3 * h);
         phi += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
     }
-    let mu = phi.complex_eigenvalues();
-    Some(Floquet {
-        period: t_end,
-        multipliers: mu.iter().copied().collect(),
-        steps,
-    })
+    Some(phi)
+}
+
+/// The exponent of the variational equation on the whole resonant torus:
+/// the phase average of the single-orbit exponents (see the module docs).
+#[derive(Debug, Clone)]
+pub struct TorusExponent {
+    /// Mean of `per_phase` (trapezoidal rule on the periodic φ) [1/s].
+    pub mean: f64,
+    /// Largest ln|μ|/T of the orbit at each phase φ_j = j (2π/q)/n [1/s].
+    pub per_phase: Vec<f64>,
+}
+
+impl TorusExponent {
+    /// Smallest single-orbit exponent [1/s].
+    pub fn min(&self) -> f64 {
+        self.per_phase.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+    /// Largest single-orbit exponent [1/s].
+    pub fn max(&self) -> f64 {
+        self.per_phase
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+/// [`TorusExponent`] over `phases` equally spaced orbits of the family
+/// (φ over one period 2π/q of the orbit map), `steps` RK4 steps each.
+pub fn torus_exponent(
+    model: &RotorModel,
+    omega1: f64,
+    u: &[f64],
+    steps: usize,
+    phases: usize,
+) -> Option<TorusExponent> {
+    let q = rational_denominator(model.lambda()) as f64;
+    let per_phase = (0..phases.max(1))
+        .map(|j| {
+            let phi = 2.0 * std::f64::consts::PI / q * j as f64 / phases.max(1) as f64;
+            floquet_at_phase(model, omega1, u, steps, phi).map(|f| f.max_exponent())
+        })
+        .collect::<Option<Vec<f64>>>()?;
+    let mean = per_phase.iter().sum::<f64>() / per_phase.len() as f64;
+    Some(TorusExponent { mean, per_phase })
+}
+
+/// The dominant Floquet mode of the orbit at `phase`: (ln|μ|/T, unit
+/// initial state (q, q̇) of the mode), by power iteration on Φ(T) (a real
+/// dominant multiplier, as on the middle branch); `None` if it does not
+/// converge (a complex dominant pair or a near tie).
+pub fn dominant_mode(
+    model: &RotorModel,
+    omega1: f64,
+    u: &[f64],
+    steps: usize,
+    phase: f64,
+) -> Option<(f64, [f64; 16])> {
+    let t_end = period(model, omega1)?;
+    let phi = monodromy_matrix(model, omega1, u, steps, phase)?;
+    let mut v = nalgebra::SVector::<f64, 16>::from_element(1.0);
+    v.normalize_mut();
+    for _ in 0..500 {
+        let w = phi * v;
+        let n = w.norm();
+        if !(n > 0.0 && n.is_finite()) {
+            return None;
+        }
+        let next = w / n;
+        // Sign of the multiplier: v and Φv parallel or antiparallel.
+        let aligned = if next.dot(&v) < 0.0 { -next } else { next };
+        let change = (aligned - v).norm();
+        v = aligned;
+        if change < 1e-12 {
+            let mut out = [0.0; 16];
+            out.copy_from_slice(v.as_slice());
+            return Some((n.ln() / t_end, out));
+        }
+    }
+    None
 }
