@@ -1,10 +1,13 @@
-//! Sweep benchmark (issue: continuation): the full default sweep
-//! 0–1500 rad/s of the reference rotor, single thread.
+//! Sweep benchmarks (issues: continuation, performance): the full default
+//! sweep 0–1500 rad/s of the reference rotor, its second rub band, and the
+//! periodic sub-problem of issue 15 (e2 = 0, δ = 2.6e-4 m, 300–1500 rad/s),
+//! single thread.
 //!
 //! Run: `cargo bench -p dualrub-benches --bench sweep`
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dualrub::continuation::{sweep, Silent, SweepSettings};
+use dualrub_benches::periodic_model;
 use dualrub_core::RotorModel;
 
 fn full_sweep(c: &mut Criterion) {
@@ -33,6 +36,19 @@ fn full_sweep(c: &mut Criterion) {
     );
     c.bench_function("sweep_band_1000_1150", |bch| {
         bch.iter(|| sweep(&model, &band, &mut Silent))
+    });
+    // The periodic sub-problem (issue 15's yardstick curve).
+    let pm = periodic_model();
+    let range = SweepSettings::new(300.0, 1500.0).expect("valid range");
+    let b = sweep(&pm, &range, &mut Silent);
+    eprintln!(
+        "periodic sub-problem 300-1500: {} points ({} continuation), {} factorisations",
+        b.points.len(),
+        b.stats.continuation_points,
+        b.stats.factorisations
+    );
+    c.bench_function("sweep_periodic_e2_0_300_1500", |bch| {
+        bch.iter(|| sweep(&pm, &range, &mut Silent))
     });
 }
 

@@ -277,14 +277,28 @@ impl<E: RowTransform<N>, D: Dims, const N: usize> Aft<E, D, N> {
                     p + 1,
                 );
                 let bs = [b0.as_ref(), b1.as_ref(), b2.as_ref(), b3.as_ref()];
+                let [k0, k1, k2, k3] = &mut self.kernel;
+                let (k0, k1) = (k0.as_mut(), k1.as_mut());
+                let (k2, k3) = (k2.as_mut(), k3.as_mut());
                 for m2 in 0..=p {
+                    // One row of the half diamond: m1 = lo..=p − m2 is a
+                    // contiguous run of the table; the twiddle index of m1 n1
+                    // advances by n1 (mod N) per entry.
                     let lo = if m2 == 0 { 0 } else { -((p - m2) as i32) };
-                    for m1 in lo..=(p - m2) as i32 {
-                        let t = tw[twiddle_index(m1, n1, N)];
-                        let idx = half_diamond_index(p, m1, m2);
-                        for (k, b) in self.kernel.iter_mut().zip(bs.iter()) {
-                            cadd(&mut k.as_mut()[idx], cmul(t, b[m2]));
-                        }
+                    let cnt = ((p - m2) as i32 - lo + 1) as usize;
+                    let start = half_diamond_index(p, lo, m2);
+                    let end = start + cnt;
+                    let b = [bs[0][m2], bs[1][m2], bs[2][m2], bs[3][m2]];
+                    let rows = (&mut k0[start..end], &mut k1[start..end]);
+                    let rows = (rows.0, rows.1, &mut k2[start..end], &mut k3[start..end]);
+                    let mut ti = twiddle_index(lo, n1, N);
+                    for i in 0..cnt {
+                        let t = tw[ti];
+                        ti = (ti + n1) & (N - 1);
+                        cadd(&mut rows.0[i], cmul(t, b[0]));
+                        cadd(&mut rows.1[i], cmul(t, b[1]));
+                        cadd(&mut rows.2[i], cmul(t, b[2]));
+                        cadd(&mut rows.3[i], cmul(t, b[3]));
                     }
                 }
             }

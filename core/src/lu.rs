@@ -29,87 +29,149 @@ pub fn factor<S: Scalar>(a: &mut [S], n: usize, piv: &mut [usize]) -> Result<(),
     let mut kb = 0;
     while kb < n {
         let kend = (kb + NB).min(n);
-        // 1. Panel: columns kb..kend, rows kb..n.
-        for k in kb..kend {
-            let mut p = k;
-            let mut best = a[mat_index(n, k, k)].abs();
-            for i in k + 1..n {
-                let v = a[mat_index(n, i, k)].abs();
-                if v > best {
-                    best = v;
-                    p = i;
+        panel(a, n, piv, kb, kend)?;
+        if kend < n {
+            u12(a, n, kb, kend);
+            trailing(a, n, kb, kend);
+        }
+        kb = kend;
+    }
+    Ok(())
+}
+
+/// Step 1: unblocked factorisation of the panel, columns kb..kend, rows kb..n.
+fn panel<S: Scalar>(
+    a: &mut [S],
+    n: usize,
+    piv: &mut [usize],
+    kb: usize,
+    kend: usize,
+) -> Result<(), Singular> {
+    for k in kb..kend {
+        let mut p = k;
+        let mut best = a[mat_index(n, k, k)].abs();
+        for i in k + 1..n {
+            let v = a[mat_index(n, i, k)].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if best == S::ZERO || !best.is_finite() {
+            return Err(Singular { col: k });
+        }
+        piv[k] = p;
+        if p != k {
+            let (top, bottom) = a.split_at_mut(p * n);
+            top[k * n..k * n + n].swap_with_slice(&mut bottom[..n]);
+        }
+        let inv = S::ONE / a[mat_index(n, k, k)];
+        let (top, bottom) = a.split_at_mut((k + 1) * n);
+        let prow = &top[k * n + k + 1..k * n + kend];
+        for row in bottom.chunks_exact_mut(n) {
+            let l = row[k] * inv;
+            row[k] = l;
+            if l != S::ZERO {
+                for (x, &u) in row[k + 1..kend].iter_mut().zip(prow) {
+                    *x -= l * u;
                 }
             }
-            if best == S::ZERO || !best.is_finite() {
-                return Err(Singular { col: k });
+        }
+    }
+    Ok(())
+}
+
+/// Step 2: U12 = L11⁻¹ A12 (unit lower, rows kb..kend).
+fn u12<S: Scalar>(a: &mut [S], n: usize, kb: usize, kend: usize) {
+    for k in kb..kend {
+        let (top, bottom) = a.split_at_mut((k + 1) * n);
+        let urow = &top[k * n + kend..k * n + n];
+        for row in bottom[..(kend - k - 1) * n].chunks_exact_mut(n) {
+            let l = row[k];
+            if l != S::ZERO {
+                for (x, &u) in row[kend..].iter_mut().zip(urow) {
+                    *x -= l * u;
+                }
             }
-            piv[k] = p;
-            if p != k {
-                let (top, bottom) = a.split_at_mut(p * n);
-                top[k * n..k * n + n].swap_with_slice(&mut bottom[..n]);
-            }
-            let inv = S::ONE / a[mat_index(n, k, k)];
-            let (top, bottom) = a.split_at_mut((k + 1) * n);
-            let prow = &top[k * n + k + 1..k * n + kend];
-            for row in bottom.chunks_exact_mut(n) {
-                let l = row[k] * inv;
-                row[k] = l;
+        }
+    }
+}
+
+/// Step 3, A22 −= L21 U12 (rank-NB update): each trailing row is read and
+/// written once per panel. Full panels use a fused 8-term kernel applied to
+/// two rows at a time, so each U12 element loaded serves both rows (same
+/// arithmetic per element as the one-row kernel, so the result is identical).
+fn trailing<S: Scalar>(a: &mut [S], n: usize, kb: usize, kend: usize) {
+    let (top, bottom) = a.split_at_mut(kend * n);
+    let u12 = &top[kb * n..kend * n];
+    let len = n - kend;
+    if kend - kb != NB {
+        for row in bottom.chunks_exact_mut(n) {
+            let (left, right) = row.split_at_mut(kend);
+            for (k, urow) in (kb..kend).zip(u12.chunks_exact(n)) {
+                let l = left[k];
                 if l != S::ZERO {
-                    for (x, &u) in row[k + 1..kend].iter_mut().zip(prow) {
+                    for (x, &u) in right.iter_mut().zip(&urow[kend..]) {
                         *x -= l * u;
                     }
                 }
             }
         }
-        if kend < n {
-            // 2. U12 = L11⁻¹ A12 (unit lower, rows kb..kend).
-            for k in kb..kend {
-                let (top, bottom) = a.split_at_mut((k + 1) * n);
-                let urow = &top[k * n + kend..k * n + n];
-                for row in bottom[..(kend - k - 1) * n].chunks_exact_mut(n) {
-                    let l = row[k];
-                    if l != S::ZERO {
-                        for (x, &u) in row[kend..].iter_mut().zip(urow) {
-                            *x -= l * u;
-                        }
-                    }
-                }
-            }
-            // 3. A22 −= L21 U12 (rank-NB update), each trailing row read and
-            // written once per panel; full panels use a fused 8-term kernel.
-            let (top, bottom) = a.split_at_mut(kend * n);
-            let u12 = &top[kb * n..kend * n];
-            for row in bottom.chunks_exact_mut(n) {
-                let (left, right) = row.split_at_mut(kend);
-                if kend - kb == NB {
-                    let l: [S; NB] = core::array::from_fn(|q| left[kb + q]);
-                    if l.iter().all(|&v| v == S::ZERO) {
-                        continue; // structurally zero block (sparse Jacobians)
-                    }
-                    let len = right.len();
-                    let u = |q: usize| &u12[q * n + kend..q * n + kend + len];
-                    let (u0, u1, u2, u3) = (u(0), u(1), u(2), u(3));
-                    let (u4, u5, u6, u7) = (u(4), u(5), u(6), u(7));
-                    for j in 0..len {
-                        let s0 = l[0] * u0[j] + l[1] * u1[j] + l[2] * u2[j] + l[3] * u3[j];
-                        let s1 = l[4] * u4[j] + l[5] * u5[j] + l[6] * u6[j] + l[7] * u7[j];
-                        right[j] -= s0 + s1;
-                    }
-                } else {
-                    for (k, urow) in (kb..kend).zip(u12.chunks_exact(n)) {
-                        let l = left[k];
-                        if l != S::ZERO {
-                            for (x, &u) in right.iter_mut().zip(&urow[kend..]) {
-                                *x -= l * u;
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        kb = kend;
+        return;
     }
-    Ok(())
+    let u: [&[S]; NB] = core::array::from_fn(|q| &u12[q * n + kend..q * n + kend + len]);
+    let coeffs = |row: &[S]| -> Option<[S; NB]> {
+        let l: [S; NB] = core::array::from_fn(|q| row[kb + q]);
+        // Structurally zero block (sparse Jacobians): nothing to update.
+        (!l.iter().all(|&v| v == S::ZERO)).then_some(l)
+    };
+    let mut pairs = bottom.chunks_exact_mut(2 * n);
+    for pair in &mut pairs {
+        let (r0, r1) = pair.split_at_mut(n);
+        match (coeffs(r0), coeffs(r1)) {
+            (Some(l0), Some(l1)) => rank8_two(&l0, &l1, &u, &mut r0[kend..], &mut r1[kend..]),
+            (Some(l0), None) => rank8_one(&l0, &u, &mut r0[kend..]),
+            (None, Some(l1)) => rank8_one(&l1, &u, &mut r1[kend..]),
+            (None, None) => {}
+        }
+    }
+    let rest = pairs.into_remainder();
+    if !rest.is_empty() {
+        if let Some(l) = coeffs(rest) {
+            rank8_one(&l, &u, &mut rest[kend..]);
+        }
+    }
+}
+
+/// `r[j] −= Σ_q l[q] u[q][j]` (one row of the rank-8 update).
+#[inline(always)]
+fn rank8_one<S: Scalar>(l: &[S; NB], u: &[&[S]; NB], r: &mut [S]) {
+    let len = r.len();
+    let (u0, u1, u2, u3) = (&u[0][..len], &u[1][..len], &u[2][..len], &u[3][..len]);
+    let (u4, u5, u6, u7) = (&u[4][..len], &u[5][..len], &u[6][..len], &u[7][..len]);
+    for j in 0..len {
+        let s0 = l[0] * u0[j] + l[1] * u1[j] + l[2] * u2[j] + l[3] * u3[j];
+        let s1 = l[4] * u4[j] + l[5] * u5[j] + l[6] * u6[j] + l[7] * u7[j];
+        r[j] -= s0 + s1;
+    }
+}
+
+/// [`rank8_one`] on two rows sharing the loads of `u`.
+#[inline(always)]
+fn rank8_two<S: Scalar>(a: &[S; NB], b: &[S; NB], u: &[&[S]; NB], ra: &mut [S], rb: &mut [S]) {
+    let len = ra.len().min(rb.len());
+    let (ra, rb) = (&mut ra[..len], &mut rb[..len]);
+    let (u0, u1, u2, u3) = (&u[0][..len], &u[1][..len], &u[2][..len], &u[3][..len]);
+    let (u4, u5, u6, u7) = (&u[4][..len], &u[5][..len], &u[6][..len], &u[7][..len]);
+    for j in 0..len {
+        let v = [u0[j], u1[j], u2[j], u3[j], u4[j], u5[j], u6[j], u7[j]];
+        let s0 = a[0] * v[0] + a[1] * v[1] + a[2] * v[2] + a[3] * v[3];
+        let s1 = a[4] * v[4] + a[5] * v[5] + a[6] * v[6] + a[7] * v[7];
+        ra[j] -= s0 + s1;
+        let t0 = b[0] * v[0] + b[1] * v[1] + b[2] * v[2] + b[3] * v[3];
+        let t1 = b[4] * v[4] + b[5] * v[5] + b[6] * v[6] + b[7] * v[7];
+        rb[j] -= t0 + t1;
+    }
 }
 
 /// Solves A x = b in place (`b` becomes x) with a factorisation from [`factor`].
