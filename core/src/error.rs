@@ -109,6 +109,7 @@ impl fmt::Display for Field {
 
 /// Why a parameter value was rejected.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Requirement {
     /// Must be finite and > 0.
     Positive,
@@ -130,6 +131,7 @@ impl fmt::Display for Requirement {
 
 /// Every failure of the core.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Error {
     /// A rotor parameter is non-finite or non-physical.
     InvalidParameter {

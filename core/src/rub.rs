@@ -1,6 +1,7 @@
-//! The rub-impact force of the paper, Eq. 1–2, written once: used by the
-//! model ([`crate::RotorModel::rub_force`], time integration on the host)
-//! and by the AFT ([`crate::aft::Contact::force`], the harmonic balance).
+//! The rub-impact force of the paper, Eq. 1–2, written once: the model's
+//! `RotorModel::rub_force` (time integration on the host) and the AFT's
+//! `Contact::force` (the harmonic balance) both call [`force`]. It imports
+//! only [`crate::scalar`].
 //!
 //! With r = √(x² + y²) the HP deflection at the rub plane, clearance δ,
 //! contact stiffness K_c and friction coefficient μ, the force on the

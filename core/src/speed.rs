@@ -1,7 +1,7 @@
 //! The LP speed range of the core: [`OMEGA_MAX`] and the one range check,
 //! [`check_omega`], used by every layer that takes a speed (receptance,
 //! solve) and by the host. The lowest layer: it imports nothing from the
-//! crate, so that [`crate::error`] can name the bound in its messages.
+//! crate, so that the error module can name the bound in its messages.
 
 use core::fmt;
 
@@ -9,8 +9,8 @@ use core::fmt;
 pub const OMEGA_MAX: f64 = 1.0e5;
 
 /// An LP speed outside `[0, OMEGA_MAX]` or not finite (from
-/// [`check_omega`]; the core reports it as [`crate::Error::SpeedOutOfRange`]
-/// with the same message).
+/// [`check_omega`]; the core reports it as `Error::SpeedOutOfRange` with the
+/// same message).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpeedOutOfRange {
     /// The rejected ω1 [rad/s].

@@ -6,6 +6,8 @@ use super::{
     check, locate, validate_sector, BandId, BandSource, Location, Precision, SamplePoint,
     SectorParams, SectorSource, Verdict,
 };
+use crate::scalar::Scalar;
+use heapless::Vec;
 
 mod sealed {
     pub trait Sealed {}
@@ -13,42 +15,21 @@ mod sealed {
     impl Sealed for f64 {}
 }
 
-/// Element type of [`Band`] storage: `f32` or `f64`.
-pub trait Sample: Copy + PartialOrd + sealed::Sealed {
+/// Element type of [`Band`] storage: `f32` or `f64`. This is the core's one
+/// float trait, [`Scalar`] (zero, the exact widening `to_f64`, the rounding
+/// `from_f64`), restricted to the two widths of the envelope format (sealed)
+/// and tagged with the matching file [`Precision`].
+pub trait Sample: Scalar + sealed::Sealed {
     /// Its [`Precision`].
     const PRECISION: Precision;
-    /// Zero.
-    const ZERO: Self;
-    /// Widens to f64 (exact).
-    fn to_f64(self) -> f64;
-    /// Narrows from f64 (rounds to nearest for f32).
-    fn from_f64(v: f64) -> Self;
 }
 
 impl Sample for f32 {
     const PRECISION: Precision = Precision::F32;
-    const ZERO: Self = 0.0;
-    #[inline]
-    fn to_f64(self) -> f64 {
-        self as f64
-    }
-    #[inline]
-    fn from_f64(v: f64) -> Self {
-        v as f32
-    }
 }
 
 impl Sample for f64 {
     const PRECISION: Precision = Precision::F64;
-    const ZERO: Self = 0.0;
-    #[inline]
-    fn to_f64(self) -> f64 {
-        self
-    }
-    #[inline]
-    fn from_f64(v: f64) -> Self {
-        v
-    }
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -57,19 +38,6 @@ struct Slot {
     start: usize,
     len: usize,
 }
-
-/// An unused slot: all zero, so that `Band::new(BandId { rotor: Lp, kind:
-/// Rub })` (codes 0, 0) is all-zero bytes and a static or a `ptr::write` of
-/// it compiles to `.bss` / a memset.
-const EMPTY_SLOT: Slot = Slot {
-    params: SectorParams {
-        omega0: 0.0,
-        r0: 0.0,
-        a_scale: 0.0,
-    },
-    start: 0,
-    len: 0,
-};
 
 /// One band in fixed-capacity storage: at most `S` sectors and `N` angle
 /// samples in all (pooled: sectors may differ in length), values stored as
@@ -82,12 +50,9 @@ const EMPTY_SLOT: Slot = Slot {
 #[derive(Clone, Debug)]
 pub struct Band<T: Sample, const S: usize, const N: usize> {
     id: BandId,
-    sectors: [Slot; S],
-    sector_count: usize,
-    alpha: [T; N],
-    lo: [T; N],
-    hi: [T; N],
-    sample_count: usize,
+    sectors: Vec<Slot, S>,
+    /// (α_j, ρ_lo,j, ρ_hi,j) of all sectors, sector after sector.
+    samples: Vec<[T; 3], N>,
 }
 
 impl<T: Sample, const S: usize, const N: usize> Band<T, S, N> {
@@ -100,25 +65,21 @@ impl<T: Sample, const S: usize, const N: usize> Band<T, S, N> {
     pub const fn new(id: BandId) -> Self {
         Band {
             id,
-            sectors: [EMPTY_SLOT; S],
-            sector_count: 0,
-            alpha: [T::ZERO; N],
-            lo: [T::ZERO; N],
-            hi: [T::ZERO; N],
-            sample_count: 0,
+            sectors: Vec::new(),
+            samples: Vec::new(),
         }
     }
 
     /// Removes all sectors and sets the id.
     pub fn clear(&mut self, id: BandId) {
         self.id = id;
-        self.sector_count = 0;
-        self.sample_count = 0;
+        self.sectors.clear();
+        self.samples.clear();
     }
 
     /// Number of samples in use (all sectors).
     pub fn sample_count(&self) -> usize {
-        self.sample_count
+        self.samples.len()
     }
 
     /// Appends a sector from f64 arrays (rounded to `T`), validated like a
@@ -132,7 +93,7 @@ impl<T: Sample, const S: usize, const N: usize> Band<T, S, N> {
         rho_hi: &[f64],
     ) -> Result<(), FormatError> {
         let n = alpha.len();
-        let sector = self.sector_count;
+        let sector = self.sectors.len();
         if rho_lo.len() != n || rho_hi.len() != n {
             return Err(FormatError::BadValue {
                 band: 0,
@@ -164,15 +125,15 @@ impl<T: Sample, const S: usize, const N: usize> Band<T, S, N> {
         n: usize,
         sample: impl Fn(usize) -> Option<SamplePoint>,
     ) -> Result<(), FormatError> {
-        let sector = self.sector_count;
-        if sector >= S {
+        let sector = self.sectors.len();
+        if self.sectors.is_full() {
             return Err(FormatError::Capacity {
                 what: Count::Sectors,
                 needed: (sector + 1) as u32,
                 capacity: S as u32,
             });
         }
-        let start = self.sample_count;
+        let start = self.samples.len();
         let end = match start.checked_add(n) {
             Some(e) if e <= N => e,
             _ => {
@@ -189,9 +150,10 @@ impl<T: Sample, const S: usize, const N: usize> Band<T, S, N> {
             r0: round(params.r0),
             a_scale: round(params.a_scale),
         };
-        // Copy (rounded), then validate what is stored.
+        // Copy (rounded), then validate what is stored; on error drop it.
         for j in 0..n {
             let Some(q) = sample(j) else {
+                self.samples.truncate(start);
                 return Err(FormatError::BadValue {
                     band: 0,
                     sector: sector as u8,
@@ -199,39 +161,40 @@ impl<T: Sample, const S: usize, const N: usize> Band<T, S, N> {
                     what: ValueError::Missing,
                 });
             };
-            let i = start + j;
-            if let (Some(a), Some(l), Some(h)) = (
-                self.alpha.get_mut(i),
-                self.lo.get_mut(i),
-                self.hi.get_mut(i),
-            ) {
-                *a = T::from_f64(q.alpha);
-                *l = T::from_f64(q.rho_lo);
-                *h = T::from_f64(q.rho_hi);
-            }
+            // Capacity for `end` was checked above, so this cannot fail.
+            let _ = self.samples.push([
+                T::from_f64(q.alpha),
+                T::from_f64(q.rho_lo),
+                T::from_f64(q.rho_hi),
+            ]);
         }
         let view = BandSector {
             params,
-            alpha: self.alpha.get(start..end).unwrap_or(&[]),
-            lo: self.lo.get(start..end).unwrap_or(&[]),
-            hi: self.hi.get(start..end).unwrap_or(&[]),
+            samples: self.samples.get(start..end).unwrap_or(&[]),
         };
-        validate_sector(&view).map_err(|(sample, what)| FormatError::BadValue {
+        let checked = validate_sector(&view).map_err(|(sample, what)| FormatError::BadValue {
             band: 0,
             sector: sector as u8,
             sample,
             what,
-        })?;
-        if let Some(slot) = self.sectors.get_mut(sector) {
-            *slot = Slot {
-                params,
-                start,
-                len: n,
-            };
+        });
+        let pushed = checked.and_then(|()| {
+            self.sectors
+                .push(Slot {
+                    params,
+                    start,
+                    len: n,
+                })
+                .map_err(|_| FormatError::Capacity {
+                    what: Count::Sectors,
+                    needed: (sector + 1) as u32,
+                    capacity: S as u32,
+                })
+        });
+        if pushed.is_err() {
+            self.samples.truncate(start);
         }
-        self.sector_count = sector + 1;
-        self.sample_count = end;
-        Ok(())
+        pushed
     }
 
     /// Replaces the contents with band `id` of a validated file. Needs
@@ -298,9 +261,7 @@ impl<T: Sample, const S: usize, const N: usize> Band<T, S, N> {
 #[derive(Clone, Copy, Debug)]
 pub struct BandSector<'a, T: Sample> {
     params: SectorParams,
-    alpha: &'a [T],
-    lo: &'a [T],
-    hi: &'a [T],
+    samples: &'a [[T; 3]],
 }
 
 impl<T: Sample> SectorSource for BandSector<'_, T> {
@@ -308,14 +269,15 @@ impl<T: Sample> SectorSource for BandSector<'_, T> {
         self.params
     }
     fn len(&self) -> usize {
-        self.alpha.len()
+        self.samples.len()
     }
     #[inline]
     fn sample(&self, j: usize) -> Option<SamplePoint> {
+        let [alpha, lo, hi] = *self.samples.get(j)?;
         Some(SamplePoint {
-            alpha: self.alpha.get(j)?.to_f64(),
-            rho_lo: self.lo.get(j)?.to_f64(),
-            rho_hi: self.hi.get(j)?.to_f64(),
+            alpha: alpha.to_f64(),
+            rho_lo: lo.to_f64(),
+            rho_hi: hi.to_f64(),
         })
     }
 }
@@ -329,19 +291,14 @@ impl<T: Sample, const S: usize, const N: usize> BandSource for Band<T, S, N> {
         self.id
     }
     fn sector_count(&self) -> usize {
-        self.sector_count
+        self.sectors.len()
     }
     fn sector(&self, k: usize) -> Option<BandSector<'_, T>> {
-        if k >= self.sector_count {
-            return None;
-        }
         let slot = self.sectors.get(k)?;
         let range = slot.start..slot.start.checked_add(slot.len)?;
         Some(BandSector {
             params: slot.params,
-            alpha: self.alpha.get(range.clone())?,
-            lo: self.lo.get(range.clone())?,
-            hi: self.hi.get(range)?,
+            samples: self.samples.get(range)?,
         })
     }
 }

@@ -8,6 +8,8 @@ use core::fmt;
 /// (see the [module docs](self) for the geometry). Margins are metres of
 /// amplitude, > 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Verdict {
     /// Inside the band.
     Inside,

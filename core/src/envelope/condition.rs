@@ -7,6 +7,8 @@ use core::fmt;
 /// What a measured point says about the machine, from the rub envelope and
 /// the healthy (no-rub) band of the same rotor ([`assess`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Condition {
     /// Inside the healthy band only: no-rub behaviour.
     Healthy,

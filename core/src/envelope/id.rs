@@ -6,6 +6,8 @@ use core::fmt;
 
 /// Which rotor's amplitude a band describes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum Rotor {
     /// LP rotor, amplitude r_l (file code 0).
     Lp,
@@ -45,6 +47,8 @@ impl Rotor {
 
 /// What a band describes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum Kind {
     /// The response band with rub-impact at the model's clearance (file code 0).
     Rub,
@@ -96,6 +100,42 @@ impl BandId {
     pub const fn new(rotor: Rotor, kind: Kind) -> Self {
         BandId { rotor, kind }
     }
+
+    /// Parses `hp_rub`, `lp_healthy`, … (the [`Display`](fmt::Display) form,
+    /// `<rotor>_<kind>` with the names of [`Rotor::name`] and [`Kind::name`]).
+    pub fn from_name(name: &str) -> Option<BandId> {
+        let (r, k) = name.split_once('_')?;
+        let rotor = Rotor::ALL.into_iter().find(|x| x.name() == r)?;
+        let kind = Kind::ALL.into_iter().find(|x| x.name() == k)?;
+        Some(BandId { rotor, kind })
+    }
+}
+
+/// With the `serde` feature a [`BandId`] is the string of its `Display`
+/// (`"hp_rub"`), as in the host's JSON documents.
+#[cfg(feature = "serde")]
+impl serde::Serialize for BandId {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for BandId {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Name;
+        impl serde::de::Visitor<'_> for Name {
+            type Value = BandId;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a band id such as \"hp_rub\" or \"lp_healthy\"")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<BandId, E> {
+                BandId::from_name(v)
+                    .ok_or_else(|| E::invalid_value(serde::de::Unexpected::Str(v), &self))
+            }
+        }
+        d.deserialize_str(Name)
+    }
 }
 
 impl fmt::Display for BandId {
@@ -106,6 +146,8 @@ impl fmt::Display for BandId {
 
 /// Width of the stored values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum Precision {
     /// IEEE-754 binary32, 4 bytes.
     F32,
@@ -144,6 +186,42 @@ impl Precision {
         match self {
             Precision::F32 => "f32",
             Precision::F64 => "f64",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn band_id_names_round_trip() {
+        for rotor in Rotor::ALL {
+            for kind in Kind::ALL {
+                let id = BandId::new(rotor, kind);
+                let mut buf = [0u8; 16];
+                let mut w = Buf(&mut buf, 0);
+                fmt::write(&mut w, format_args!("{id}")).unwrap();
+                let n = w.1;
+                let text = core::str::from_utf8(&buf[..n]).unwrap();
+                assert_eq!(BandId::from_name(text), Some(id), "{text}");
+            }
+        }
+        for bad in ["", "hp", "hp_", "_rub", "HP_rub", "hp_rub_", "mp_rub"] {
+            assert_eq!(BandId::from_name(bad), None, "{bad}");
+        }
+    }
+
+    struct Buf<'a>(&'a mut [u8], usize);
+    impl fmt::Write for Buf<'_> {
+        fn write_str(&mut self, s: &str) -> fmt::Result {
+            let end = self.1 + s.len();
+            self.0
+                .get_mut(self.1..end)
+                .ok_or(fmt::Error)?
+                .copy_from_slice(s.as_bytes());
+            self.1 = end;
+            Ok(())
         }
     }
 }

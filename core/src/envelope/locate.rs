@@ -6,6 +6,7 @@ use core::f64::consts::TAU;
 
 /// Where a point lies in a sector's band (from [`locate`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Location {
     /// Sector index.
     pub sector: usize,

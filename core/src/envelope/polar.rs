@@ -6,6 +6,7 @@
 
 /// The polar origin of one sector.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SectorParams {
     /// Origin speed ω0 \[rad/s\].
     pub omega0: f64,

@@ -7,6 +7,7 @@ use core::f64::consts::{PI, TAU};
 
 /// One angle sample of a sector, as f64.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SamplePoint {
     /// Polar angle α_j \[rad\].
     pub alpha: f64,

@@ -80,6 +80,7 @@ pub struct Config {
 
 /// Why a window cannot be measured.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum MeasureError {
     /// A [`Config`] field is out of range.
     InvalidConfig {

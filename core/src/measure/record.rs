@@ -20,7 +20,7 @@
 //! version, CRC, fields) and never panics; [`write_record`] is the writer.
 
 use super::{Config, Measure, MeasureError, Summary, CHANNELS};
-use crate::envelope::crc::crc32;
+use crate::crc::crc32;
 use crate::layout::Dims;
 
 /// Magic bytes.

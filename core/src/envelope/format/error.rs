@@ -7,6 +7,7 @@ use core::fmt;
 
 /// Which count a [`FormatError`] is about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum Count {
     /// Bands in the file.
     Bands,
@@ -28,6 +29,7 @@ impl Count {
 
 /// Which value of a sector is invalid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum ValueError {
     /// ω0 not finite.
     Omega0,
@@ -70,6 +72,7 @@ impl ValueError {
 
 /// Every way an envelope file (or an in-memory band) can be rejected.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum FormatError {
     /// The input ends before the structure does.
     Truncated {
