@@ -60,6 +60,20 @@ fn eval(
     (v, d1, d2)
 }
 
+/// Deflection (x, y) of one rotor at (τ1, τ2) from its per-DOF
+/// coefficients, with the partial derivatives `d[q] = [∂/∂τ1, ∂/∂τ2]` of
+/// x (q = 0) and y (q = 1): the synthesis the peak search uses, for callers
+/// that need the response or its velocity ω1 ∂/∂τ1 + ω2 ∂/∂τ2 at a point.
+pub fn deflection(
+    set: &[Harmonic],
+    rc: &RotorCoefs<'_>,
+    tau1: f64,
+    tau2: f64,
+) -> ([f64; 2], [[f64; 2]; 2]) {
+    let (v, d1, _) = eval(set, rc, tau1, tau2);
+    (v, d1)
+}
+
 fn radius_at(set: &[Harmonic], rc: &RotorCoefs<'_>, t1: f64, t2: f64) -> f64 {
     let (v, _, _) = eval(set, rc, t1, t2);
     libm::sqrt(v[0] * v[0] + v[1] * v[1])

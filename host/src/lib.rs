@@ -49,6 +49,7 @@ pub mod pai;
 pub mod params_file;
 pub mod plot;
 pub mod simulate;
+pub mod speed;
 pub mod stability;
 pub mod units;
 pub mod uq;

@@ -1,6 +1,6 @@
 //! Validated settings of the speed sweep (pseudo-arc-length continuation).
 
-use dualrub_core::OMEGA_MAX;
+use crate::speed;
 
 /// A setting outside its documented range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -52,20 +52,11 @@ fn check(
 
 impl SweepSettings {
     /// A sweep of the LP speed from `from` to `to` [rad/s]:
-    /// 0 ≤ from < to ≤ 1e5 (`OMEGA_MAX`). Defaults otherwise.
+    /// 0 ≤ from < to ≤ 1e5 (`OMEGA_MAX`, checked by [`speed::in_range`]).
+    /// Defaults otherwise.
     pub fn new(from: f64, to: f64) -> Result<Self, SettingError> {
-        check(
-            "from",
-            from,
-            (0.0..=OMEGA_MAX).contains(&from),
-            "must be in [0, 1e5] rad/s",
-        )?;
-        check(
-            "to",
-            to,
-            (0.0..=OMEGA_MAX).contains(&to),
-            "must be in [0, 1e5] rad/s",
-        )?;
+        check("from", from, speed::in_range(from), speed::REQUIREMENT)?;
+        check("to", to, speed::in_range(to), speed::REQUIREMENT)?;
         check("to", to, to > from, "must be greater than `from`")?;
         Ok(SweepSettings {
             from,
