@@ -1,6 +1,8 @@
-//! CRC-32 of the envelope format: CRC-32/ISO-HDLC (the zlib / PNG /
-//! Ethernet CRC): reflected polynomial `0xEDB88320`, initial value and final
-//! XOR `0xFFFF_FFFF`. Check value: `crc32(b"123456789") == 0xCBF4_3926`.
+//! The workspace's one checksum, CRC-32/ISO-HDLC (the zlib / PNG /
+//! Ethernet CRC): the trailer of the envelope format and of the probe
+//! records, and the checksum for the host's own files. A low-level module:
+//! it imports nothing from the crate. Reflected polynomial `0xEDB88320`,
+//! initial value and final XOR `0xFFFF_FFFF`. Check value: `crc32(b"123456789") == 0xCBF4_3926`.
 //!
 //! Table driven (one 1 KiB table, built at compile time); no allocation,
 //! no panics (every table index is a `u8`).
@@ -60,7 +62,13 @@ impl Default for Crc32 {
     }
 }
 
-/// CRC-32/ISO-HDLC of `bytes`.
+/// CRC-32/ISO-HDLC of `bytes` in one call (for data in pieces use
+/// [`Crc32`]). Detects every burst error up to 32 bits; not a cryptographic
+/// hash.
+///
+/// ```
+/// assert_eq!(dualrub_core::crc::crc32(b"123456789"), 0xCBF4_3926);
+/// ```
 pub fn crc32(bytes: &[u8]) -> u32 {
     let mut c = Crc32::new();
     c.update(bytes);
