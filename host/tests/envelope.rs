@@ -29,8 +29,11 @@ fn set(precision: Precision) -> &'static EnvelopeSet {
         &S32
     };
     cell.get_or_init(|| {
+        // Every solution of the path (these tests check the band's
+        // geometry against the whole path, folds and middle branch too).
         let opts = SweepEnvelopeOptions {
             precision,
+            include_unstable: true,
             ..SweepEnvelopeOptions::default()
         };
         from_sweep(&RotorModel::reference(), &opts).unwrap()
@@ -325,6 +328,7 @@ fn cli_export_info_check() {
         "envelope",
         "export",
         "--from-sweep",
+        "--include-unstable",
         "--margin",
         "5%",
         "--samples",
@@ -567,4 +571,93 @@ fn uq_case_envelope_round_trip_and_nominal_inside() {
         bytes.len(),
         2 * c.rub.len()
     );
+}
+
+/// r_h of a polyline (ω, r_l, r_h) at speed `w`: linear interpolation on
+/// every segment that spans `w` (all branches there).
+fn r_h_at(run: &[(f64, f64, f64)], w: f64) -> Vec<f64> {
+    run.windows(2)
+        .filter(|s| (s[0].0 - w) * (s[1].0 - w) <= 0.0 && s[0].0 != s[1].0)
+        .map(|s| {
+            let t = (w - s[0].0) / (s[1].0 - s[0].0);
+            s[0].2 + t * (s[1].2 - s[0].2)
+        })
+        .collect()
+}
+
+/// Stability-aware envelopes (issue #12): by default the rub envelope
+/// from a sweep covers the stable solutions only, so a point on the
+/// unstable middle branch of the hysteresis loop (1111 rad/s, r_h halfway
+/// between the stable upper and lower branches, both taken from the sweep
+/// here) is `anomalous`, not `rub`; with `include_unstable` it is inside the
+/// rub envelope again. Points on the stable branches keep their verdicts.
+#[test]
+fn stable_envelope_excludes_the_unstable_middle_branch() {
+    use dualrub::continuation::{sweep, Silent, SweepSettings};
+    let model = RotorModel::reference();
+    let delta = model.params().delta;
+    let branch = sweep(
+        &model,
+        &SweepSettings::new(0.0, 1500.0).unwrap(),
+        &mut Silent,
+    );
+    let runs = dualrub::envelope::stable_runs(&model, &branch).unwrap();
+    // Two stable stretches, split at the two folds of the loop (located
+    // within the hysteresis band 1100..1120 rad/s).
+    assert_eq!(runs.len(), 2, "{}", runs.len());
+    let (end0, start1) = (runs[0][runs[0].len() - 1].0, runs[1][0].0);
+    assert!(
+        (1100.0..1120.0).contains(&end0) && (1100.0..1120.0).contains(&start1) && start1 < end0,
+        "{end0} {start1}"
+    );
+    let w = 1111.0;
+    let stable: Vec<f64> = runs.iter().flat_map(|r| r_h_at(r, w)).collect();
+    assert_eq!(stable.len(), 2, "stable branches at {w}: {stable:?}");
+    let (upper, lower) = (stable[0].max(stable[1]), stable[0].min(stable[1]));
+    let all: Vec<(f64, f64, f64)> = branch
+        .points
+        .iter()
+        .map(|p| (p.omega1, p.r_l, p.r_h))
+        .collect();
+    let every = r_h_at(&all, w);
+    assert_eq!(every.len(), 3, "branches at {w}: {every:?}");
+    let middle = every
+        .iter()
+        .copied()
+        .find(|r| *r > lower * 1.001 && *r < upper * 0.999)
+        .unwrap();
+    let halfway = 0.5 * (upper + lower);
+    let default = from_sweep(&model, &SweepEnvelopeOptions::default()).unwrap();
+    let all_opts = SweepEnvelopeOptions {
+        include_unstable: true,
+        ..SweepEnvelopeOptions::default()
+    };
+    let with_unstable = from_sweep(&model, &all_opts).unwrap();
+    let cond = |s: &EnvelopeSet, r: f64| s.check_with_clearance(Rotor::Hp, w, r, delta).condition;
+    eprintln!(
+        "at {w} rad/s: upper {upper:e}, middle {middle:e}, lower {lower:e}, halfway {halfway:e} m"
+    );
+    assert_eq!(cond(&default, halfway), "anomalous");
+    assert_eq!(cond(&default, middle), "anomalous");
+    assert_eq!(cond(&with_unstable, middle), "rub");
+    for r in [upper, lower] {
+        assert_eq!(cond(&default, r), "rub", "{r:e}");
+        assert_eq!(cond(&with_unstable, r), "rub", "{r:e}");
+    }
+    // Every stable path point (both rotors) has the same condition with and
+    // without the unstable solutions in the band.
+    let st = dualrub::stability::assess_path(&model, &branch.points).unwrap();
+    let mut compared = 0;
+    for (p, s) in branch.points.iter().zip(&st) {
+        if !s.stable {
+            continue;
+        }
+        for (rotor, r) in [(Rotor::Hp, p.r_h), (Rotor::Lp, p.r_l)] {
+            let a = default.check_with_clearance(rotor, p.omega1, r, delta);
+            let b = with_unstable.check_with_clearance(rotor, p.omega1, r, delta);
+            assert_eq!(a.condition, b.condition, "{rotor:?} at {} rad/s", p.omega1);
+            compared += 1;
+        }
+    }
+    assert!(compared > 100, "{compared}");
 }

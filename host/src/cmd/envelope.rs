@@ -109,6 +109,12 @@ pub struct ExportArgs {
     /// `--from/--to` do not apply).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=9))]
     pub case: Option<u8>,
+    /// With --from-sweep: put the unstable solutions of the rub model (the
+    /// middle branch of a hysteresis loop, …) into the rub envelope too. By
+    /// default the rub envelope covers the stable solutions only (Hill
+    /// exponents, as `dualrub sweep` reports them).
+    #[arg(long, requires = "from_sweep")]
+    pub include_unstable: bool,
     /// Relative half-width of the band with --from-sweep: `5%` or `0.05`.
     #[arg(long, default_value = "5%", value_parser = parse_fraction)]
     pub margin: f64,
@@ -308,6 +314,7 @@ fn export(args: &ExportArgs, out: &mut dyn Write) -> Result<(), HostError> {
             rotors,
             from: args.from,
             to: args.to,
+            include_unstable: args.include_unstable,
         };
         from_sweep(&model, &opts)?
     };

@@ -37,7 +37,8 @@ mod uq_dir;
 pub use check::{parse_condition, CheckReport, VerdictRecord};
 pub use data::{parse_band_id, BandData, EnvelopeSet, SectorData};
 pub use sweep::{
-    from_sweep, polar_sectors, sweep_curves, ResponsePoint, SweepCurves, SweepEnvelopeOptions,
+    from_sweep, polar_sectors, stable_runs, sweep_curves, ResponsePoint, SweepCurves,
+    SweepEnvelopeOptions,
 };
 pub use uq::{band_from_uq, from_uq_case, from_uq_result, healthy_band_for_uq, UqEnvelopeOptions};
 pub use uq_dir::from_uq_dir;

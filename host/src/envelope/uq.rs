@@ -64,10 +64,7 @@ pub(super) fn pai_sector(
 /// the next one on r = r0, or the curve's end) is not a sample; the sector
 /// is closed there by linear extrapolation (`pai_sector`).
 pub fn band_from_uq(res: &crate::uq::UqResult, rotor: Rotor) -> Result<BandData, HostError> {
-    let k = match rotor {
-        Rotor::Hp => 0,
-        Rotor::Lp => 1,
-    };
+    let k = crate::pai::curve_index(rotor);
     let layout = &res.nominal.layouts[k];
     let bounds = &res.bounds[k];
     let mut sectors = Vec::with_capacity(layout.parts.len());
