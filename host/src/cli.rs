@@ -1,20 +1,20 @@
-//! The command line: a clap [`Cli`] with one [`Command`] variant per
-//! subcommand; each subcommand lives in its own module under [`crate::cmd`].
+//! The command line: the clap [`Cli`] (program name, version, one
+//! [`Command`] per subcommand) and the dispatch to the subcommand
+//! ([`Cli::run`], [`run_argv`]). The subcommands and the options they
+//! share live in the crate-private `cmd` modules; `cmd` never imports
+//! this module.
 //!
 //! To add a subcommand: create `cmd/<name>.rs` with an `Args` struct
-//! (`#[derive(clap::Args)]`, flatten [`ModelArgs`] if it needs a rotor) and a
-//! `run(&Args, &mut dyn Write) -> Result<(), HostError>`, then add a variant
-//! here and one arm in [`Cli::run`].
+//! (`#[derive(clap::Args)]`, flatten `cmd::ModelArgs` if it needs a rotor)
+//! and a `run(&Args, &mut dyn Write) -> Result<(), HostError>`, then add a
+//! variant and one match arm to `cmd::Command`.
 
 use std::io::Write;
-use std::path::PathBuf;
 
-use clap::{Parser, Subcommand};
-use dualrub_core::{RotorModel, OMEGA_MAX};
+use clap::Parser;
 
-use crate::cmd;
+pub use crate::cmd::Command;
 use crate::error::HostError;
-use crate::params_file;
 
 /// dualrub: steady-state responses of the rub-impact dual rotor
 /// (multi-dimensional harmonic balance).
@@ -26,102 +26,24 @@ pub struct Cli {
     pub command: Command,
 }
 
-/// The subcommands.
-#[derive(Debug, Subcommand)]
-pub enum Command {
-    /// Solve the steady state at one LP speed, starting from the linear solution.
-    Solve(cmd::solve::Args),
-    /// Sweep the LP speed by arc-length continuation; write CSV, JSON and plots.
-    Sweep(cmd::sweep::Args),
-    /// Campbell diagram: damped natural frequencies vs LP speed, forward and
-    /// backward whirl, forward-whirl critical speeds (LP- and HP-excited).
-    Campbell(cmd::campbell::Args),
-    /// Time-integrate the full 8-DOF equation of motion at one LP speed
-    /// (adaptive Dormand-Prince 5(4)) and report the steady-state amplitudes.
-    Simulate(cmd::simulate::Args),
-    /// Response envelopes for condition monitoring: export a band file
-    /// (from a deterministic sweep ± a margin, or a UQ case), check a
-    /// measured (speed, amplitude) against it, list its contents.
-    Envelope(cmd::envelope::Args),
-    /// Interval bounds of the response curves (Chebyshev collocation
-    /// surrogate with polar angle interpolation) for a case or given
-    /// uncertain parameters; bounds.csv, uq.json, plots.
-    Uq(cmd::uq::Args),
-    /// Interval scanning method (tensor grid of sweeps, resumable) against
-    /// the surrogate bounds: the error ratio eta; ism.json, plots.
-    Ism(cmd::ism::Args),
-    /// All nine cases of the paper: one report page with every case's band.
-    Cases(cmd::cases::Args),
-    /// Measure a recorded probe signal (x/y of both rotors): orbit maxima,
-    /// every harmonic k1 omega1 + k2 omega2 of the set, rub indicator.
-    Measure(cmd::measure::Args),
-}
-
 impl Cli {
     /// Runs the chosen subcommand, writing its results to `out` (stdout in
     /// the binary). Errors are returned for the caller to print.
     pub fn run(&self, out: &mut dyn Write) -> Result<(), HostError> {
-        match &self.command {
-            Command::Solve(args) => cmd::solve::run(args, out),
-            Command::Sweep(args) => cmd::sweep::run(args, out),
-            Command::Campbell(args) => cmd::campbell::run(args, out),
-            Command::Simulate(args) => cmd::simulate::run(args, out),
-            Command::Envelope(args) => cmd::envelope::run(args, out),
-            Command::Uq(args) => cmd::uq::run(args, out),
-            Command::Ism(args) => cmd::ism::run(args, out),
-            Command::Cases(args) => cmd::cases::run(args, out),
-            Command::Measure(args) => cmd::measure::run(args, out),
-        }
+        self.command.run(out)
     }
 }
 
-/// Options shared by every subcommand that needs a rotor.
-#[derive(Debug, Clone, clap::Args)]
-pub struct ModelArgs {
-    /// Rotor parameter file: TOML with every parameter in a [rotor] table,
-    /// SI units (m, kg, N/m), keys as in host/data/rotor.toml (docs/model.md
-    /// explains them); default: the built-in reference rotor.
-    #[arg(long, value_name = "FILE.toml")]
-    pub params: Option<PathBuf>,
-}
-
-impl ModelArgs {
-    /// The validated model: from `--params`, or the reference rotor.
-    pub fn load(&self) -> Result<RotorModel, HostError> {
-        match &self.params {
-            Some(path) => {
-                let model = params_file::load_model(path)?;
-                for w in params_file::plausibility_warnings(model.params()) {
-                    eprintln!("warning: {}: {w}", path.display());
-                }
-                Ok(model)
-            }
-            None => Ok(RotorModel::reference()),
-        }
-    }
-}
-
-/// Parses an LP speed ω1 (rad/s, or with a unit: `10000rpm`, `175Hz`, see
-/// [`crate::units::parse_speed`]): finite and in `[0, OMEGA_MAX]` rad/s.
-/// (clap value parser; the message is shown after clap's
-/// "invalid value '…' for '--omega …'").
-pub fn parse_omega(s: &str) -> Result<f64, String> {
-    let omega = crate::units::speed_arg(s).map_err(|e| format!("omega: {e}"))?;
-    if !(omega.is_finite() && (0.0..=OMEGA_MAX).contains(&omega)) {
-        return Err(format!(
-            "omega must be finite and in [0, {OMEGA_MAX}] rad/s, got {omega}"
-        ));
-    }
-    Ok(omega)
-}
-
-/// Test helper: parses `argv` and runs the command into a buffer.
-#[cfg(test)]
-pub(crate) fn run_cli(argv: &[&str]) -> (Result<(), HostError>, String) {
-    let cli = Cli::try_parse_from(argv).expect("valid command line");
-    let mut out = Vec::new();
-    let r = cli.run(&mut out);
-    (r, String::from_utf8(out).expect("UTF-8 output"))
+/// Runs the whole `dualrub` command line on `argv` (program name first)
+/// in-process, writing to `out` — what the binary does, for callers without
+/// clap (e.g. the firmware comparison in `tests/tests/envelope_firmware.rs`).
+/// A command-line error becomes [`HostError::InvalidOption`].
+pub fn run_argv(argv: &[&str], out: &mut dyn Write) -> Result<(), HostError> {
+    let cli = Cli::try_parse_from(argv).map_err(|e| HostError::InvalidOption {
+        option: "command line",
+        message: e.to_string(),
+    })?;
+    cli.run(out)
 }
 
 #[cfg(test)]
@@ -132,24 +54,6 @@ mod tests {
     #[test]
     fn cli_definition_is_consistent() {
         Cli::command().debug_assert();
-    }
-
-    #[test]
-    fn omega_parser() {
-        assert_eq!(parse_omega("1100"), Ok(1100.0));
-        assert_eq!(parse_omega("0"), Ok(0.0));
-        assert_eq!(parse_omega("1e5"), Ok(OMEGA_MAX));
-        // Units: 10000 rpm = 10000·2π/60 rad/s, 175 Hz = 175·2π rad/s.
-        let rpm = parse_omega("10000rpm").unwrap();
-        assert!((rpm - 10000.0 * std::f64::consts::PI / 30.0).abs() < 1e-12);
-        let hz = parse_omega("175Hz").unwrap();
-        assert!((hz - 350.0 * std::f64::consts::PI).abs() < 1e-12);
-        // 1e5 rad/s is the limit in any unit: 1e6 rpm = 104720 rad/s.
-        assert!(parse_omega("1e6rpm").unwrap_err().contains("omega"));
-        for bad in ["-1", "nan", "NaN", "inf", "1e6", "fast", "", "1100 m/s"] {
-            let e = parse_omega(bad).unwrap_err();
-            assert!(e.contains("omega"), "{bad}: {e}");
-        }
     }
 
     /// Every (sub)command's long help, with its command path.

@@ -76,7 +76,7 @@ pub enum HostError {
     UnknownKey {
         /// The key.
         key: String,
-        /// The parameter it probably meant ([`crate::params_file::suggest`]).
+        /// The parameter it probably meant (`params_file::suggest`).
         hint: Option<&'static str>,
     },
     /// Rotor parameters absent from `[rotor]` (all of them, in file order).
@@ -132,9 +132,11 @@ pub enum HostError {
         /// What went wrong.
         message: String,
     },
-    /// A time integration failed (`dualrub simulate`).
+    /// A time integration failed (`dualrub simulate`): the message of the
+    /// integrator's error (`simulate::SimulateError`; held as text so that
+    /// this module depends on nothing above it).
     #[error("{0}")]
-    Simulate(#[from] crate::simulate::SimulateError),
+    Simulate(String),
     /// Drawing a plot failed.
     #[error("cannot draw plot: {0}")]
     Plot(String),

@@ -1,32 +1,41 @@
 //! # dualrub (host)
 //!
 //! Host layer of the rub-impact dual-rotor solver of Fu et al., MSSP 170
-//! (2022) 108827.
+//! (2022) 108827: everything around one harmonic-balance solve.
 //!
 //! ## Layers
 //!
-//! * **core** — [`dualrub_core`] (re-exported as [`core`]): `no_std`,
-//!   allocation-free multi-dimensional harmonic balance (MHBM): model
-//!   assembly, harmonic layout, receptance, AFT rub force, condensed
-//!   residual/Jacobian, Newton, `solve` at one speed. It also runs on the
-//!   firmware target.
-//! * **host** (this crate, `std`) — everything around one solve:
-//!   * [`params_file`]: rotor parameter files (the `[rotor]` table of
-//!     `host/data/rotor.toml`, embedded as
-//!     [`params_file::REFERENCE_TOML`]);
-//!   * [`cli`] and [`cmd`]: the `dualrub` command-line tool
-//!     (`dualrub solve --omega <rad/s> [--params FILE.toml] [--json]`);
-//!   * [`output`]: atomic output files and all-or-nothing output sets;
-//!   * [`input`]: input files read with a size cap;
-//!   * [`envelope`]: response envelopes for condition monitoring — band
-//!     files for the firmware (`dualrub envelope export/check/info`), built
-//!     from a sweep ± a margin or from the UQ bounds, and the host's check;
-//!   * [`error`]: [`HostError`], with messages naming the offending key,
-//!     path or value.
+//! Each layer imports only from the layers above it in this list (never
+//! from one below), and there is no import cycle:
 //!
-//!   To come on this layer: continuation (speed sweeps, turning points),
-//!   PAI (interval) and UQ studies, Campbell diagrams, time simulation —
-//!   each as a library module plus a subcommand under [`cmd`].
+//! 1. **core** — [`dualrub_core`] (re-exported as [`core`]): `no_std`,
+//!    allocation-free multi-dimensional harmonic balance (MHBM): params →
+//!    layout → receptance/AFT → residual → Newton → `solve` at one speed,
+//!    the firmware's envelope check and the probe measurement. It also
+//!    runs on the Cortex-M7 firmware.
+//! 2. **foundation** — [`error`] ([`HostError`], messages naming the key,
+//!    path or value), [`input`] (files read with a size cap),
+//!    [`params_file`] (rotor parameter files, [`params_file::REFERENCE_TOML`]),
+//!    [`units`] (rad/s, rpm, Hz; µm), [`output`] (atomic files and
+//!    all-or-nothing output sets) and the [`plot`] toolkit (SVG/PNG line
+//!    plots).
+//! 3. **numerics** — [`continuation`] (speed sweeps: linear march,
+//!    grazing, arc-length, folds), [`stability`] (Hill's method, located
+//!    stability changes), [`campbell`] (damped natural frequencies,
+//!    critical speeds), [`simulate`] (time integration), [`measure`]
+//!    (recorded probe signals), [`solve`] (one steady state and its JSON
+//!    record).
+//! 4. **PAI** — [`pai`]: polar angle interpolation of response curves
+//!    (Eq. 27–31).
+//! 5. **UQ** — [`uq`]: interval bounds by a Chebyshev collocation
+//!    surrogate, and the interval scanning method.
+//! 6. **envelope** — [`envelope`]: band files for condition monitoring,
+//!    from a sweep ± a margin or from the UQ bounds.
+//! 7. **results** — [`sweep`] (a sweep's stability, `sweep.csv`,
+//!    `sweep.json` and figure) and [`campbell_doc`] (the Campbell JSON).
+//! 8. **command line** — the crate-private `cmd` modules (one per
+//!    subcommand), dispatched by [`cli`]; `src/main.rs` is the `dualrub`
+//!    binary (`dualrub solve --omega <rad/s> [--params FILE.toml] [--json]`).
 //!
 //! ```
 //! let params = dualrub::params_file::parse_params(dualrub::params_file::REFERENCE_TOML)?;
@@ -37,8 +46,9 @@
 pub use dualrub_core as core;
 
 pub mod campbell;
+pub mod campbell_doc;
 pub mod cli;
-pub mod cmd;
+pub(crate) mod cmd;
 pub mod continuation;
 pub mod envelope;
 pub mod error;
@@ -49,9 +59,20 @@ pub mod pai;
 pub mod params_file;
 pub mod plot;
 pub mod simulate;
+pub mod solve;
 pub mod stability;
+pub mod sweep;
 pub mod units;
 pub mod uq;
+
+/// The UQ/ISM command pieces the Python package calls (`python/src`):
+/// a transition until they move into [`uq`] with the UQ orchestration.
+#[doc(hidden)]
+pub mod uq_cli {
+    pub use crate::cmd::ism::{eta_reports, stage_ism};
+    pub use crate::cmd::uq::{report, stage_uq, UqArgs};
+    pub use crate::cmd::ModelArgs;
+}
 
 pub use error::HostError;
 pub use output::write_atomic;

@@ -202,6 +202,14 @@ pub fn load_params(path: &Path) -> Result<RotorParams, HostError> {
     load_model(path).map(|model| *model.params())
 }
 
+/// Parameters keyed by their `[rotor]` names.
+pub fn parameter_map(model: &RotorModel) -> std::collections::BTreeMap<&'static str, f64> {
+    Field::ALL
+        .iter()
+        .map(|&f| (f.name(), model.params().get(f)))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

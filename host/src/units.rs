@@ -1,8 +1,8 @@
 //! Units at the command line: every speed flag reads rad/s, rpm or Hz
 //! ([`parse_speed`]); text output gives amplitudes in µm as well as m
 //! ([`micrometres`]); likely unit mistakes get a warning on stderr
-//! ([`speed_warning`], and for parameter files
-//! [`crate::params_file::plausibility_warnings`]).
+//! ([`speed_warning`]; parameter files get theirs from
+//! `params_file::plausibility_warnings`).
 //!
 //! Internally everything stays SI (rad/s, m): the conversion happens once,
 //! where the text is read.
@@ -17,6 +17,8 @@
 //! ```
 
 use std::f64::consts::PI;
+
+use dualrub_core::OMEGA_MAX;
 
 /// rad/s per rpm (2π/60).
 pub const RAD_PER_S_PER_RPM: f64 = 2.0 * PI / 60.0;
@@ -190,9 +192,79 @@ pub fn duration(seconds: f64) -> String {
     format!("{} h {:02} min", m / 60, m % 60)
 }
 
+/// Parses an LP speed ω1 (rad/s, or with a unit: `10000rpm`, `175Hz`, see
+/// [`parse_speed`]): finite and in `[0, OMEGA_MAX]` rad/s.
+/// (clap value parser; the message is shown after clap's
+/// "invalid value '…' for '--omega …'").
+pub fn parse_omega(s: &str) -> Result<f64, String> {
+    let omega = speed_arg(s).map_err(|e| format!("omega: {e}"))?;
+    if !(omega.is_finite() && (0.0..=OMEGA_MAX).contains(&omega)) {
+        return Err(format!(
+            "omega must be finite and in [0, {OMEGA_MAX}] rad/s, got {omega}"
+        ));
+    }
+    Ok(omega)
+}
+
+/// Parses `5%` or `0.05` into 0.05; must be in (0, 1).
+pub fn parse_fraction(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let (num, scale) = match t.strip_suffix('%') {
+        Some(n) => (n.trim(), 0.01),
+        None => (t, 1.0),
+    };
+    let v: f64 = num
+        .parse()
+        .map_err(|_| format!("expected a fraction like `5%` or `0.05`, got `{s}`"))?;
+    let v = v * scale;
+    if !(v.is_finite() && v > 0.0 && v < 1.0) {
+        return Err(format!("must be in (0, 100%), got `{s}`"));
+    }
+    Ok(v)
+}
+
+/// Parses a finite number.
+pub fn parse_finite(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("expected a number, got `{s}`"))?;
+    if !v.is_finite() {
+        return Err(format!("must be finite, got `{s}`"));
+    }
+    Ok(v)
+}
+
+/// Parses an amplitude: finite and ≥ 0 \[m\].
+pub fn parse_amplitude(s: &str) -> Result<f64, String> {
+    let v = length_arg(s)?;
+    if v < 0.0 {
+        return Err(format!("an amplitude must be >= 0 m, got `{s}`"));
+    }
+    Ok(v)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn omega_parser() {
+        assert_eq!(parse_omega("1100"), Ok(1100.0));
+        assert_eq!(parse_omega("0"), Ok(0.0));
+        assert_eq!(parse_omega("1e5"), Ok(OMEGA_MAX));
+        // Units: 10000 rpm = 10000·2π/60 rad/s, 175 Hz = 175·2π rad/s.
+        let rpm = parse_omega("10000rpm").unwrap();
+        assert!((rpm - 10000.0 * std::f64::consts::PI / 30.0).abs() < 1e-12);
+        let hz = parse_omega("175Hz").unwrap();
+        assert!((hz - 350.0 * std::f64::consts::PI).abs() < 1e-12);
+        // 1e5 rad/s is the limit in any unit: 1e6 rpm = 104720 rad/s.
+        assert!(parse_omega("1e6rpm").unwrap_err().contains("omega"));
+        for bad in ["-1", "nan", "NaN", "inf", "1e6", "fast", "", "1100 m/s"] {
+            let e = parse_omega(bad).unwrap_err();
+            assert!(e.contains("omega"), "{bad}: {e}");
+        }
+    }
 
     #[test]
     fn speeds_in_every_unit() {

@@ -1,55 +1,14 @@
 //! `dualrub campbell` through the binary: JSON keys and values, the table,
 //! output files, and clean failures on bad input (no partial files).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::PathBuf;
 
 use dualrub::campbell::{campbell, CampbellOptions};
 use dualrub::params_file::REFERENCE_TOML;
 use dualrub_core::RotorModel;
 
-fn dualrub(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dualrub"))
-        .args(args)
-        .output()
-        .expect("cannot run the dualrub binary")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8(o.stdout.clone()).unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8(o.stderr.clone()).unwrap()
-}
-
-/// Non-zero exit, no panic, stderr naming every needle.
-fn assert_fails_naming(o: &Output, needles: &[&str]) {
-    let err = stderr(o);
-    assert!(!o.status.success(), "expected failure; stderr: {err}");
-    assert!(o.status.code().is_some(), "killed by a signal: {err}");
-    assert!(!err.contains("panicked"), "panic: {err}");
-    for n in needles {
-        assert!(err.contains(n), "stderr does not name {n:?}: {err}");
-    }
-}
-
-/// A fresh path (not created) in the test's scratch directory.
-fn scratch(name: &str) -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("campbell-cli-{name}"));
-    let _ = std::fs::remove_dir_all(&p);
-    let _ = std::fs::remove_file(&p);
-    p
-}
-
-fn entries(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
-}
+mod common;
+use common::{assert_fails_naming, dualrub, entries, scratch, stderr, stdout};
 
 fn floats(v: &serde_json::Value) -> Vec<f64> {
     v.as_array()

@@ -2,37 +2,13 @@
 //! stdout / stderr contents, and agreement of `--json` with the library.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
 use dualrub::params_file::REFERENCE_TOML;
 use dualrub_core::{solve, Guess, NewtonOptions, RotorModel, Workspace64};
 
-fn dualrub(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dualrub"))
-        .args(args)
-        .output()
-        .expect("cannot run the dualrub binary")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8(o.stdout.clone()).unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8(o.stderr.clone()).unwrap()
-}
-
-/// Asserts a clean failure: non-zero exit, no panic, stderr containing
-/// every one of `needles`.
-fn assert_fails_naming(o: &Output, needles: &[&str]) {
-    let err = stderr(o);
-    assert!(!o.status.success(), "expected failure; stderr: {err}");
-    assert!(o.status.code().is_some(), "killed by a signal: {err}");
-    assert!(!err.contains("panicked"), "panic: {err}");
-    for n in needles {
-        assert!(err.contains(n), "stderr does not name {n:?}: {err}");
-    }
-}
+mod common;
+use common::{assert_fails_naming, dualrub, stderr, stdout};
 
 /// Writes a parameter file into the test's scratch directory.
 fn param_file(name: &str, text: &str) -> PathBuf {

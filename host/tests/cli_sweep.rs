@@ -1,17 +1,9 @@
 //! `dualrub sweep` from the command line: outputs and bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-fn dualrub() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dualrub"))
-}
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dualrub-cli-sweep-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+mod common;
+use common::{bin as dualrub, scratch as tmpdir};
 
 fn files_in(d: &Path) -> Vec<String> {
     match std::fs::read_dir(d) {

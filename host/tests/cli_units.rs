@@ -3,20 +3,12 @@
 //! "did you mean" for parameter-file typos.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
 use dualrub::params_file::REFERENCE_TOML;
 
-fn dualrub(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dualrub"))
-        .args(args)
-        .output()
-        .expect("cannot run the dualrub binary")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8(b.to_vec()).unwrap()
-}
+mod common;
+use common::{dualrub, text};
 
 fn json(o: &Output) -> serde_json::Value {
     assert!(o.status.success(), "{}", text(&o.stderr));

@@ -477,8 +477,8 @@ fn cli_rejects_bad_arguments() {
     ] {
         assert!(Cli::try_parse_from(argv).is_err(), "{argv:?}");
     }
-    assert_eq!(dualrub::cmd::envelope::parse_fraction("5%"), Ok(0.05));
-    assert_eq!(dualrub::cmd::envelope::parse_fraction("0.1"), Ok(0.1));
+    assert_eq!(dualrub::units::parse_fraction("5%"), Ok(0.05));
+    assert_eq!(dualrub::units::parse_fraction("0.1"), Ok(0.1));
 }
 
 /// The UQ envelope (case 2, e1 ± 10 %): the rub band holds the surrogate

@@ -5,14 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// The binary under test; `DUALRUB_TEST_BIN` replaces it (e.g. with an
-/// older build, to see these reproductions fail there).
-fn dualrub() -> Command {
-    match std::env::var_os("DUALRUB_TEST_BIN") {
-        Some(bin) => Command::new(bin),
-        None => Command::new(env!("CARGO_BIN_EXE_dualrub")),
-    }
-}
+mod common;
+use common::{bin as dualrub, entries};
 
 /// A fresh directory under the target dir (a real file system, so that
 /// `chattr` and device nodes work, unlike on some tmpfs).
@@ -26,15 +20,6 @@ fn scratch(name: &str) -> PathBuf {
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn entries(d: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(d)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
 }
 
 /// Runs a tool; `None` (with a message) when it is missing or fails.

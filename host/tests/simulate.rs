@@ -4,7 +4,6 @@
 //! `dualrub simulate` binary (exit codes, JSON keys).
 
 use std::f64::consts::PI;
-use std::process::Command;
 
 use dualrub::simulate::{
     default_window, hbm_state, simulate, InitialState, SimulateOptions, Simulator, NSTATE,
@@ -13,6 +12,9 @@ use dualrub_core::layout::{NDOF, XH, XL, YH, YL};
 use dualrub_core::{solve, Guess, NewtonOptions, RotorModel, RotorParams, Workspace64};
 use nalgebra::SMatrix;
 use num_complex::Complex;
+
+mod common;
+use common::bin;
 
 type CMat8 = SMatrix<Complex<f64>, 8, 8>;
 type CVec8 = SMatrix<Complex<f64>, 8, 1>;
@@ -246,8 +248,7 @@ fn a_speed_step_to_the_same_speed_changes_nothing() {
 
 #[test]
 fn the_binary_reports_json_and_rejects_bad_input() {
-    let bin = env!("CARGO_BIN_EXE_dualrub");
-    let o = Command::new(bin)
+    let o = bin()
         .args([
             "simulate",
             "--omega",
@@ -315,7 +316,7 @@ fn the_binary_reports_json_and_rejects_bad_input() {
             "nonexistent",
         ),
     ] {
-        let o = Command::new(bin).args(args).output().unwrap();
+        let o = bin().args(args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{args:?} succeeded");
         assert!(

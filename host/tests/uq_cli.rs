@@ -2,35 +2,11 @@
 //! outputs and their public keys/columns, bad input, and a killed ISM run
 //! that resumes from its checkpoint.
 
-use std::path::PathBuf;
-use std::process::{Command, Output, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-fn dualrub(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dualrub"))
-        .args(args)
-        .output()
-        .expect("cannot run the dualrub binary")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("uq-cli-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn assert_fails_naming(o: &Output, needles: &[&str]) {
-    let err = text(&o.stderr);
-    assert!(!o.status.success(), "expected failure; stderr: {err}");
-    assert!(!err.contains("panicked"), "panic: {err}");
-    for n in needles {
-        assert!(err.contains(n), "stderr does not name {n:?}: {err}");
-    }
-}
+mod common;
+use common::{assert_fails_naming, dualrub, lossy as text, scratch};
 
 #[test]
 fn bad_input_fails_cleanly() {
@@ -150,7 +126,7 @@ fn ism_reports_eta_and_resumes_after_a_kill() {
     );
     assert!(!d.join("ism.json").exists());
     // A run killed while it computes.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_dualrub"))
+    let mut child = common::bin()
         .args([
             "ism",
             "--case",

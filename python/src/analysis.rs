@@ -19,7 +19,7 @@ pub(crate) fn solve(
 ) -> PyResult<SolveOut> {
     // The CLI's value parser, on the shortest round-trip text of the value.
     let omega1 =
-        dualrub::cli::parse_omega(&omega1.to_string()).map_err(|m| invalid("--omega", m))?;
+        dualrub::units::parse_omega(&omega1.to_string()).map_err(|m| invalid("--omega", m))?;
     if !(1..=1000).contains(&max_iterations) {
         return Err(invalid(
             "--max-iterations",
@@ -27,7 +27,7 @@ pub(crate) fn solve(
         ));
     }
     let model = rotor.model.clone();
-    let opts = dualrub::cmd::solve::newton_options(max_iterations as u16);
+    let opts = dualrub::solve::newton_options(max_iterations as u16);
     let (record, coefs) = py
         .detach(move || {
             let mut ws = Box::new(Workspace64::new());
@@ -37,10 +37,10 @@ pub(crate) fn solve(
                     for (dof, c) in coefs.iter_mut().enumerate() {
                         ws.recover_dof(dof, c);
                     }
-                    Ok((dualrub::cmd::solve::SolveRecord::converged(&sol), coefs))
+                    Ok((dualrub::solve::SolveRecord::converged(&sol), coefs))
                 }
-                Err(e) if dualrub::cmd::solve::is_solver_failure(&e) => Ok((
-                    dualrub::cmd::solve::SolveRecord::failed(&model, omega1, &e),
+                Err(e) if dualrub::solve::is_solver_failure(&e) => Ok((
+                    dualrub::solve::SolveRecord::failed(&model, omega1, &e),
                     Vec::new(),
                 )),
                 Err(error) => Err(HostError::Solve { omega1, error }),
@@ -89,20 +89,23 @@ pub(crate) fn sweep(
         let branch = run_sweep(&model, &settings, &mut Silent);
         let complete = branch.termination.is_success();
         let st = if stability && complete {
-            Some(dualrub::cmd::sweep::stability_pass(&model, &branch)?)
+            Some(dualrub::sweep::stability_pass(&model, &branch)?)
         } else {
             None
         };
-        let st_ref = st.as_ref().map(|(a, b)| (&a[..], &b[..]));
         // Like the CLI, an incomplete sweep writes nothing.
         if let (Some(mut files), true) = (files, complete) {
-            dualrub::cmd::sweep::write_outputs_with_stability(
-                &mut files, &model, &settings, &branch, plots, st_ref,
+            dualrub::sweep::write_outputs(
+                &mut files,
+                &model,
+                &settings,
+                &branch,
+                plots,
+                st.as_ref(),
             )?;
             files.commit()?;
         }
-        let mut doc = dualrub::cmd::sweep::summary(&model, &settings, &branch);
-        doc.stability_changes = st_ref.map(|s| s.1);
+        let doc = dualrub::sweep::summary(&model, &settings, &branch, st.as_ref());
         let json = serde_json::to_string_pretty(&doc).map_err(HostError::Json)?;
         let p = &branch.points;
         let cols = (
@@ -113,10 +116,10 @@ pub(crate) fn sweep(
             p.iter().map(|q| q.in_contact).collect(),
             p.iter().map(|q| q.contact_points).collect(),
             p.iter().map(|q| q.d_omega_ds).collect(),
-            st.as_ref().map(|(a, _)| {
+            st.as_ref().map(|s| {
                 (
-                    a.iter().map(|x| x.stable).collect(),
-                    a.iter().map(|x| x.max_exponent).collect(),
+                    s.points.iter().map(|x| x.stable).collect(),
+                    s.points.iter().map(|x| x.max_exponent).collect(),
                 )
             }),
         );
@@ -130,12 +133,12 @@ pub(crate) fn sweep(
 #[pyfunction]
 #[pyo3(signature = (rotor, to = 3500.0))]
 pub(crate) fn campbell(py: Python<'_>, rotor: &PyRotor, to: f64) -> PyResult<String> {
-    dualrub::cmd::campbell::check_to(to).map_err(|m| invalid("--to", m))?;
+    dualrub::campbell_doc::check_to(to).map_err(|m| invalid("--to", m))?;
     let model = rotor.model.clone();
     py.detach(move || -> Result<String, HostError> {
         let d =
             dualrub::campbell::campbell(&model, &dualrub::campbell::CampbellOptions::up_to(to))?;
-        serde_json::to_string(&dualrub::cmd::campbell::full_json(&d)?).map_err(HostError::Json)
+        serde_json::to_string(&dualrub::campbell_doc::full_json(&d)?).map_err(HostError::Json)
     })
     .map_err(py_err)
 }

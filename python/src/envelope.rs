@@ -93,10 +93,8 @@ impl PyEnvelope {
                 ))
             }
         };
-        dualrub::cmd::envelope::parse_finite(&omega.to_string())
-            .map_err(|m| invalid("--omega", m))?;
-        dualrub::cmd::envelope::parse_amplitude(&amp.to_string())
-            .map_err(|m| invalid("--amp", m))?;
+        dualrub::units::parse_finite(&omega.to_string()).map_err(|m| invalid("--omega", m))?;
+        dualrub::units::parse_amplitude(&amp.to_string()).map_err(|m| invalid("--amp", m))?;
         // Like `envelope check`: the HP healthy band is clipped at the
         // clearance, by default the reference rotor's.
         let delta = match delta {

@@ -12,7 +12,6 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-use dualrub::cmd::uq::UqArgs;
 use dualrub::continuation::{sweep as run_sweep, Silent, SweepSettings};
 use dualrub::core::envelope::Rotor as EnvRotor;
 use dualrub::core::{Dims, Field, Guess, Nh5, RotorModel, Workspace64};
@@ -22,6 +21,7 @@ use dualrub::pai::OriginChoice;
 use dualrub::uq::checkpoint::{Checkpoint, Record};
 use dualrub::uq::ism::{self, IsmSettings};
 use dualrub::uq::{IntervalModel, Nominal, SampleResult, UqResult, UqSettings};
+use dualrub::uq_cli::UqArgs;
 use dualrub::HostError;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;

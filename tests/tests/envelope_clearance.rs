@@ -6,7 +6,7 @@
 
 use std::path::PathBuf;
 
-use dualrub::cmd::envelope::run_argv;
+use dualrub::cli::run_argv;
 use dualrub::envelope::{CheckReport, EnvelopeSet};
 use dualrub_core::envelope::{self as env, Band, BandId, Condition, EnvelopeFile, Kind, Rotor};
 use dualrub_core::RotorParams;

@@ -17,7 +17,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use dualrub::cmd::envelope::run_argv;
+use dualrub::cli::run_argv;
 use dualrub::envelope::{CheckReport, EnvelopeSet, VerdictRecord};
 use dualrub_core::envelope::{Band, BandId, EnvelopeFile, Kind, Rotor};
 

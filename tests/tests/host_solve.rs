@@ -1,8 +1,8 @@
 //! The host's solve path against the core's `solve` (same code path, exact
 //! equality), and the atomic writer on a JSON record.
 
-use dualrub::cmd::solve::{newton_options, solve_linear, SolveRecord};
 use dualrub::params_file::parse_model;
+use dualrub::solve::{newton_options, solve_linear, SolveRecord};
 use dualrub::write_atomic;
 use dualrub_core::{solve, Guess, NewtonOptions, RotorModel, Workspace64};
 

@@ -6,7 +6,7 @@
 /// `run_argv` parses the whole CLI).
 fn cli(argv: &[&str]) -> String {
     let mut out = Vec::new();
-    dualrub::cmd::envelope::run_argv(argv, &mut out).unwrap_or_else(|e| panic!("{argv:?}: {e}"));
+    dualrub::cli::run_argv(argv, &mut out).unwrap_or_else(|e| panic!("{argv:?}: {e}"));
     String::from_utf8(out).unwrap()
 }
 

@@ -50,7 +50,7 @@ fn runup_csv_gives_per_row_verdicts_and_a_plot() {
         out_dir.to_str().unwrap(),
     ];
     let mut out = Vec::new();
-    dualrub::cmd::envelope::run_argv(&argv, &mut out).unwrap();
+    dualrub::cli::run_argv(&argv, &mut out).unwrap();
     let text = std::fs::read_to_string(out_dir.join("runup.csv")).unwrap();
     let png = std::fs::read(out_dir.join("runup.png")).unwrap();
     assert!(png.starts_with(b"\x89PNG"));
@@ -89,10 +89,10 @@ fn runup_csv_gives_per_row_verdicts_and_a_plot() {
     // Without --out: the same CSV on stdout. A bad column is an error
     // naming it.
     let mut out = Vec::new();
-    dualrub::cmd::envelope::run_argv(&argv[..6], &mut out).unwrap();
+    dualrub::cli::run_argv(&argv[..6], &mut out).unwrap();
     assert_eq!(String::from_utf8(out).unwrap(), text);
     std::fs::write(&run, "omega1,amp\n1,2\n").unwrap();
-    let e = dualrub::cmd::envelope::run_argv(&argv[..6], &mut Vec::new()).unwrap_err();
+    let e = dualrub::cli::run_argv(&argv[..6], &mut Vec::new()).unwrap_err();
     assert!(e.to_string().contains("`r_h`"), "{e}");
     // The plot for the README.
     if let Some(keep) = std::env::var_os("DUALRUB_RUNUP_PNG") {

@@ -17,13 +17,11 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use dualrub_core::{RotorModel, OMEGA_MAX};
-use serde_json::{json, Value};
+use dualrub_core::RotorModel;
 
-use crate::campbell::{
-    campbell, plot_in, Campbell, CampbellOptions, CriticalSpeed, PlotUnits, Track,
-};
-use crate::cli::ModelArgs;
+use crate::campbell::{campbell, plot_in, Campbell, CampbellOptions, CriticalSpeed, PlotUnits};
+use crate::campbell_doc::{check_to, full_json, summary_json};
+use crate::cmd::ModelArgs;
 use crate::error::HostError;
 use crate::output::OutputSet;
 
@@ -54,71 +52,6 @@ pub struct Args {
 pub fn parse_to(s: &str) -> Result<f64, String> {
     let w = crate::units::speed_arg(s).map_err(|e| format!("the upper LP speed: {e}"))?;
     check_to(w)
-}
-
-/// Checks an upper LP speed: finite and in `(0, OMEGA_MAX]` rad/s.
-pub fn check_to(w: f64) -> Result<f64, String> {
-    if !(w.is_finite() && w > 0.0 && w <= OMEGA_MAX) {
-        return Err(format!(
-            "the upper LP speed must be finite and in (0, {OMEGA_MAX}] rad/s, got {w}"
-        ));
-    }
-    Ok(w)
-}
-
-fn critical_record(c: &CriticalSpeed, d: &Campbell) -> Value {
-    json!({
-        "omega1": c.omega1,
-        "omega2": c.omega2,
-        "frequency": c.frequency,
-        "mode": d.tracks[c.track].label,
-        "damping_ratio": c.damping_ratio,
-        "whirl_ratio": c.whirl_ratio,
-    })
-}
-
-fn mode_summary(t: &Track) -> Value {
-    let first = t.points.first();
-    let last = t.points.last();
-    let zeta = |p: &crate::campbell::TrackPoint| -p.decay_rate / p.decay_rate.hypot(p.frequency);
-    json!({
-        "mode": t.label,
-        "whirl": t.whirl,
-        "omega1_start": first.map(|p| p.omega1),
-        "frequency_start": first.map(|p| p.frequency),
-        "damping_ratio_start": first.map(zeta),
-        "omega1_end": last.map(|p| p.omega1),
-        "frequency_end": last.map(|p| p.frequency),
-        "damping_ratio_end": last.map(zeta),
-    })
-}
-
-/// The JSON summary printed by `--json` (see the module documentation).
-pub fn summary_json(d: &Campbell) -> Value {
-    let speeds = |v: &[CriticalSpeed]| v.iter().map(|c| c.omega1).collect::<Vec<_>>();
-    let details = |v: &[CriticalSpeed]| v.iter().map(|c| critical_record(c, d)).collect::<Vec<_>>();
-    json!({
-        "critical_speeds": {
-            "lp_excited": speeds(&d.critical_lp),
-            "hp_excited": speeds(&d.critical_hp),
-        },
-        "lambda": d.lambda,
-        "omega_max": d.omega_max,
-        "critical_details": {
-            "lp_excited": details(&d.critical_lp),
-            "hp_excited": details(&d.critical_hp),
-        },
-        "modes": d.tracks.iter().map(mode_summary).collect::<Vec<_>>(),
-    })
-}
-
-/// The contents of `campbell.json`: [`summary_json`] plus `tracks` (per
-/// track: `id`, `whirl`, `label`, `points` with `omega1`, `frequency`,
-/// `decay_rate`, `whirl_ratio`).
-pub fn full_json(d: &Campbell) -> Result<Value, HostError> {
-    let mut v = summary_json(d);
-    v["tracks"] = serde_json::to_value(&d.tracks).map_err(HostError::Json)?;
-    Ok(v)
 }
 
 /// Runs `dualrub campbell`.
@@ -226,8 +159,8 @@ fn write_table(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cli::Cli;
-    use clap::Parser;
+    use crate::cmd::parse_cli;
+    use dualrub_core::OMEGA_MAX;
 
     #[test]
     fn to_parser() {
@@ -241,8 +174,8 @@ mod tests {
 
     #[test]
     fn defaults() {
-        let cli = Cli::try_parse_from(["dualrub", "campbell"]).unwrap();
-        let crate::cli::Command::Campbell(a) = cli.command else {
+        let command = parse_cli(&["dualrub", "campbell"]).unwrap();
+        let crate::cmd::Command::Campbell(a) = command else {
             panic!("not campbell")
         };
         assert_eq!(a.to, 3500.0);

@@ -8,7 +8,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use super::uq::{report, run_surrogate, stage_uq};
-use crate::cli::ModelArgs;
+use crate::cmd::ModelArgs;
 use crate::error::HostError;
 use crate::output::OutputSet;
 use crate::uq::{interval, output, IntervalModel, UqSettings};

@@ -16,12 +16,13 @@ use std::path::PathBuf;
 use dualrub_core::envelope::{self as env, BandSource, Precision, Rotor, SectorSource};
 use serde::Serialize;
 
-use crate::cli::ModelArgs;
+use crate::cmd::ModelArgs;
 use crate::envelope::{
     from_sweep, from_uq_case, from_uq_dir, EnvelopeSet, SweepEnvelopeOptions, UqEnvelopeOptions,
     DEFAULT_A_SCALE,
 };
 use crate::error::HostError;
+use crate::units::{parse_amplitude, parse_finite, parse_fraction};
 
 /// Arguments of `dualrub envelope`.
 #[derive(Debug, Clone, clap::Args)]
@@ -224,44 +225,6 @@ pub struct InfoArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
-}
-
-/// Parses `5%` or `0.05` into 0.05; must be in (0, 1).
-pub fn parse_fraction(s: &str) -> Result<f64, String> {
-    let t = s.trim();
-    let (num, scale) = match t.strip_suffix('%') {
-        Some(n) => (n.trim(), 0.01),
-        None => (t, 1.0),
-    };
-    let v: f64 = num
-        .parse()
-        .map_err(|_| format!("expected a fraction like `5%` or `0.05`, got `{s}`"))?;
-    let v = v * scale;
-    if !(v.is_finite() && v > 0.0 && v < 1.0) {
-        return Err(format!("must be in (0, 100%), got `{s}`"));
-    }
-    Ok(v)
-}
-
-/// Parses a finite number.
-pub fn parse_finite(s: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("expected a number, got `{s}`"))?;
-    if !v.is_finite() {
-        return Err(format!("must be finite, got `{s}`"));
-    }
-    Ok(v)
-}
-
-/// Parses an amplitude: finite and ≥ 0 \[m\].
-pub fn parse_amplitude(s: &str) -> Result<f64, String> {
-    let v = crate::units::length_arg(s)?;
-    if v < 0.0 {
-        return Err(format!("an amplitude must be >= 0 m, got `{s}`"));
-    }
-    Ok(v)
 }
 
 fn parse_positive(s: &str) -> Result<f64, String> {
@@ -498,17 +461,4 @@ fn info(args: &InfoArgs, out: &mut dyn Write) -> Result<(), HostError> {
         }
     }
     write!(out, "{s}").map_err(HostError::Output)
-}
-
-/// Runs the whole `dualrub` command line on `argv` (program name first)
-/// in-process, writing to `out` — what the binary does, for callers without
-/// clap (e.g. the firmware comparison in `tests/tests/envelope_firmware.rs`).
-/// A command-line error becomes [`HostError::InvalidOption`].
-pub fn run_argv(argv: &[&str], out: &mut dyn Write) -> Result<(), HostError> {
-    use clap::Parser;
-    let cli = crate::cli::Cli::try_parse_from(argv).map_err(|e| HostError::InvalidOption {
-        option: "command line",
-        message: e.to_string(),
-    })?;
-    cli.run(out)
 }

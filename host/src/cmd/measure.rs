@@ -6,7 +6,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use crate::cli::ModelArgs;
+use crate::cmd::ModelArgs;
 use crate::error::HostError;
 use crate::measure::{measure_samples, read_signal, MeasureRecord};
 
@@ -175,7 +175,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
 
 #[cfg(test)]
 mod tests {
-    use crate::cli::run_cli;
+    use crate::cmd::run_cli;
     use crate::measure::{hb_coefficients, signal_csv, synthesize, MeasureRecord};
     use dualrub_core::RotorModel;
 

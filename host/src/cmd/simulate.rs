@@ -7,11 +7,11 @@ use std::io::Write;
 
 use serde::{Deserialize, Serialize};
 
-use crate::cli::{parse_omega, ModelArgs};
+use crate::cmd::{parse_omega, ModelArgs};
 use crate::error::HostError;
 use crate::simulate::{
     check_step_budget, default_transient, default_window, simulate, SimulateError, SimulateOptions,
-    SimulationResult, DEFAULT_ATOL, DEFAULT_RTOL, DEFAULT_TRANSIENT, MAX_HP_PHASES,
+    SimulationResult, DEFAULT_ATOL, DEFAULT_RTOL, MAX_HP_PHASES,
 };
 use dualrub_core::RotorModel;
 
@@ -116,14 +116,8 @@ impl From<&SimulationResult> for SimulateRecord {
     }
 }
 
-/// The library options of `args` (validated), with CLI flag names in the
-/// error messages; without `--transient`, the transient is
-/// [`DEFAULT_TRANSIENT`] (see [`options_for`] for the speed-scaled one).
-pub fn options(args: &Args) -> Result<SimulateOptions, HostError> {
-    options_with(args, args.transient.unwrap_or(DEFAULT_TRANSIENT))
-}
-
-/// [`options`] for `model`: without `--transient`, the transient is
+/// The library options of `args` (validated, with CLI flag names in the
+/// error messages) for `model`: without `--transient`, the transient is
 /// [`default_transient`] at `--omega`; the step budget is checked.
 pub fn options_for(args: &Args, model: &RotorModel) -> Result<SimulateOptions, HostError> {
     let transient = args
@@ -159,7 +153,7 @@ fn cli_error(e: SimulateError) -> HostError {
                  the budget of {budget} per stage: at most about {longest:.0} s"
             ),
         },
-        other => HostError::Simulate(other),
+        other => HostError::Simulate(other.to_string()),
     }
 }
 
@@ -191,15 +185,19 @@ fn flag(name: &'static str) -> &'static str {
 pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     let model = args.model.load()?;
     let opts = options_for(args, &model)?;
-    let res = simulate(&model, args.omega, &opts)?;
+    let res =
+        simulate(&model, args.omega, &opts).map_err(|e| HostError::Simulate(e.to_string()))?;
     if !(res.r_l.is_finite() && res.r_h.is_finite()) {
         // Never print inf/NaN as a result (the divergence check should
         // have stopped the run before).
-        return Err(HostError::Simulate(SimulateError::Diverged {
-            omega1: res.omega1,
-            t: res.t_end,
-            reason: "the amplitudes are not finite".into(),
-        }));
+        return Err(HostError::Simulate(
+            SimulateError::Diverged {
+                omega1: res.omega1,
+                t: res.t_end,
+                reason: "the amplitudes are not finite".into(),
+            }
+            .to_string(),
+        ));
     }
     if args.out.is_some() || args.probe_record.is_some() {
         let one = SimulateOptions {
@@ -216,7 +214,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
                     option: "--fs",
                     message: format!("{value}: {requirement}"),
                 },
-                other => HostError::Simulate(other),
+                other => HostError::Simulate(other.to_string()),
             },
         )?;
         if let Some(path) = &args.probe_record {
@@ -322,8 +320,7 @@ fn write_text(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cli::{run_cli, Cli};
-    use clap::Parser;
+    use crate::cmd::{parse_cli, run_cli};
 
     #[test]
     fn json_has_exactly_the_documented_keys() {
@@ -413,7 +410,7 @@ mod tests {
             &["dualrub", "simulate", "--omega", "600", "--hp-phases", "0"],
             &["dualrub", "simulate"],
         ] {
-            assert!(Cli::try_parse_from(argv).is_err(), "{argv:?}");
+            assert!(parse_cli(argv).is_err(), "{argv:?}");
         }
         let (r, _) = run_cli(&["dualrub", "simulate", "--omega", "600", "--rtol", "0"]);
         assert!(r.unwrap_err().to_string().contains("--rtol"));

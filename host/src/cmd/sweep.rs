@@ -4,7 +4,8 @@
 //! Writes, all-or-nothing, into DIR (default `out`; a sweep that does not
 //! reach its end speed writes nothing and leaves DIR unchanged):
 //! * `sweep.csv` — one row per path point, in path order, columns
-//!   `omega1,omega2,r_l,r_h,arc_length,newton_iterations,in_contact,contact_points,d_omega_ds`;
+//!   `omega1,omega2,r_l,r_h,arc_length,newton_iterations,in_contact,contact_points,d_omega_ds,stable,max_exponent`
+//!   ([`crate::sweep::csv`]);
 //! * `sweep.json` — folds (with `corner`, `slope_before`, `slope_after`),
 //!   rub bands (edges are located grazing speeds: `enter_grazing`,
 //!   `exit_grazing`), counts, timings, termination, the parameters and
@@ -14,17 +15,13 @@
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
-use dualrub_core::{Field, RotorModel};
-use serde::Serialize;
+use dualrub_core::RotorModel;
 
-use crate::cli::ModelArgs;
-use crate::continuation::{
-    sweep, Branch, BranchPoint, Fold, Observer, RubBand, SweepSettings, SweepStats,
-};
+use crate::cmd::ModelArgs;
+use crate::continuation::{sweep, Branch, BranchPoint, Observer, SweepSettings};
 use crate::error::HostError;
 use crate::output::OutputSet;
-use crate::stability::changes::locate_changes_from;
-use crate::stability::{assess_path_tracked, Stability, StabilityChange};
+use crate::sweep::{stability_pass, write_outputs};
 
 /// Arguments of `dualrub sweep`.
 #[derive(Debug, Clone, clap::Args)]
@@ -50,86 +47,6 @@ pub struct Args {
     /// `stable`, `max_exponent` stay empty and `stability_changes` is null.
     #[arg(long)]
     pub no_stability: bool,
-}
-
-/// The CSV text of a branch: header row, then the points in path order.
-/// The column names are a public interface (add, never rename).
-pub fn csv(points: &[BranchPoint]) -> String {
-    let mut s = String::from(
-        "omega1,omega2,r_l,r_h,arc_length,newton_iterations,in_contact,contact_points,d_omega_ds\n",
-    );
-    for p in points {
-        s.push_str(&format!(
-            "{:e},{:e},{:e},{:e},{:e},{},{},{},{:e}\n",
-            p.omega1,
-            p.omega2,
-            p.r_l,
-            p.r_h,
-            p.arc_length,
-            p.newton_iterations,
-            p.in_contact,
-            p.contact_points,
-            p.d_omega_ds
-        ));
-    }
-    s
-}
-
-/// [`csv`] with the stability columns `stable` (true/false) and
-/// `max_exponent` (1/s) appended (empty cells without an analysis).
-pub fn csv_with_stability(points: &[BranchPoint], stability: Option<&[Stability]>) -> String {
-    let base = csv(points);
-    let mut s = String::with_capacity(base.len() + 32 * points.len());
-    for (i, line) in base.lines().enumerate() {
-        s.push_str(line);
-        if i == 0 {
-            s.push_str(",stable,max_exponent\n");
-            continue;
-        }
-        match stability.and_then(|st| st.get(i - 1)) {
-            Some(st) => s.push_str(&format!(",{},{:e}\n", st.stable, st.max_exponent)),
-            None => s.push_str(",,\n"),
-        }
-    }
-    s
-}
-
-/// The `sweep.json` document.
-#[derive(Debug, Serialize)]
-pub struct Summary<'a> {
-    /// Why the sweep stopped ("end speed reached" on success).
-    pub termination: String,
-    /// `true` when the end speed was reached.
-    pub complete: bool,
-    /// Number of path points.
-    pub points: usize,
-    /// Folds in path order.
-    pub folds: &'a [Fold],
-    /// Rub bands in path order.
-    pub rub_bands: &'a [RubBand],
-    /// Counters and wall time.
-    pub stats: &'a SweepStats,
-    /// Sweep range [rad/s].
-    pub from: f64,
-    /// Sweep range [rad/s].
-    pub to: f64,
-    /// Rotor parameters used, keyed as in the `[rotor]` table.
-    pub parameters: std::collections::BTreeMap<&'static str, f64>,
-    /// Harmonic order and AFT grid.
-    pub harmonics: usize,
-    /// AFT grid N (N × N torus).
-    pub aft_grid: usize,
-    /// Stability changes along the path, located by a root solve (`null`
-    /// with `--no-stability`).
-    pub stability_changes: Option<&'a [StabilityChange]>,
-}
-
-/// Parameters keyed by their `[rotor]` names.
-pub fn parameter_map(model: &RotorModel) -> std::collections::BTreeMap<&'static str, f64> {
-    Field::ALL
-        .iter()
-        .map(|&f| (f.name(), model.params().get(f)))
-        .collect()
 }
 
 /// Progress on stderr, only when stderr is a terminal.
@@ -189,18 +106,18 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     } else {
         Some(stability_pass(&model, &branch)?)
     };
-    write_outputs_with_stability(
+    write_outputs(
         &mut files,
         &model,
         &settings,
         &branch,
         !args.no_plots,
-        stability.as_ref().map(|(a, b)| (&a[..], &b[..])),
+        stability.as_ref(),
     )?;
     let written = files.commit()?;
     writeln!(out, "{}", report(&model, &branch)).map_err(HostError::Output)?;
-    if let Some((_, changes)) = &stability {
-        for c in changes {
+    if let Some(stability) = &stability {
+        for c in &stability.changes {
             writeln!(
                 out,
                 "stability change ({:?}): omega1 = {:.3} rad/s, r_h = {:.4e} m, {}",
@@ -220,78 +137,6 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
         writeln!(out, "wrote {}", p.display()).map_err(HostError::Output)?;
     }
     Ok(())
-}
-
-/// Stages `sweep.csv`, `sweep.json` and (optionally) the plots.
-pub fn write_outputs(
-    files: &mut OutputSet,
-    model: &RotorModel,
-    settings: &SweepSettings,
-    branch: &Branch,
-    plots: bool,
-) -> Result<(), HostError> {
-    write_outputs_with_stability(files, model, settings, branch, plots, None)
-}
-
-/// [`write_outputs`] with the per-point stability and the located changes.
-pub fn write_outputs_with_stability(
-    files: &mut OutputSet,
-    model: &RotorModel,
-    settings: &SweepSettings,
-    branch: &Branch,
-    plots: bool,
-    stability: Option<(&[Stability], &[StabilityChange])>,
-) -> Result<(), HostError> {
-    files.stage(
-        "sweep.csv",
-        csv_with_stability(&branch.points, stability.map(|s| s.0)).as_bytes(),
-    )?;
-    let mut doc = summary(model, settings, branch);
-    doc.stability_changes = stability.map(|s| s.1);
-    let json = serde_json::to_string_pretty(&doc).map_err(HostError::Json)?;
-    files.stage("sweep.json", json.as_bytes())?;
-    if plots {
-        crate::cmd::sweep_plot::stage_plots_with_stability(
-            files,
-            model,
-            branch,
-            stability.map(|s| s.0),
-        )?;
-    }
-    Ok(())
-}
-
-/// The stability of every path point (Hill's method) and the stability
-/// changes along the path, each located by a root solve.
-pub fn stability_pass(
-    model: &RotorModel,
-    branch: &Branch,
-) -> Result<(Vec<Stability>, Vec<StabilityChange>), HostError> {
-    let (st, trackers) = assess_path_tracked(model, &branch.points)?;
-    let changes = locate_changes_from(model, &branch.points, &st, &trackers)?;
-    Ok((st, changes))
-}
-
-/// The `sweep.json` document of a branch (`stability_changes` unset).
-pub fn summary<'a>(
-    model: &RotorModel,
-    settings: &SweepSettings,
-    branch: &'a Branch,
-) -> Summary<'a> {
-    Summary {
-        termination: branch.termination.to_string(),
-        complete: branch.termination.is_success(),
-        points: branch.points.len(),
-        folds: &branch.folds,
-        rub_bands: &branch.rub_bands,
-        stats: &branch.stats,
-        from: settings.from(),
-        to: settings.to(),
-        parameters: parameter_map(model),
-        harmonics: 5,
-        aft_grid: 32,
-        stability_changes: None,
-    }
 }
 
 /// A short human-readable summary.

@@ -18,7 +18,7 @@ use std::path::PathBuf;
 
 use dualrub_core::RotorModel;
 
-use crate::cli::ModelArgs;
+use crate::cmd::ModelArgs;
 use crate::error::HostError;
 use crate::output::OutputSet;
 use crate::pai::{OriginChoice, PaiSettings};

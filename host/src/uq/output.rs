@@ -177,7 +177,7 @@ pub fn uq_doc(res: &UqResult, case: Option<u32>, seed: u64) -> UqDoc {
         bounds_method:
             "dense Chebyshev-Lobatto scan + cyclic coordinate refinement (exact 1-D minimisation)",
         timings: res.timings.clone(),
-        parameters: crate::cmd::sweep::parameter_map(&res.nominal.model),
+        parameters: crate::params_file::parameter_map(&res.nominal.model),
     }
 }
 

@@ -67,19 +67,10 @@ impl Rotor {
 }
 
 /// The curve of one rotor (mm vs rad/s, path order) as plot series; the
-/// first carries the legend name.
-pub fn rotor_series(branch: &Branch, rotor: Rotor) -> Vec<Series> {
-    rotor_series_with_stability(branch, rotor, None)
-}
-
-/// [`rotor_series`] with the unstable parts (where `stability` says so)
-/// as a second, dashed and lighter series named "r_h unstable" /
-/// "r_l unstable".
-pub fn rotor_series_with_stability(
-    branch: &Branch,
-    rotor: Rotor,
-    stability: Option<&[Stability]>,
-) -> Vec<Series> {
+/// first carries the legend name. With `stability`, the unstable parts
+/// (where it says so) are a second, dashed and lighter series named
+/// "r_h unstable" / "r_l unstable".
+pub fn rotor_series(branch: &Branch, rotor: Rotor, stability: Option<&[Stability]>) -> Vec<Series> {
     let pts: Vec<(f64, f64)> = branch
         .points
         .iter()
@@ -209,13 +200,9 @@ fn clearance(model: &RotorModel) -> RefLine {
 }
 
 /// The full-range plot of a branch (both rotors, clearance, folds on both
-/// curves, a labelled box around every zoomed loop).
-pub fn sweep_plot(model: &RotorModel, branch: &Branch) -> LinePlot {
-    sweep_plot_with_stability(model, branch, None)
-}
-
-/// [`sweep_plot`] with unstable parts dashed and lighter.
-pub fn sweep_plot_with_stability(
+/// curves, a labelled box around every zoomed loop); with `stability`,
+/// unstable parts dashed and lighter.
+pub fn sweep_plot(
     model: &RotorModel,
     branch: &Branch,
     stability: Option<&[Stability]>,
@@ -226,9 +213,9 @@ pub fn sweep_plot_with_stability(
         "amplitude [mm]",
     );
     plot.series
-        .extend(rotor_series_with_stability(branch, Rotor::Hp, stability));
+        .extend(rotor_series(branch, Rotor::Hp, stability));
     plot.series
-        .extend(rotor_series_with_stability(branch, Rotor::Lp, stability));
+        .extend(rotor_series(branch, Rotor::Lp, stability));
     plot.hlines.push(clearance(model));
     if !branch.folds.is_empty() {
         plot.series.push(fold_markers(branch, Rotor::Hp, "folds"));
@@ -256,13 +243,9 @@ fn panel_label(i: usize, j: usize) -> String {
         .unwrap_or_default()
 }
 
-/// The zoom panel of loop `i` for one rotor.
-pub fn zoom_panel(model: &RotorModel, branch: &Branch, i: usize, rotor: Rotor) -> Option<LinePlot> {
-    zoom_panel_with_stability(model, branch, i, rotor, None)
-}
-
-/// [`zoom_panel`] with unstable parts dashed and lighter.
-pub fn zoom_panel_with_stability(
+/// The zoom panel of loop `i` for one rotor; with `stability`, unstable
+/// parts dashed and lighter.
+pub fn zoom_panel(
     model: &RotorModel,
     branch: &Branch,
     i: usize,
@@ -290,8 +273,7 @@ pub fn zoom_panel_with_stability(
     p.title_size = 18;
     p.x_range = Some(w);
     p.y_range = Some(zoom_y(branch, rotor, w));
-    p.series
-        .extend(rotor_series_with_stability(branch, rotor, stability));
+    p.series.extend(rotor_series(branch, rotor, stability));
     if rotor == Rotor::Hp {
         let mut c = clearance(model);
         c.label = format!("δ = {:.3} mm", model.params().delta * MM);
@@ -318,46 +300,33 @@ pub fn zoom_panel_with_stability(
 }
 
 /// The figure: the full view on top, the zoom panels (r_h, r_l) of every
-/// hysteresis loop below, one loop per row.
-pub fn sweep_figure(model: &RotorModel, branch: &Branch) -> Figure {
-    sweep_figure_with_stability(model, branch, None)
-}
-
-/// [`sweep_figure`] with unstable parts dashed and lighter.
-pub fn sweep_figure_with_stability(
+/// hysteresis loop below, one loop per row; with `stability`, unstable
+/// parts dashed and lighter.
+pub fn sweep_figure(
     model: &RotorModel,
     branch: &Branch,
     stability: Option<&[Stability]>,
 ) -> Figure {
-    let mut fig = Figure::new(sweep_plot_with_stability(model, branch, stability));
+    let mut fig = Figure::new(sweep_plot(model, branch, stability));
     for i in 0..hysteresis_loops(branch).len() {
         for rotor in [Rotor::Hp, Rotor::Lp] {
-            fig.panels.extend(zoom_panel_with_stability(
-                model, branch, i, rotor, stability,
-            ));
+            fig.panels
+                .extend(zoom_panel(model, branch, i, rotor, stability));
         }
     }
     fig.columns = 2;
     fig
 }
 
-/// Stages `sweep.svg` and `sweep.png`.
+/// Stages `sweep.svg` and `sweep.png`; with `stability`, unstable parts
+/// dashed and lighter.
 pub fn stage_plots(
-    files: &mut OutputSet,
-    model: &RotorModel,
-    branch: &Branch,
-) -> Result<(), HostError> {
-    stage_plots_with_stability(files, model, branch, None)
-}
-
-/// [`stage_plots`] with unstable parts dashed and lighter.
-pub fn stage_plots_with_stability(
     files: &mut OutputSet,
     model: &RotorModel,
     branch: &Branch,
     stability: Option<&[Stability]>,
 ) -> Result<(), HostError> {
-    let fig = sweep_figure_with_stability(model, branch, stability);
+    let fig = sweep_figure(model, branch, stability);
     files.stage("sweep.svg", fig.svg_string()?.as_bytes())?;
     files.stage("sweep.png", &fig.png_bytes()?)?;
     Ok(())
@@ -396,7 +365,7 @@ mod tests {
         let ((lo, hi), _) = loops[0];
         // The published run: 1107.716 .. 1114.238 rad/s (README).
         assert!((lo - 1107.716).abs() < 0.01 && (hi - 1114.238).abs() < 0.01);
-        let fig = sweep_figure(&model, &b);
+        let fig = sweep_figure(&model, &b, None);
         assert_eq!(fig.panels.len(), 2 * loops.len());
         for (panel, rotor) in fig.panels.iter().zip([Rotor::Hp, Rotor::Lp]) {
             let (x0, x1) = panel.x_range.unwrap();
@@ -436,7 +405,7 @@ mod tests {
     #[test]
     fn sweep_figure_legends_and_labels_cover_no_data() {
         let (model, b) = reference();
-        let fig = sweep_figure(&model, &b);
+        let fig = sweep_figure(&model, &b, None);
         let layouts = fig.layouts().unwrap();
         let plots: Vec<&LinePlot> = std::iter::once(&fig.main).chain(&fig.panels).collect();
         for ((p, lay), (_, size)) in plots.iter().zip(&layouts).zip(fig.areas()) {
@@ -514,7 +483,7 @@ mod tests {
             .collect();
         let unstable_pts = st.iter().filter(|s| !s.stable).count();
         assert!(unstable_pts >= 3);
-        let fig = sweep_figure_with_stability(&model, &b, Some(&st));
+        let fig = sweep_figure(&model, &b, Some(&st));
         assert_eq!(fig.panels.len(), 2);
         for (plot, names) in std::iter::once((&fig.main, &["r_h unstable", "r_l unstable"][..]))
             .chain([
@@ -536,7 +505,7 @@ mod tests {
             }
         }
         // Without verdicts (or all stable) there is no unstable series.
-        let plain = sweep_figure(&model, &b);
+        let plain = sweep_figure(&model, &b, None);
         assert!(plain
             .main
             .series
