@@ -1,6 +1,7 @@
 //! The one LP-speed range check of the host modules: a speed is valid when
 //! it is finite and in `[0, OMEGA_MAX]` rad/s (the range the core's
-//! receptance accepts). Each caller wraps [`in_range`] into its own error
+//! receptance accepts, checked by the core's
+//! [`dualrub_core::speed::check_omega`]). Each caller wraps [`in_range`] into its own error
 //! type and uses [`REQUIREMENT`] as the message, so the range is written
 //! once.
 
@@ -15,7 +16,7 @@ const _: () = assert!(OMEGA_MAX == 1e5, "update speed::REQUIREMENT");
 /// `true` when `omega` [rad/s] is a valid LP speed: finite and in
 /// `[0, OMEGA_MAX]`.
 pub fn in_range(omega: f64) -> bool {
-    omega.is_finite() && (0.0..=OMEGA_MAX).contains(&omega)
+    dualrub_core::speed::check_omega(omega).is_ok()
 }
 
 #[cfg(test)]
