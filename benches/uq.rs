@@ -4,7 +4,11 @@
 //! case 8 (n = 3, q = 4, 70 sweeps; target ≤ 5 s), plus one UQ sample
 //! (sweep + curve + PAI of both rotors) and the bounds of case 8 alone.
 //!
+//! `nine_cases` is what `dualrub cases` computes (all nine cases with the
+//! default verification set, without the plots), one iteration per sample.
+//!
 //! Run: `cargo bench -p dualrub-benches --bench uq`
+//! (only the nine cases: `cargo bench -p dualrub-benches --bench uq -- nine_cases`)
 //! The full ISM of case 9 (21³ = 9261 sweeps) is a separate command:
 //! `time dualrub ism --case 9 --samples 21 --out out/ism9` (resumable).
 
@@ -48,5 +52,25 @@ fn end_to_end(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, end_to_end);
+/// All nine cases as `dualrub cases` runs them (verification included).
+fn nine_cases(c: &mut Criterion) {
+    let settings = UqSettings::default();
+    let mut g = c.benchmark_group("uq");
+    g.sample_size(10).measurement_time(Duration::from_secs(60));
+    let spaces: Vec<IntervalModel> = (1..=9).map(space).collect();
+    for (n, sp) in spaces.iter().enumerate() {
+        let r = uq::run_uq(sp, &settings, &|_, _| {}).expect("uq run");
+        eprintln!("case {}: timings {:?}", n + 1, r.timings);
+    }
+    g.bench_function("nine_cases", |b| {
+        b.iter(|| {
+            for sp in &spaces {
+                uq::run_uq(sp, &settings, &|_, _| {}).expect("uq run");
+            }
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, end_to_end, nine_cases);
 criterion_main!(benches);

@@ -7,10 +7,10 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use super::uq::{report, run_surrogate, stage_uq};
 use crate::cli::ModelArgs;
 use crate::error::HostError;
 use crate::output::OutputSet;
+use crate::uq::run::{report, run_surrogate, stage_uq};
 use crate::uq::{interval, output, IntervalModel, UqSettings};
 
 /// Arguments of `dualrub cases`.

@@ -21,12 +21,11 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use super::uq::{progress_bar, run_surrogate, UqArgs};
+use super::uq::UqArgs;
 use crate::error::HostError;
 use crate::output::OutputSet;
-use crate::uq::ism::{self, IsmResult, IsmSettings};
-use crate::uq::UqResult;
-use crate::uq::{interval, output};
+use crate::uq::ism::{self, IsmSettings};
+use crate::uq::run::{progress_bar, run_surrogate};
 
 /// Arguments of `dualrub ism`.
 #[derive(Debug, Clone, clap::Args)]
@@ -187,57 +186,6 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     Ok(())
 }
 
-/// Stages `ism.json` and (with `plots`) the ISM and η plots of a complete
-/// ISM run `ir` against the surrogate `res`; returns the η reports.
-pub fn stage_ism(
-    files: &mut OutputSet,
-    res: &UqResult,
-    ir: &IsmResult,
-    case: Option<u32>,
-    checkpoint: Option<String>,
-    plots: bool,
-) -> Result<[ism::EtaReport; 2], HostError> {
-    let eta = eta_reports(res, ir);
-    let doc = output::ism_doc(res, ir, &eta, case, checkpoint);
-    files.stage(
-        "ism.json",
-        serde_json::to_string_pretty(&doc)
-            .map_err(HostError::Json)?
-            .as_bytes(),
-    )?;
-    if plots {
-        let title = match case {
-            Some(n) => format!("Case {n} ({})", interval::describe(&res.space.vars)),
-            None => interval::describe(&res.space.vars),
-        };
-        for k in 0..2 {
-            let name = format!("ism_{}", crate::pai::Rotor::BOTH[k].name());
-            output::stage_plot(
-                files,
-                &name,
-                &output::ism_plot(
-                    res,
-                    ir,
-                    k,
-                    &format!("{title}: ISM samples and surrogate bounds"),
-                ),
-            )?;
-        }
-        output::stage_plot(files, "eta", &output::eta_plot(res, &eta))?;
-    }
-    Ok(eta)
-}
-
-/// η (Eq. 53) of the surrogate bounds of `res` against the ISM envelope of
-/// `ir`, r_h then r_l.
-pub fn eta_reports(res: &UqResult, ir: &IsmResult) -> [ism::EtaReport; 2] {
-    [0, 1].map(|k| {
-        let rotor = crate::pai::Rotor::BOTH[k].name();
-        ism::eta(
-            rotor,
-            &res.bounds[k],
-            &ir.envelope.lo[k],
-            &ir.envelope.hi[k],
-        )
-    })
-}
+// Re-exported from `crate::uq::run` for the library callers of the old
+// paths (python/src).
+pub use crate::uq::run::{eta_reports, stage_ism};

@@ -13,7 +13,7 @@
 //! * `uq_polar_r_h_<sector>` (.svg, .png) — the polar view of every sector
 //!   above r0 (Fig. 10).
 
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::PathBuf;
 
 use dualrub_core::RotorModel;
@@ -22,7 +22,7 @@ use crate::cli::ModelArgs;
 use crate::error::HostError;
 use crate::output::OutputSet;
 use crate::pai::{OriginChoice, PaiSettings};
-use crate::uq::{self, interval, output, IntervalModel, Uncertain, UqResult, UqSettings};
+use crate::uq::{interval, IntervalModel, Uncertain, UqSettings};
 
 /// The uncertain parameters and surrogate options shared by `uq` and `ism`.
 #[derive(Debug, Clone, clap::Args)]
@@ -140,105 +140,34 @@ pub struct Args {
     /// Skip the SVG/PNG plots.
     #[arg(long)]
     pub no_plots: bool,
+    /// Interior (Halton) points of the verification set: after the
+    /// surrogate is built, real sweeps run at all 2^n box corners plus N
+    /// interior points, and the surrogate's error there is reported (in
+    /// uq.json and on the plots).
+    #[arg(long, value_name = "N", default_value_t = crate::uq::verify::DEFAULT_VERIFY)]
+    pub verify: usize,
+    /// Skip the verification set.
+    #[arg(long, conflicts_with = "verify")]
+    pub no_verify: bool,
 }
 
-/// A progress bar on stderr when it is a terminal.
-pub fn progress_bar(what: &str) -> Option<indicatif::ProgressBar> {
-    std::io::stderr().is_terminal().then(|| {
-        let b = indicatif::ProgressBar::new(1);
-        if let Ok(style) = indicatif::ProgressStyle::with_template(&format!(
-            "{what} {{bar:40}} {{pos}}/{{len}} {{elapsed}} elapsed, ETA {{eta}}"
-        )) {
-            b.set_style(style);
-        }
-        b
-    })
-}
-
-/// Runs the surrogate with a progress bar.
-pub fn run_surrogate(space: &IntervalModel, settings: &UqSettings) -> Result<UqResult, HostError> {
-    let bar = progress_bar("collocation sweeps");
-    let res = uq::run_uq(space, settings, &|done, total| {
-        if let Some(b) = &bar {
-            b.set_length(total as u64);
-            b.set_position(done as u64);
-        }
-    });
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
-    res
-}
-
-/// A short text summary of a UQ result.
-pub fn report(res: &UqResult) -> String {
-    let mut s = format!(
-        "uq: {} (n = {}, q = {}, {} collocation sweeps; {:.2} s: nominal {:.2} s, samples {:.2} s, fit {:.3} s, bounds {:.3} s)\n",
-        interval::describe(&res.space.vars),
-        res.space.dim(),
-        res.order,
-        res.points.len(),
-        res.timings.total_s,
-        res.timings.nominal_s,
-        res.timings.samples_s,
-        res.timings.fit_s,
-        res.timings.bounds_s
-    );
-    for k in 0..2 {
-        let l = &res.nominal.layouts[k];
-        let w = output::sector_widths(l, &res.bounds[k]);
-        s.push_str(&format!(
-            "{}: r0 = {:.4e} m, origins {:?} rad/s, max band width per sector [um]: {}\n",
-            l.rotor.name(),
-            l.r0,
-            l.parts
-                .iter()
-                .map(|p| (p.omega0 * 10.0).round() / 10.0)
-                .collect::<Vec<_>>(),
-            w.iter()
-                .map(|v| format!("{:.2}", v * 1e6))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ));
-    }
-    if !res.nominal.origins_note.is_empty() {
-        s.push_str(&format!("note: {}\n", res.nominal.origins_note));
-    }
-    s.trim_end().to_string()
-}
-
-/// The names a `uq` output set owns (replaced as a whole by the next run).
-pub const UQ_FILES: &[&str] = &["bounds.csv", "uq.json", "uq_*"];
-
-/// Stages `bounds.csv`, `uq.json` and the plots.
-pub fn stage_uq(
-    files: &mut OutputSet,
-    res: &UqResult,
-    case: Option<u32>,
-    seed: u64,
-    plots: bool,
-) -> Result<Vec<String>, HostError> {
-    files.stage("bounds.csv", output::bounds_csv(res).as_bytes())?;
-    let doc = output::uq_doc(res, case, seed);
-    files.stage(
-        "uq.json",
-        serde_json::to_string_pretty(&doc)
-            .map_err(HostError::Json)?
-            .as_bytes(),
-    )?;
-    if plots {
-        let title = match case {
-            Some(n) => format!("Case {n} ({})", interval::describe(&res.space.vars)),
-            None => interval::describe(&res.space.vars),
-        };
-        return output::stage_uq_plots(files, res, &title);
-    }
-    Ok(Vec::new())
-}
+// The orchestration lives in `crate::uq::run`; re-exported here for the
+// library callers of the old paths (python/src).
+pub use crate::uq::run::{progress_bar, report, run_surrogate, stage_uq, UQ_FILES};
 
 /// Runs `dualrub uq`.
 pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
-    let (space, settings) = args.uq.load()?;
+    let (space, mut settings) = args.uq.load()?;
+    if args.verify > 1000 {
+        return Err(HostError::InvalidOption {
+            option: "--verify",
+            message: format!(
+                "the verification set takes 0..=1000 interior points, got {}",
+                args.verify
+            ),
+        });
+    }
+    settings.verify = (!args.no_verify).then_some(args.verify);
     let mut files = OutputSet::new(&args.out)?;
     files.owns(UQ_FILES);
     let res = run_surrogate(&space, &settings)?;

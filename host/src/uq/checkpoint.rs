@@ -1,12 +1,19 @@
 //! An append-only, crash-safe results file for long sample runs (ISM).
 //!
-//! Layout (little endian):
-//! * header: the magic line `DUALRUB-CHECKPOINT 1\n`, the run key's length
+//! Layout (little endian), version 2 (written by new runs):
+//! * header: the magic line `DUALRUB-CHECKPOINT 2\n`, the run key's length
 //!   (u32), the key (UTF-8 JSON describing the run: variables, grid,
-//!   nominal parameters, PAI and sweep settings) and its FNV-1a 64 checksum;
-//! * records, one per finished sample: magic `u32 0x3153_5244` ("DRS1"),
+//!   nominal parameters, PAI and sweep settings) and its CRC-32 (u32, the
+//!   core's [`dualrub_core::envelope::crc::crc32`], the one checksum of the
+//!   project);
+//! * records, one per finished sample: magic `u32 0x3253_5244` ("DRS2"),
 //!   the sample index (u64), the payload length in f64 (u32), the payload,
-//!   and the FNV-1a 64 checksum of index, length and payload.
+//!   and the CRC-32 (u32) of index, length and payload.
+//!
+//! Version 1 files (magic line `DUALRUB-CHECKPOINT 1\n`, record magic
+//! "DRS1", FNV-1a 64 checksums, u64) written by earlier releases are still
+//! read, and a run resumed on one keeps appending version-1 records, so a
+//! file never mixes the two.
 //!
 //! Every record is written with one `write_all` and made durable with
 //! `sync_data` before the sample counts as done. On opening, the records are
@@ -30,18 +37,67 @@ use std::sync::Mutex;
 
 use crate::error::HostError;
 
-const MAGIC: &[u8] = b"DUALRUB-CHECKPOINT 1\n";
-const RECORD: u32 = 0x3153_5244;
+use dualrub_core::envelope::crc::crc32;
 
-/// FNV-1a 64.
-fn fnv(bytes: &[u8], mut h: u64) -> u64 {
+/// The record format of a checkpoint file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Earlier releases: FNV-1a 64 checksums (read and resumed only).
+    V1,
+    /// Current: CRC-32 checksums.
+    V2,
+}
+
+impl Format {
+    fn magic(self) -> &'static [u8] {
+        match self {
+            Format::V1 => b"DUALRUB-CHECKPOINT 1\n",
+            Format::V2 => b"DUALRUB-CHECKPOINT 2\n",
+        }
+    }
+
+    fn record(self) -> u32 {
+        match self {
+            Format::V1 => 0x3153_5244,
+            Format::V2 => 0x3253_5244,
+        }
+    }
+
+    /// Bytes of a checksum.
+    fn sum_len(self) -> usize {
+        match self {
+            Format::V1 => 8,
+            Format::V2 => 4,
+        }
+    }
+
+    /// The checksum of `bytes`, little endian.
+    fn sum(self, bytes: &[u8]) -> Vec<u8> {
+        match self {
+            Format::V1 => legacy_fnv1a(bytes).to_le_bytes().to_vec(),
+            Format::V2 => crc32(bytes).to_le_bytes().to_vec(),
+        }
+    }
+
+    /// The format whose magic line `bytes` starts with.
+    fn of(bytes: &[u8]) -> Option<Format> {
+        [Format::V2, Format::V1]
+            .into_iter()
+            .find(|f| bytes.starts_with(f.magic()))
+    }
+}
+
+/// FNV-1a 64 of version-1 files (kept only to read them).
+fn legacy_fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xCBF2_9CE4_8422_2325;
     for &b in bytes {
         h ^= b as u64;
         h = h.wrapping_mul(0x0000_0100_0000_01B3);
     }
     h
 }
-const FNV0: u64 = 0xCBF2_9CE4_8422_2325;
+
+const MAGIC: &[u8] = b"DUALRUB-CHECKPOINT ";
 
 /// One finished sample.
 #[derive(Debug, Clone, PartialEq)]
@@ -59,6 +115,7 @@ pub struct Checkpoint {
     path: PathBuf,
     file: Mutex<File>,
     corrupt: usize,
+    format: Format,
 }
 
 /// Takes the exclusive lock of `file` (the checkpoint at `path`) or fails
@@ -111,19 +168,25 @@ impl Checkpoint {
         lock(&file, path)?;
         let mut bytes = Vec::new();
         file.read_to_end(&mut bytes).map_err(io)?;
-        let header = header_bytes(key);
+        let torn_header = |f: Format| {
+            let h = header_bytes_v(key, f);
+            bytes.len() < h.len() && h.starts_with(&bytes)
+        };
+        let format = if torn_header(Format::V2) || torn_header(Format::V1) {
+            Format::V2
+        } else {
+            Format::of(&bytes).ok_or_else(|| fail("not a dualrub checkpoint file".into()))?
+        };
+        let header = header_bytes_v(key, format);
         let mut records = Vec::new();
         let mut corrupt = 0;
-        if bytes.len() < header.len() && header.starts_with(&bytes) {
+        if torn_header(Format::V2) || torn_header(Format::V1) {
             // New (or torn while writing the header): start afresh.
             file.set_len(0).map_err(io)?;
             file.seek(SeekFrom::Start(0)).map_err(io)?;
             file.write_all(&header).map_err(io)?;
             file.sync_all().map_err(io)?;
         } else {
-            if !bytes.starts_with(MAGIC) {
-                return Err(fail("not a dualrub checkpoint file".into()));
-            }
             if !bytes.starts_with(&header) {
                 let other = parse_key(&bytes).unwrap_or_else(|| "unreadable".into());
                 return Err(fail(format!(
@@ -133,7 +196,7 @@ impl Checkpoint {
             let mut pos = header.len();
             let mut seen = std::collections::HashSet::new();
             loop {
-                if let Some((rec, next)) = read_record(&bytes, pos) {
+                if let Some((rec, next)) = read_record(&bytes, pos, format) {
                     if !seen.insert(rec.index) {
                         return Err(fail(format!("sample {} is recorded twice", rec.index)));
                     }
@@ -143,7 +206,7 @@ impl Checkpoint {
                 }
                 // Not a valid record at `pos`: a corrupt record if a valid
                 // one follows (skip to it), else the torn tail.
-                match next_valid(&bytes, pos + 1) {
+                match next_valid(&bytes, pos + 1, format) {
                     Some(next) => {
                         corrupt += 1;
                         pos = next;
@@ -177,6 +240,7 @@ impl Checkpoint {
                 path: path.to_path_buf(),
                 file: Mutex::new(file),
                 corrupt,
+                format,
             },
             records,
         ))
@@ -192,9 +256,14 @@ impl Checkpoint {
         self.corrupt
     }
 
-    /// Appends a record and makes it durable.
+    /// The record format of the file (new files: [`Format::V2`]).
+    pub fn format(&self) -> Format {
+        self.format
+    }
+
+    /// Appends a record (in the file's format) and makes it durable.
     pub fn append(&self, rec: &Record) -> Result<(), HostError> {
-        let bytes = record_bytes(rec);
+        let bytes = record_bytes_v(rec, self.format);
         let mut f = self.file.lock().map_err(|_| HostError::Checkpoint {
             path: self.path.clone(),
             message: "a writer panicked".into(),
@@ -214,73 +283,88 @@ pub fn holds_no_records(path: &Path) -> bool {
     let Ok(bytes) = std::fs::read(path) else {
         return false;
     };
+    let format = Format::of(&bytes).unwrap_or(Format::V2);
+    let magic = format.magic().len();
     match parse_key(&bytes) {
-        Some(key) => bytes.len() <= MAGIC.len() + 4 + key.len() + 8,
-        None => bytes.len() <= MAGIC.len() + 4,
+        Some(key) => bytes.len() <= magic + 4 + key.len() + format.sum_len(),
+        None => bytes.len() <= magic + 4,
     }
 }
 
+#[cfg(test)]
 fn header_bytes(key: &str) -> Vec<u8> {
-    let mut h = MAGIC.to_vec();
+    header_bytes_v(key, Format::V2)
+}
+
+fn header_bytes_v(key: &str, format: Format) -> Vec<u8> {
+    let mut h = format.magic().to_vec();
     h.extend((key.len() as u32).to_le_bytes());
     h.extend(key.as_bytes());
-    h.extend(fnv(key.as_bytes(), FNV0).to_le_bytes());
+    h.extend(format.sum(key.as_bytes()));
     h
 }
 
 fn parse_key(bytes: &[u8]) -> Option<String> {
-    let p = MAGIC.len();
+    if !bytes.starts_with(MAGIC) {
+        return None;
+    }
+    let p = Format::of(bytes).unwrap_or(Format::V2).magic().len();
     let n = u32::from_le_bytes(bytes.get(p..p + 4)?.try_into().ok()?) as usize;
     let k = bytes.get(p + 4..p + 4 + n)?;
     Some(String::from_utf8_lossy(k).into_owned())
 }
 
-/// The bytes of one record.
+/// The bytes of one record (current format, [`Format::V2`]).
 pub fn record_bytes(rec: &Record) -> Vec<u8> {
+    record_bytes_v(rec, Format::V2)
+}
+
+/// The bytes of one record in `format`.
+pub fn record_bytes_v(rec: &Record, format: Format) -> Vec<u8> {
     let mut b = Vec::with_capacity(24 + 8 * rec.payload.len());
-    b.extend(RECORD.to_le_bytes());
+    b.extend(format.record().to_le_bytes());
     let start = b.len();
     b.extend(rec.index.to_le_bytes());
     b.extend((rec.payload.len() as u32).to_le_bytes());
     for v in &rec.payload {
         b.extend(v.to_le_bytes());
     }
-    let sum = fnv(&b[start..], FNV0);
-    b.extend(sum.to_le_bytes());
+    let sum = format.sum(&b[start..]);
+    b.extend(sum);
     b
 }
 
 /// The position of the next valid record at or after `from`.
-fn next_valid(bytes: &[u8], from: usize) -> Option<usize> {
-    let magic = RECORD.to_le_bytes();
+fn next_valid(bytes: &[u8], from: usize, format: Format) -> Option<usize> {
+    let magic = format.record().to_le_bytes();
     (from..bytes.len().saturating_sub(3))
         .filter(|&p| bytes[p..p + 4] == magic)
-        .find(|&p| read_record(bytes, p).is_some())
+        .find(|&p| read_record(bytes, p, format).is_some())
 }
 
-fn read_record(bytes: &[u8], pos: usize) -> Option<(Record, usize)> {
+fn read_record(bytes: &[u8], pos: usize, format: Format) -> Option<(Record, usize)> {
     let u32_at = |p: usize| -> Option<u32> {
         Some(u32::from_le_bytes(bytes.get(p..p + 4)?.try_into().ok()?))
     };
     let u64_at = |p: usize| -> Option<u64> {
         Some(u64::from_le_bytes(bytes.get(p..p + 8)?.try_into().ok()?))
     };
-    if u32_at(pos)? != RECORD {
+    if u32_at(pos)? != format.record() {
         return None;
     }
     let index = u64_at(pos + 4)?;
     let n = u32_at(pos + 12)? as usize;
     let data = pos + 16;
     let end = data.checked_add(n.checked_mul(8)?)?;
-    let sum = u64_at(end)?;
-    if fnv(bytes.get(pos + 4..end)?, FNV0) != sum {
+    let sum = bytes.get(end..end + format.sum_len())?;
+    if format.sum(bytes.get(pos + 4..end)?) != sum {
         return None;
     }
     let payload = bytes[data..end]
         .chunks_exact(8)
         .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
         .collect();
-    Some((Record { index, payload }, end + 8))
+    Some((Record { index, payload }, end + format.sum_len()))
 }
 
 #[cfg(test)]
@@ -384,6 +468,89 @@ mod tests {
         drop(c);
         assert!(check_unlocked(&p).is_ok());
         let (_c, _) = Checkpoint::open(&p, "{}").unwrap();
+        let _ = std::fs::remove_file(&p);
+    }
+
+    /// A version-1 file (FNV-1a checksums) written by the code before the
+    /// switch to CRC-32 (`testdata/checkpoint_v1.bin`: key
+    /// `{"fixture":"v1"}`, records 4, 0, 2 with payload [i, 0.25, -1e-300,
+    /// 1e300]) loads with all its records, is resumed in its own format,
+    /// and a flipped payload bit in it is still detected.
+    #[test]
+    fn version1_files_still_load_and_resume() {
+        let v1: &[u8] = include_bytes!("testdata/checkpoint_v1.bin");
+        let p = tmp("v1");
+        std::fs::write(&p, v1).unwrap();
+        let key = "{\"fixture\":\"v1\"}";
+        let want = |i: u64| vec![i as f64, 0.25, -1e-300, 1e300];
+        {
+            let (c, r) = Checkpoint::open(&p, key).unwrap();
+            assert_eq!(c.format(), Format::V1);
+            assert_eq!(r.iter().map(|x| x.index).collect::<Vec<_>>(), vec![4, 0, 2]);
+            for x in &r {
+                assert_eq!(x.payload, want(x.index));
+            }
+            c.append(&Record {
+                index: 1,
+                payload: want(1),
+            })
+            .unwrap();
+        }
+        let (c, r) = Checkpoint::open(&p, key).unwrap();
+        assert_eq!(c.format(), Format::V1);
+        assert_eq!(r.len(), 4);
+        assert_eq!(r[3].payload, want(1));
+        drop(c);
+        // One flipped payload bit in the second record: skipped, others kept.
+        let mut bytes = v1.to_vec();
+        let rec_len = 4 + 8 + 4 + 8 * 4 + 8;
+        let second = v1.len() - 2 * rec_len;
+        bytes[second + 16 + 3] ^= 0x01;
+        std::fs::write(&p, &bytes).unwrap();
+        let (c, r) = Checkpoint::open(&p, key).unwrap();
+        assert_eq!(r.iter().map(|x| x.index).collect::<Vec<_>>(), vec![4, 2]);
+        assert_eq!(c.corrupt_records(), 1);
+        drop(c);
+        let _ = std::fs::remove_file(&p);
+    }
+
+    /// New files are version 2 and their checksums are the core's CRC-32
+    /// (whose check value is tested in core): recomputed here from the
+    /// bytes on disk.
+    #[test]
+    fn new_files_are_version2_with_crc32() {
+        let p = tmp("v2");
+        let key = "{\"run\":\"v2\"}";
+        {
+            let (c, _) = Checkpoint::open(&p, key).unwrap();
+            assert_eq!(c.format(), Format::V2);
+            c.append(&Record {
+                index: 7,
+                payload: vec![1.5, -2.0],
+            })
+            .unwrap();
+        }
+        let b = std::fs::read(&p).unwrap();
+        let magic = b"DUALRUB-CHECKPOINT 2\n";
+        assert!(b.starts_with(magic));
+        let k = magic.len() + 4;
+        let h_end = k + key.len();
+        assert_eq!(&b[k..h_end], key.as_bytes());
+        assert_eq!(
+            u32::from_le_bytes(b[h_end..h_end + 4].try_into().unwrap()),
+            crc32(key.as_bytes())
+        );
+        let r = h_end + 4;
+        assert_eq!(&b[r..r + 4], b"DRS2");
+        let end = r + 4 + 8 + 4 + 16;
+        assert_eq!(b.len(), end + 4);
+        assert_eq!(
+            u32::from_le_bytes(b[end..end + 4].try_into().unwrap()),
+            crc32(&b[r + 4..end])
+        );
+        let (_c, recs) = Checkpoint::open(&p, key).unwrap();
+        assert_eq!(recs[0].payload, vec![1.5, -2.0]);
+        drop(_c);
         let _ = std::fs::remove_file(&p);
     }
 }

@@ -11,16 +11,25 @@
 //!    the sample's γ, and the run fails;
 //! 4. per angle sample a total-degree Chebyshev surrogate by least squares
 //!    ([`chebyshev::Surrogate`]) and its min/max over [−1, 1]^n;
-//! 5. back to (ω1, r) for the lower and upper curves.
+//! 5. the nominal curve at the solver's accuracy ([`exact`]: every angle
+//!    sample's ρ root-solved on [`dualrub_core::solve`], not interpolated);
+//! 6. the verification set ([`verify`]: real sweeps at the box corners and
+//!    Halton points) and the surrogate's error there;
+//! 7. the bounds: the surrogate's min/max over [−1, 1]^n, widened to hold
+//!    the nominal and every verification sample (real responses in the
+//!    box), and back to (ω1, r) for the lower and upper curves.
 //!
 //! [`ism`] is the interval scanning method (tensor grid, envelope, error
 //! ratio η), with a resumable checkpoint for large grids.
 
 pub mod chebyshev;
 pub mod checkpoint;
+pub mod exact;
 pub mod interval;
 pub mod ism;
 pub mod output;
+pub mod run;
+pub mod verify;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -69,6 +78,10 @@ pub struct UqSettings {
     /// (a sector error), rebuild the layouts with [`OriginChoice::Auto`]
     /// and sample again (the sweeps are kept). Default `true`.
     pub origin_fallback: bool,
+    /// Interior points of the verification set ([`verify`]; the corners
+    /// and the nominal are always in it); `None`: no verification.
+    /// Default `Some(`[`verify::DEFAULT_VERIFY`]`)`.
+    pub verify: Option<usize>,
 }
 
 impl Default for UqSettings {
@@ -79,6 +92,7 @@ impl Default for UqSettings {
             pai: PaiSettings::default(),
             sweep: uq_sweep_settings(),
             origin_fallback: true,
+            verify: Some(verify::DEFAULT_VERIFY),
         }
     }
 }
@@ -107,8 +121,19 @@ pub struct Nominal {
     pub curve: Curve,
     /// Layouts, r_h then r_l.
     pub layouts: [PaiLayout; 2],
-    /// Nominal ρ at every angle sample, r_h then r_l.
+    /// Nominal ρ at every angle sample by the PAI interpolation (as every
+    /// sample's), r_h then r_l.
     pub rho: [Vec<f64>; 2],
+    /// Nominal ρ at every angle sample solved on the model
+    /// ([`exact::exact_rho`]), r_h then r_l: the `rho_nominal` of
+    /// `bounds.csv`. Filled by [`run_uq_with`] (empty before).
+    pub rho_solve: [Vec<f64>; 2],
+    /// Largest relative residual |r − r_solve(ω)|/r of `rho_solve`, r_h
+    /// then r_l.
+    pub solve_residual: [f64; 2],
+    /// Angle samples where `solve` has no regular solution at the ray's
+    /// speed (fold tips): they keep the interpolated ρ, r_h then r_l.
+    pub solve_unsolved: [usize; 2],
     /// The linear response shared by every sample, when the uncertain
     /// parameters cannot change it.
     pub shared_linear: Option<Arc<LinearResponse>>,
@@ -142,6 +167,9 @@ pub fn nominal(space: &IntervalModel, settings: &UqSettings) -> Result<Nominal, 
             },
         )?,
         rho: [Vec::new(), Vec::new()],
+        rho_solve: [Vec::new(), Vec::new()],
+        solve_residual: [0.0; 2],
+        solve_unsolved: [0; 2],
         model,
         branch,
         curve,
@@ -354,6 +382,10 @@ pub struct Timings {
     pub fit_s: f64,
     /// Bounds (scan + refinement).
     pub bounds_s: f64,
+    /// The nominal curve by direct solves ([`exact`]).
+    pub nominal_solve_s: f64,
+    /// The verification set ([`verify`]), sweeps and comparison.
+    pub verify_s: f64,
     /// Everything.
     pub total_s: f64,
 }
@@ -373,8 +405,12 @@ pub struct UqResult {
     pub samples: Vec<SampleResult>,
     /// Surrogates, r_h then r_l.
     pub surrogates: [Surrogate; 2],
-    /// Bounds, r_h then r_l.
+    /// Bounds, r_h then r_l: the surrogate's, widened to hold the nominal
+    /// and the verification samples.
     pub bounds: [Bounds; 2],
+    /// The verification set and the surrogate's error on it (`None` when
+    /// [`UqSettings::verify`] is `None`).
+    pub verification: Option<verify::Verification>,
     /// Timings.
     pub timings: Timings,
 }
@@ -464,7 +500,37 @@ pub fn run_uq_with(
             rho_hi: hi,
         }
     });
+    let mut bounds = bounds;
     let t_bounds = t3.elapsed().as_secs_f64();
+    let t4 = Instant::now();
+    let (e0, e1) = (exact::exact_rho(&nom, 0)?, exact::exact_rho(&nom, 1)?);
+    nom.solve_residual = [e0.residual, e1.residual];
+    nom.solve_unsolved = [e0.unsolved, e1.unsolved];
+    nom.rho_solve = [e0.rho, e1.rho];
+    let t_exact = t4.elapsed().as_secs_f64();
+    let t5 = Instant::now();
+    let verification = match settings.verify {
+        Some(interior) => {
+            let (v, vs) = verify::verify(
+                space,
+                &nom,
+                &nom.rho,
+                &settings.sweep,
+                &surrogates,
+                &bounds,
+                &points,
+                interior,
+            )?;
+            for s in &vs {
+                widen(&mut bounds, &s.rho);
+            }
+            Some(v)
+        }
+        None => None,
+    };
+    widen(&mut bounds, &nom.rho);
+    widen(&mut bounds, &nom.rho_solve);
+    let t_verify = t5.elapsed().as_secs_f64();
     Ok(UqResult {
         space: space.clone(),
         nominal: nom,
@@ -473,14 +539,39 @@ pub fn run_uq_with(
         samples,
         surrogates,
         bounds,
+        verification,
         timings: Timings {
             nominal_s: t_nom,
             samples_s: t_samples,
             fit_s: t_fit,
             bounds_s: t_bounds,
+            nominal_solve_s: t_exact,
+            verify_s: t_verify,
             total_s: t0.elapsed().as_secs_f64(),
         },
     })
+}
+
+/// Widens `bounds` (both rotors) to hold the radii `rho` of a real
+/// response in the box.
+pub fn widen(bounds: &mut [Bounds; 2], rho: &[Vec<f64>; 2]) {
+    for (b, r) in bounds.iter_mut().zip(rho) {
+        for (j, &v) in r.iter().enumerate() {
+            b.rho_lo[j] = b.rho_lo[j].min(v);
+            b.rho_hi[j] = b.rho_hi[j].max(v);
+        }
+    }
+}
+
+/// The guard band of each rotor's bounds [m], r_h then r_l: the largest
+/// verified amplitude error at the same speed ([`verify::RotorError`]), by
+/// which an envelope built from the bounds is widened so that the
+/// surrogate's own error cannot produce a false alarm. `None` without a
+/// verification.
+pub fn guard_band(res: &UqResult) -> Option<[f64; 2]> {
+    res.verification
+        .as_ref()
+        .map(|v| [v.rotors[0].amplitude_max_m, v.rotors[1].amplitude_max_m])
 }
 
 /// Least-squares surrogate of rotor `r` (0 = r_h, 1 = r_l) over the samples.

@@ -26,7 +26,9 @@ const RHO_MAX: Color = Color::rgb(214, 39, 40);
 /// public interface: add, never rename):
 /// `rotor,sample,origin,omega0,alpha,rho_lo,rho_hi,omega_lo,r_lo,omega_hi,r_hi,rho_nominal`
 /// (origin = sector index; ω in rad/s, r in m, ρ in the scaled polar
-/// unit rad/s).
+/// unit rad/s). `rho_nominal` is the nominal curve solved on the model at
+/// every angle sample ([`super::exact`]), not interpolated; the bounds
+/// contain it.
 pub fn bounds_csv(res: &UqResult) -> String {
     let mut s = String::from(
         "rotor,sample,origin,omega0,alpha,rho_lo,rho_hi,omega_lo,r_lo,omega_hi,r_hi,rho_nominal\n",
@@ -49,11 +51,21 @@ pub fn bounds_csv(res: &UqResult) -> String {
                 rl,
                 wh,
                 rh,
-                res.nominal.rho[k][j]
+                nominal_rho(res, k)[j]
             ));
         }
     }
     s
+}
+
+/// The nominal ρ of rotor `k`: solved on the model when available.
+pub fn nominal_rho(res: &UqResult, k: usize) -> &[f64] {
+    let n = &res.nominal;
+    if n.rho_solve[k].len() == n.rho[k].len() {
+        &n.rho_solve[k]
+    } else {
+        &n.rho[k]
+    }
 }
 
 /// One uncertain parameter in the JSON documents.
@@ -117,6 +129,21 @@ pub struct UqDoc {
     pub timings: super::Timings,
     /// Nominal rotor parameters.
     pub parameters: BTreeMap<&'static str, f64>,
+    /// What the bounds hold: the surrogate's range widened by the real
+    /// responses computed in the box.
+    pub bounds_include: &'static str,
+    /// Largest relative residual |r − r_solve(ω)|/r of the nominal curve
+    /// in `bounds.csv`, per rotor (`rho_nominal` is root-solved on the
+    /// model at every angle sample).
+    pub nominal_solve_residual: BTreeMap<&'static str, f64>,
+    /// Angle samples per rotor where `solve` has no regular solution at
+    /// the ray's speed (fold tips; they keep the interpolated ρ).
+    pub nominal_unsolved_samples: BTreeMap<&'static str, usize>,
+    /// The verification set and the verified error (`null` without one).
+    pub verification: Option<super::verify::Verification>,
+    /// Guard band per rotor [m]: the largest verified amplitude error at
+    /// the same speed ([`super::guard_band`]); `null` without verification.
+    pub guard_band_m: Option<BTreeMap<&'static str, f64>>,
 }
 
 /// Largest band width per sector of rotor `k` [m].
@@ -178,6 +205,16 @@ pub fn uq_doc(res: &UqResult, case: Option<u32>, seed: u64) -> UqDoc {
             "dense Chebyshev-Lobatto scan + cyclic coordinate refinement (exact 1-D minimisation)",
         timings: res.timings.clone(),
         parameters: crate::cmd::sweep::parameter_map(&res.nominal.model),
+        bounds_include: "surrogate min/max over the box, the nominal curve (solved), and every verification sample",
+        nominal_solve_residual: (0..2)
+            .map(|k| (Rotor::BOTH[k].name(), res.nominal.solve_residual[k]))
+            .collect(),
+        nominal_unsolved_samples: (0..2)
+            .map(|k| (Rotor::BOTH[k].name(), res.nominal.solve_unsolved[k]))
+            .collect(),
+        verification: res.verification.clone(),
+        guard_band_m: super::guard_band(res)
+            .map(|g| (0..2).map(|k| (Rotor::BOTH[k].name(), g[k])).collect()),
     }
 }
 
@@ -341,6 +378,19 @@ pub fn band_plot(res: &UqResult, k: usize, title: &str) -> LinePlot {
             &format!("clearance {:.3} mm", delta * MM),
             Color::GREY,
         ));
+    }
+    // The verified error in the title (a legend entry would grow the
+    // legend box over the data).
+    if let Some(v) = &res.verification {
+        let e = &v.rotors[k];
+        p.title = format!(
+            "{} | verified on {} real sweeps: max eta {:.3} %, max |dr| {:.2} um ({:.3} %)",
+            p.title,
+            v.points.len(),
+            e.eta_max_percent,
+            e.amplitude_max_m * 1e6,
+            e.amplitude_rel_max_percent
+        );
     }
     p.legend = LegendPosition::UpperLeft;
     p

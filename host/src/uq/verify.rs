@@ -1,0 +1,324 @@
+//! The verification set: real sweeps at points the surrogate was not fitted
+//! to, and the surrogate's error there.
+//!
+//! Points ([`verification_points`]): every corner of the box [−1, 1]^n, the
+//! nominal (γ = 0, whose sweep the run already has), and `interior`
+//! low-discrepancy points (the Halton sequence in bases 2, 3, 5, …, mapped to
+//! [−1, 1]^n, skipping any point that coincides with the nominal, a corner
+//! or a collocation point). Default interior count: [`DEFAULT_VERIFY`].
+//!
+//! At every verification point γ_v and angle sample j the surrogate's
+//! ρ̃_j(γ_v) is compared with the sample's own ρ_j(γ_v), per rotor:
+//! * η = |ρ̃ − ρ| / ρ × 100 % (Eq. 53's ratio, applied sample by sample);
+//! * the amplitude-space error at the same speed: the surrogate's curve of
+//!   γ_v, interpolated at the speed ω of the sample's point (ω, r), minus r,
+//!   in metres and relative to the local amplitude r. It stays meaningful
+//!   where ρ is small (near a polar origin, where η is inflated);
+//! * how far a verification sample lies outside the surrogate's bounds
+//!   (relative, as ISM's `max_outside_percent`).
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::chebyshev::Surrogate;
+use super::{Bounds, IntervalModel, Nominal, SampleResult};
+use crate::continuation::SweepSettings;
+use crate::error::HostError;
+use crate::pai::{PaiLayout, Rotor};
+
+/// Default number of interior (Halton) verification points, in addition to
+/// the 2^n corners and the nominal.
+pub const DEFAULT_VERIFY: usize = 4;
+
+/// Radical inverse of `i` in base `b` (van der Corput).
+fn radical_inverse(mut i: u64, b: u64) -> f64 {
+    let (mut f, mut r) = (1.0, 0.0);
+    while i > 0 {
+        f /= b as f64;
+        r += f * (i % b) as f64;
+        i /= b;
+    }
+    r
+}
+
+const PRIMES: [u64; 16] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53];
+
+/// The 2^n corners of [−1, 1]^n (first variable fastest).
+pub fn corners(n: usize) -> Vec<Vec<f64>> {
+    (0..1usize << n)
+        .map(|c| {
+            (0..n)
+                .map(|i| if c >> i & 1 == 0 { -1.0 } else { 1.0 })
+                .collect()
+        })
+        .collect()
+}
+
+/// The verification points after the nominal: the corners, then `interior`
+/// Halton points that coincide with none of `exclude`, the nominal or a
+/// corner.
+pub fn verification_points(n: usize, interior: usize, exclude: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let mut pts = corners(n);
+    let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9);
+    let zero = vec![0.0; n];
+    let mut i = 1u64;
+    let mut added = 0;
+    while added < interior && i < 1_000_000 {
+        let g: Vec<f64> = (0..n)
+            .map(|d| 2.0 * radical_inverse(i, PRIMES[d % PRIMES.len()]) - 1.0)
+            .collect();
+        i += 1;
+        if same(&g, &zero) || pts.iter().chain(exclude).any(|p| same(p, &g)) {
+            continue;
+        }
+        pts.push(g);
+        added += 1;
+    }
+    pts
+}
+
+/// Where an error maximum occurs.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct At {
+    /// The verification point γ.
+    pub gamma: Vec<f64>,
+    /// Angle-sample index.
+    pub sample: usize,
+    /// LP speed of the sample's point [rad/s].
+    pub omega1: f64,
+}
+
+/// The verified error of one rotor's surrogate.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct RotorError {
+    /// `r_h` or `r_l`.
+    pub rotor: &'static str,
+    /// max η = |ρ̃ − ρ|/ρ over the verification set [%].
+    pub eta_max_percent: f64,
+    /// Where.
+    pub eta_at: Option<At>,
+    /// max amplitude error at the same speed [m].
+    pub amplitude_max_m: f64,
+    /// Where.
+    pub amplitude_at: Option<At>,
+    /// max amplitude error at the same speed relative to the local
+    /// amplitude [%].
+    pub amplitude_rel_max_percent: f64,
+    /// Where.
+    pub amplitude_rel_at: Option<At>,
+    /// Largest amount by which a verification sample lies outside the
+    /// surrogate bounds, relative to its ρ [%] (0 when inside). The bounds
+    /// written are then widened to hold every verification sample.
+    pub max_outside_percent: f64,
+}
+
+/// The verification of a UQ run.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Verification {
+    /// Interior (Halton) points requested.
+    pub interior: usize,
+    /// The points γ (the nominal first, then corners, then interior).
+    pub points: Vec<Vec<f64>>,
+    /// Real sweeps run (the nominal's is reused).
+    pub sweeps: usize,
+    /// Errors, r_h then r_l.
+    pub rotors: [RotorError; 2],
+    /// Wall time of the verification sweeps and comparison [s].
+    pub elapsed_s: f64,
+}
+
+impl Verification {
+    /// The largest verified error over both rotors: (η %, relative
+    /// amplitude %).
+    pub fn max_percent(&self) -> (f64, f64) {
+        self.rotors.iter().fold((0.0f64, 0.0f64), |a, r| {
+            (
+                a.0.max(r.eta_max_percent),
+                a.1.max(r.amplitude_rel_max_percent),
+            )
+        })
+    }
+}
+
+/// r of the polyline `s` (points of one sector, path order) at speed `w`,
+/// the candidate closest to `r_ref` among the segments within `window`
+/// indices of `j` that span `w`; `None` if no segment spans it.
+fn r_at_speed(s: &[(f64, f64)], j: usize, w: f64, r_ref: f64, window: usize) -> Option<f64> {
+    if s.len() < 2 {
+        return None;
+    }
+    let lo = j.saturating_sub(window);
+    let hi = (j + window).min(s.len() - 2);
+    let mut best: Option<f64> = None;
+    for i in lo..=hi {
+        let (a, b) = (s[i], s[i + 1]);
+        let (w0, w1) = (a.0.min(b.0), a.0.max(b.0));
+        if w < w0 || w > w1 {
+            continue;
+        }
+        let r = if w1 - w0 <= 0.0 {
+            if (a.1 - r_ref).abs() < (b.1 - r_ref).abs() {
+                a.1
+            } else {
+                b.1
+            }
+        } else {
+            a.1 + (b.1 - a.1) * (w - a.0) / (b.0 - a.0)
+        };
+        if best.is_none_or(|x| (r - r_ref).abs() < (x - r_ref).abs()) {
+            best = Some(r);
+        }
+    }
+    best
+}
+
+/// Amplitude errors at the same speed of the surrogate radii `rho_s`
+/// against the sample radii `rho`, per angle sample: (|Δr| [m], r [m]) or
+/// `None` where the surrogate's curve has no point at that speed in the
+/// sector (a fold tip).
+pub fn amplitude_errors(l: &PaiLayout, rho_s: &[f64], rho: &[f64]) -> Vec<Option<(f64, f64)>> {
+    let mut out = vec![None; l.len()];
+    for p in &l.parts {
+        let r = p.offset..p.offset + p.samples;
+        let s: Vec<(f64, f64)> = r.clone().map(|j| l.to_cartesian(j, rho_s[j])).collect();
+        for j in r {
+            let (w, a) = l.to_cartesian(j, rho[j]);
+            if let Some(rs) = r_at_speed(&s, j - p.offset, w, a, 64) {
+                out[j] = Some(((rs - a).abs(), a.abs()));
+            }
+        }
+    }
+    out
+}
+
+/// The errors of surrogate `sur` of rotor `k` at the verification samples.
+pub fn rotor_error(
+    k: usize,
+    l: &PaiLayout,
+    sur: &Surrogate,
+    bounds: &Bounds,
+    points: &[Vec<f64>],
+    rhos: &[&[f64]],
+) -> RotorError {
+    let mut e = RotorError {
+        rotor: Rotor::BOTH[k].name(),
+        eta_max_percent: 0.0,
+        eta_at: None,
+        amplitude_max_m: 0.0,
+        amplitude_at: None,
+        amplitude_rel_max_percent: 0.0,
+        amplitude_rel_at: None,
+        max_outside_percent: 0.0,
+    };
+    for (g, rho) in points.iter().zip(rhos) {
+        let rs = sur.eval(g);
+        let at = |j: usize| At {
+            gamma: g.clone(),
+            sample: j,
+            omega1: l.to_cartesian(j, rho[j]).0,
+        };
+        for j in 0..rho.len() {
+            let eta = (rs[j] - rho[j]).abs() / rho[j].abs() * 100.0;
+            if eta > e.eta_max_percent {
+                e.eta_max_percent = eta;
+                e.eta_at = Some(at(j));
+            }
+            let out =
+                ((bounds.rho_lo[j] - rho[j]).max(rho[j] - bounds.rho_hi[j])) / rho[j].abs() * 100.0;
+            e.max_outside_percent = e.max_outside_percent.max(out);
+        }
+        for (j, a) in amplitude_errors(l, &rs, rho).into_iter().enumerate() {
+            let Some((d, r)) = a else { continue };
+            if d > e.amplitude_max_m {
+                e.amplitude_max_m = d;
+                e.amplitude_at = Some(at(j));
+            }
+            let rel = d / r * 100.0;
+            if rel > e.amplitude_rel_max_percent {
+                e.amplitude_rel_max_percent = rel;
+                e.amplitude_rel_at = Some(at(j));
+            }
+        }
+    }
+    e
+}
+
+/// Runs the verification sweeps of `interior` Halton points (plus corners)
+/// and measures the surrogates' error there (the nominal's ρ is
+/// `nominal_rho`, on the same interpolation as the samples). Returns the
+/// verification and the verification samples (for widening the bounds).
+#[allow(clippy::too_many_arguments)]
+pub fn verify(
+    space: &IntervalModel,
+    nom: &Nominal,
+    nominal_rho: &[Vec<f64>; 2],
+    sweep: &SweepSettings,
+    surrogates: &[Surrogate; 2],
+    bounds: &[Bounds; 2],
+    collocation: &[Vec<f64>],
+    interior: usize,
+) -> Result<(Verification, Vec<SampleResult>), HostError> {
+    let t0 = Instant::now();
+    let n = space.dim();
+    let pts = verification_points(n, interior, collocation);
+    let samples = super::run_samples(space, nom, sweep, &pts, &|_| {})?;
+    let mut all = vec![vec![0.0; n]];
+    all.extend(pts.iter().cloned());
+    let rotors = [0, 1].map(|k| {
+        let mut rhos: Vec<&[f64]> = vec![&nominal_rho[k]];
+        rhos.extend(samples.iter().map(|s| s.rho[k].as_slice()));
+        rotor_error(k, &nom.layouts[k], &surrogates[k], &bounds[k], &all, &rhos)
+    });
+    Ok((
+        Verification {
+            interior,
+            sweeps: pts.len(),
+            points: all,
+            rotors,
+            elapsed_s: t0.elapsed().as_secs_f64(),
+        },
+        samples,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn halton_points_are_inside_distinct_and_skip_excluded() {
+        let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
+        // Halton i = 2 in bases 2, 3: (1/4, 2/3) → γ = (−0.5, 1/3): excluded.
+        let ex = vec![vec![-0.5, 1.0 / 3.0]];
+        let p = verification_points(2, 6, &ex);
+        assert_eq!(p.len(), 4 + 6);
+        assert_eq!(&p[..4], &corners(2)[..]);
+        for g in &p[4..] {
+            assert!(g.iter().all(|x| x.abs() < 1.0), "{g:?}");
+            assert!(!close(g, &ex[0]), "{g:?}");
+        }
+        // i = 1: (1/2, 1/3) → γ = (0, −1/3); after the excluded i = 2,
+        // i = 3: (3/4, 1/9) → γ = (0.5, −7/9).
+        assert!(close(&p[4], &[0.0, -1.0 / 3.0]), "{:?}", p[4]);
+        assert!(close(&p[5], &[0.5, -7.0 / 9.0]), "{:?}", p[5]);
+        // Base 2 alone (n = 1): i = 1 gives γ = 0 (the nominal, skipped),
+        // then 1/4, 3/4 → γ = −0.5, 0.5.
+        let q = verification_points(1, 2, &[]);
+        assert!(close(&q[2], &[-0.5]) && close(&q[3], &[0.5]), "{q:?}");
+    }
+
+    /// A polyline r = 2ω sampled coarsely: the interpolated r at a speed
+    /// between nodes is exact (linear), and a speed outside has none.
+    #[test]
+    fn r_at_speed_interpolates_and_picks_the_nearest_branch() {
+        let s: Vec<(f64, f64)> = (0..5).map(|i| (i as f64, 2.0 * i as f64)).collect();
+        assert_eq!(r_at_speed(&s, 2, 2.5, 0.0, 4), Some(5.0));
+        assert_eq!(r_at_speed(&s, 2, 9.0, 0.0, 4), None);
+        // A fold: the path goes back; the candidate nearest r_ref wins.
+        let f = vec![(0.0, 0.0), (2.0, 1.0), (1.0, 2.0), (3.0, 3.0)];
+        assert_eq!(r_at_speed(&f, 1, 1.5, 2.0, 3), Some(2.25));
+        assert_eq!(r_at_speed(&f, 1, 1.5, 1.4, 3), Some(1.5));
+        assert_eq!(r_at_speed(&f, 1, 1.5, 0.0, 3), Some(0.75));
+    }
+}
