@@ -67,12 +67,12 @@ pub mod sweep;
 pub mod units;
 pub mod uq;
 
-/// The UQ/ISM command pieces the Python package calls (`python/src`):
-/// a transition until they move into [`uq`] with the UQ orchestration.
+/// The `dualrub uq`/`ism` argument structs the Python package builds
+/// (`python/src`), so that it parses case, `--uncertain` and order
+/// exactly as the CLI does; the orchestration itself is in [`uq::run`].
 #[doc(hidden)]
 pub mod uq_cli {
-    pub use crate::cmd::ism::{eta_reports, stage_ism};
-    pub use crate::cmd::uq::{report, stage_uq, UqArgs};
+    pub use crate::cmd::uq::UqArgs;
     pub use crate::cmd::ModelArgs;
 }
 

@@ -185,8 +185,8 @@ pub(crate) fn ism_run(
         }
         let ckpt = checkpoint.map(|p| p.display().to_string());
         let eta = match files.as_mut() {
-            Some(f) => dualrub::uq_cli::stage_ism(f, &res, &ir, case, ckpt.clone(), plots)?,
-            None => dualrub::uq_cli::eta_reports(&res, &ir),
+            Some(f) => dualrub::uq::run::stage_ism(f, &res, &ir, case, ckpt.clone(), plots)?,
+            None => dualrub::uq::run::eta_reports(&res, &ir),
         };
         let text = serde_json::to_string_pretty(&dualrub::uq::output::ism_doc(
             &res, &ir, &eta, case, ckpt,

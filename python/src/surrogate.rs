@@ -75,7 +75,7 @@ impl PyUq {
 
     /// The CLI's text summary.
     fn report(&self) -> String {
-        dualrub::uq_cli::report(&self.res)
+        dualrub::uq::run::report(&self.res)
     }
 
     /// Writes `bounds.csv`, `uq.json` and (with `plots`) the plots into
@@ -86,7 +86,7 @@ impl PyUq {
         let (case, seed) = (self.case, self.seed);
         py.detach(move || -> Result<Vec<String>, HostError> {
             let mut files = OutputSet::new(&out)?;
-            dualrub::uq_cli::stage_uq(&mut files, &res, case, seed, plots)?;
+            dualrub::uq::run::stage_uq(&mut files, &res, case, seed, plots)?;
             Ok(files
                 .commit()?
                 .iter()

@@ -25,6 +25,7 @@ use super::uq::UqArgs;
 use crate::error::HostError;
 use crate::output::OutputSet;
 use crate::uq::ism::{self, IsmSettings};
+use crate::uq::run::stage_ism;
 use crate::uq::run::{progress_bar, run_surrogate};
 
 /// Arguments of `dualrub ism`.
@@ -188,4 +189,3 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
 
 // Re-exported from `crate::uq::run` for the library callers of the old
 // paths (python/src).
-pub use crate::uq::run::{eta_reports, stage_ism};

@@ -153,7 +153,7 @@ pub struct Args {
 
 // The orchestration lives in `crate::uq::run`; re-exported here for the
 // library callers of the old paths (python/src).
-pub use crate::uq::run::{report, run_surrogate, stage_uq, UQ_FILES};
+use crate::uq::run::{report, run_surrogate, stage_uq, UQ_FILES};
 
 /// Runs `dualrub uq`.
 pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
