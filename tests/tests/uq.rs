@@ -310,7 +310,21 @@ fn a_sample_curve_that_cannot_be_made_single_valued_fails_the_run() {
 /// that look at all of them.
 fn nine_cases() -> &'static [UqResult] {
     static NINE: std::sync::OnceLock<Vec<UqResult>> = std::sync::OnceLock::new();
-    NINE.get_or_init(|| (1..=9).map(run_case).collect())
+    // With the root-solved nominal (`--exact-nominal`), which the
+    // nominal-vs-solve check is about.
+    let settings = UqSettings {
+        exact_nominal: true,
+        ..UqSettings::default()
+    };
+    NINE.get_or_init(|| {
+        (1..=9)
+            .map(|n| {
+                let space =
+                    IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+                uq::run_uq(&space, &settings, &|_, _| {}).unwrap()
+            })
+            .collect()
+    })
 }
 
 /// Issue 13: r of `solve` at `omega` on the branch nearest to (omega, r):

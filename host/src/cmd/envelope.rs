@@ -321,7 +321,7 @@ fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
         None => args.model.load()?.params().delta,
     };
     let (Some(omega), Some(amp)) = (args.omega, args.amp) else {
-        return super::runup::run(args, &set, delta, out);
+        return super::runup::run(args.csv.as_deref(), args.out.as_deref(), &set, delta, out);
     };
     let report = set.check_with_clearance(rotor, omega, amp, delta);
     let verdict = || match args.fail_on {

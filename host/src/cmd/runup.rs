@@ -8,7 +8,6 @@ use std::io::Write;
 
 use dualrub_core::envelope::{BandId, Kind, Rotor, SectorParams};
 
-use super::envelope::CheckArgs;
 use crate::envelope::EnvelopeSet;
 use crate::error::HostError;
 use crate::plot::{Color, LinePlot, RefLine, Series};
@@ -165,21 +164,23 @@ pub fn runup_plot(set: &EnvelopeSet, rows: &[RunRow], delta: f64) -> LinePlot {
     plot
 }
 
-/// Runs the run-up check of `args.csv` against `set`.
+/// Runs the run-up check of the `--csv` file `csv` against `set`; with
+/// `out_dir` (`--out`), writes `runup.csv` and `runup.png` there.
 pub fn run(
-    args: &CheckArgs,
+    csv: Option<&std::path::Path>,
+    out_dir: Option<&std::path::Path>,
     set: &EnvelopeSet,
     delta: f64,
     out: &mut dyn Write,
 ) -> Result<(), HostError> {
-    let Some(path) = &args.csv else {
+    let Some(path) = csv else {
         return Err(HostError::InvalidOption {
             option: "--omega",
             message: "give --omega and --amp, or --csv RUN.csv".into(),
         });
     };
     let text = std::fs::read_to_string(path).map_err(|error| HostError::Read {
-        path: path.clone(),
+        path: path.to_path_buf(),
         error,
     })?;
     let rows = parse_runup_csv(&text).map_err(|message| HostError::InvalidOption {
@@ -187,7 +188,7 @@ pub fn run(
         message: format!("`{}`: {message}", path.display()),
     })?;
     let csv = runup_csv(set, &rows, delta);
-    match &args.out {
+    match out_dir {
         Some(dir) => {
             let mut files = crate::output::OutputSet::new(dir)?;
             files.stage("runup.csv", csv.as_bytes())?;

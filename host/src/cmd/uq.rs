@@ -149,6 +149,11 @@ pub struct Args {
     /// Skip the verification set.
     #[arg(long, conflicts_with = "verify")]
     pub no_verify: bool,
+    /// Root-solve the nominal curve on the model at every angle sample
+    /// (`rho_nominal` in bounds.csv; slow: one Newton solve per sample)
+    /// and widen the bounds to hold it.
+    #[arg(long)]
+    pub exact_nominal: bool,
 }
 
 // The orchestration lives in `crate::uq::run`; re-exported here for the
@@ -168,6 +173,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
         });
     }
     settings.verify = (!args.no_verify).then_some(args.verify);
+    settings.exact_nominal = args.exact_nominal;
     let mut files = OutputSet::new(&args.out)?;
     files.owns(UQ_FILES);
     let res = run_surrogate(&space, &settings)?;

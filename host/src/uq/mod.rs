@@ -16,8 +16,7 @@
 //! 6. the verification set ([`verify`]: real sweeps at the box corners and
 //!    Halton points) and the surrogate's error there;
 //! 7. the bounds: the surrogate's min/max over [−1, 1]^n, widened to hold
-//!    the nominal and every verification sample (real responses in the
-//!    box), and back to (ω1, r) for the lower and upper curves.
+//!    the nominal, and back to (ω1, r) for the lower and upper curves.
 //!
 //! [`ism`] is the interval scanning method (tensor grid, envelope, error
 //! ratio η), with a resumable checkpoint for large grids.
@@ -83,6 +82,11 @@ pub struct UqSettings {
     /// and the nominal are always in it); `None`: no verification.
     /// Default `Some(`[`verify::DEFAULT_VERIFY`]`)`.
     pub verify: Option<usize>,
+    /// Root-solve the nominal on the model at every angle sample
+    /// (`--exact-nominal`; off by default: one Newton solve per angle
+    /// sample costs far more than the surrogate itself) and widen the
+    /// bounds to hold it.
+    pub exact_nominal: bool,
 }
 
 impl Default for UqSettings {
@@ -94,6 +98,7 @@ impl Default for UqSettings {
             sweep: uq_sweep_settings(),
             origin_fallback: true,
             verify: Some(verify::DEFAULT_VERIFY),
+            exact_nominal: false,
         }
     }
 }
@@ -406,8 +411,7 @@ pub struct UqResult {
     pub samples: Vec<SampleResult>,
     /// Surrogates, r_h then r_l.
     pub surrogates: [Surrogate; 2],
-    /// Bounds, r_h then r_l: the surrogate's, widened to hold the nominal
-    /// and the verification samples.
+    /// Bounds, r_h then r_l: the surrogate's, widened to hold the nominal.
     pub bounds: [Bounds; 2],
     /// The verification set and the surrogate's error on it (`None` when
     /// [`UqSettings::verify`] is `None`).
@@ -504,10 +508,12 @@ pub fn run_uq_with(
     let mut bounds = bounds;
     let t_bounds = t3.elapsed().as_secs_f64();
     let t4 = Instant::now();
-    let (e0, e1) = (exact::exact_rho(&nom, 0)?, exact::exact_rho(&nom, 1)?);
-    nom.solve_residual = [e0.residual, e1.residual];
-    nom.solve_unsolved = [e0.unsolved, e1.unsolved];
-    nom.rho_solve = [e0.rho, e1.rho];
+    if settings.exact_nominal {
+        let (e0, e1) = (exact::exact_rho(&nom, 0)?, exact::exact_rho(&nom, 1)?);
+        nom.solve_residual = [e0.residual, e1.residual];
+        nom.solve_unsolved = [e0.unsolved, e1.unsolved];
+        nom.rho_solve = [e0.rho, e1.rho];
+    }
     let t_exact = t4.elapsed().as_secs_f64();
     let t5 = Instant::now();
     let verification = match settings.verify {
@@ -522,15 +528,20 @@ pub fn run_uq_with(
                 &points,
                 interior,
             )?;
-            for s in &vs {
-                widen(&mut bounds, &s.rho);
-            }
+            // The verification samples are reported (and give the guard
+            // band of exported envelopes), not folded into the bounds: a
+            // separate sweep's curve differs from the shared linear
+            // response of the collocation samples by the PAI
+            // interpolation (~1e-6) where nothing uncertain acts.
+            drop(vs);
             Some(v)
         }
         None => None,
     };
     widen(&mut bounds, &nom.rho);
-    widen(&mut bounds, &nom.rho_solve);
+    if settings.exact_nominal {
+        widen(&mut bounds, &nom.rho_solve);
+    }
     let t_verify = t5.elapsed().as_secs_f64();
     Ok(UqResult {
         space: space.clone(),

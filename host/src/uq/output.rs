@@ -159,11 +159,11 @@ pub struct UqDoc {
     /// in `bounds.csv`, per rotor (`rho_nominal` is root-solved on the
     /// model at every angle sample).
     #[serde(skip_deserializing)]
-    pub nominal_solve_residual: BTreeMap<&'static str, f64>,
+    pub nominal_solve_residual: Option<BTreeMap<&'static str, f64>>,
     /// Angle samples per rotor where `solve` has no regular solution at
     /// the ray's speed (fold tips; they keep the interpolated ρ).
     #[serde(skip_deserializing)]
-    pub nominal_unsolved_samples: BTreeMap<&'static str, usize>,
+    pub nominal_unsolved_samples: Option<BTreeMap<&'static str, usize>>,
     /// The verification set and the verified error (`null` without one).
     #[serde(skip_deserializing)]
     pub verification: Option<super::verify::Verification>,
@@ -188,6 +188,8 @@ pub fn sector_widths(l: &PaiLayout, b: &Bounds) -> Vec<f64> {
 /// Builds the `uq.json` document.
 pub fn uq_doc(res: &UqResult, case: Option<u32>, seed: u64) -> UqDoc {
     let sp = &res.space;
+    let n = &res.nominal;
+    let exact = n.rho_solve[0].len() == n.rho[0].len() && !n.rho[0].is_empty();
     UqDoc {
         case,
         uncertain: sp
@@ -232,16 +234,38 @@ pub fn uq_doc(res: &UqResult, case: Option<u32>, seed: u64) -> UqDoc {
             "dense Chebyshev-Lobatto scan + cyclic coordinate refinement (exact 1-D minimisation)",
         timings: res.timings.clone(),
         parameters: crate::params_file::parameter_map(&res.nominal.model),
-        bounds_include: "surrogate min/max over the box, the nominal curve (solved), and every verification sample",
-        nominal_solve_residual: (0..2)
-            .map(|k| (crate::pai::curve_name(crate::pai::CURVES[k]), res.nominal.solve_residual[k]))
-            .collect(),
-        nominal_unsolved_samples: (0..2)
-            .map(|k| (crate::pai::curve_name(crate::pai::CURVES[k]), res.nominal.solve_unsolved[k]))
-            .collect(),
+        bounds_include: if exact {
+            "surrogate min/max over the box and the nominal curve (interpolated and solved)"
+        } else {
+            "surrogate min/max over the box and the nominal curve (interpolated)"
+        },
+        // `null` unless the nominal was root-solved (`--exact-nominal`).
+        nominal_solve_residual: exact.then(|| {
+            (0..2)
+                .map(|k| {
+                    (
+                        crate::pai::curve_name(crate::pai::CURVES[k]),
+                        res.nominal.solve_residual[k],
+                    )
+                })
+                .collect()
+        }),
+        nominal_unsolved_samples: exact.then(|| {
+            (0..2)
+                .map(|k| {
+                    (
+                        crate::pai::curve_name(crate::pai::CURVES[k]),
+                        res.nominal.solve_unsolved[k],
+                    )
+                })
+                .collect()
+        }),
         verification: res.verification.clone(),
-        guard_band_m: super::guard_band(res)
-            .map(|g| (0..2).map(|k| (crate::pai::curve_name(crate::pai::CURVES[k]), g[k])).collect()),
+        guard_band_m: super::guard_band(res).map(|g| {
+            (0..2)
+                .map(|k| (crate::pai::curve_name(crate::pai::CURVES[k]), g[k]))
+                .collect()
+        }),
     }
 }
 
@@ -575,38 +599,5 @@ pub fn stage_uq_plots(
 /// Reading the documents back: the `&'static str` names of the writer are
 /// the known parameter and curve names, so a name read from a file is
 /// looked up among them (an unknown one is an error naming it).
-mod de {
-    use std::collections::BTreeMap;
-
-    use dualrub_core::Field;
-    use serde::{Deserialize, Deserializer};
-
-    fn field(name: &str) -> Result<&'static str, String> {
-        Field::from_name(name)
-            .map(Field::name)
-            .ok_or_else(|| format!("unknown parameter `{name}`"))
-    }
-
-    /// A parameter name ([`Field::name`]).
-    pub fn field_name<'de, D: Deserializer<'de>>(d: D) -> Result<&'static str, D::Error> {
-        field(&String::deserialize(d)?).map_err(serde::de::Error::custom)
-    }
-
-    /// A curve name ([`crate::pai::curve_name`]).
-    pub fn curve<'de, D: Deserializer<'de>>(d: D) -> Result<&'static str, D::Error> {
-        let name = String::deserialize(d)?;
-        crate::pai::rotor_of_curve(&name)
-            .map(crate::pai::curve_name)
-            .ok_or_else(|| serde::de::Error::custom(format!("unknown rotor `{name}`")))
-    }
-
-    /// A map from parameter names.
-    pub fn parameter_map<'de, D: Deserializer<'de>>(
-        d: D,
-    ) -> Result<BTreeMap<&'static str, f64>, D::Error> {
-        BTreeMap::<String, f64>::deserialize(d)?
-            .into_iter()
-            .map(|(k, v)| Ok((field(&k).map_err(serde::de::Error::custom)?, v)))
-            .collect()
-    }
-}
+#[path = "output_de.rs"]
+mod de;

@@ -71,7 +71,7 @@ pub fn report(res: &UqResult) -> String {
     if let Some(v) = &res.verification {
         for e in &v.rotors {
             s.push_str(&format!(
-                "{}: verified on {} real sweeps ({} corners, {} interior, the nominal): max eta {:.4} %, max amplitude error {:.3} um ({:.4} % of the local amplitude), max outside the surrogate bounds {:.4} % (the bounds are widened to hold them)\n",
+                "{}: verified on {} real sweeps ({} corners, {} interior, the nominal): max eta {:.4} %, max amplitude error {:.3} um ({:.4} % of the local amplitude), max outside the surrogate bounds {:.4} %\n",
                 e.rotor,
                 v.points.len(),
                 1usize << res.space.dim(),

@@ -108,8 +108,8 @@ pub struct RotorError {
     /// Where.
     pub amplitude_rel_at: Option<At>,
     /// Largest amount by which a verification sample lies outside the
-    /// surrogate bounds, relative to its ρ [%] (0 when inside). The bounds
-    /// written are then widened to hold every verification sample.
+    /// surrogate bounds, relative to its ρ [%] (0 when inside); reported, not folded
+    /// into the bounds.
     pub max_outside_percent: f64,
 }
 
@@ -247,7 +247,7 @@ pub fn rotor_error(
 /// Runs the verification sweeps of `interior` Halton points (plus corners)
 /// and measures the surrogates' error there (the nominal's ρ is
 /// `nominal_rho`, on the same interpolation as the samples). Returns the
-/// verification and the verification samples (for widening the bounds).
+/// verification and the verification samples.
 #[allow(clippy::too_many_arguments)]
 pub fn verify(
     space: &IntervalModel,
