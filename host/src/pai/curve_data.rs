@@ -23,8 +23,25 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::curve::Segment;
 use crate::error::HostError;
+
+/// One segment of a [`Curve`] (also its serde form, tagged by `kind`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Segment {
+    /// On the linear response between these speeds (ω_a ≤ ω_b).
+    Linear {
+        /// Start speed ω_a \[rad/s\].
+        w_a: f64,
+        /// End speed ω_b \[rad/s\].
+        w_b: f64,
+    },
+    /// Path points in contact, with the grazing points at both ends.
+    Contact {
+        /// (ω \[rad/s\], r_h \[m\], r_l \[m\]) in path order.
+        pts: Vec<(f64, f64, f64)>,
+    },
+}
 
 /// Flat tag of a linear segment.
 const TAG_LINEAR: f64 = 0.0;

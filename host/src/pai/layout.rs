@@ -7,10 +7,9 @@ use std::f64::consts::PI;
 use dualrub_core::envelope::{Rotor, SectorParams};
 
 use super::curve::{interior, Curve};
-use super::origins::auto_layout;
 use super::parts::{crossing_list, polar, split_parts, PartGeom, Sub};
 use super::spline::CubicSpline;
-use super::{curve_name, curve_name_serde, root_in, OriginChoice, PaiSettings, PAPER_ORIGINS};
+use super::{curve_name, curve_name_serde, root_in, PaiSettings};
 use crate::error::HostError;
 
 /// One part of a [`PaiLayout`].
@@ -46,31 +45,6 @@ pub struct PaiLayout {
 }
 
 impl PaiLayout {
-    /// The layout for `rotor` from the deterministic `curve`: origins from
-    /// `settings.origins` (paper, auto or explicit), r0 = δ unless set.
-    pub fn new(
-        curve: &Curve,
-        rotor: Rotor,
-        delta: f64,
-        settings: &PaiSettings,
-    ) -> Result<Self, HostError> {
-        settings.validate()?;
-        let r0 = match rotor {
-            Rotor::Hp => settings.r0_h,
-            Rotor::Lp => settings.r0_l,
-        }
-        .unwrap_or(delta);
-        let origins = match &settings.origins {
-            OriginChoice::Paper => PAPER_ORIGINS.to_vec(),
-            OriginChoice::Speeds(v) => v.clone(),
-            OriginChoice::Auto => return auto_layout(curve, rotor, r0, settings),
-        };
-        let layout = Self::with_origins(curve, rotor, r0, &origins, settings)?;
-        // The deterministic curve itself must be single-valued.
-        layout.sample(curve)?;
-        Ok(layout)
-    }
-
     /// The layout with explicit origin speeds (not checked against the
     /// curve's single-valuedness: [`PaiLayout::sample`] does that).
     pub fn with_origins(

@@ -6,7 +6,7 @@ use dualrub_core::envelope::{Rotor, SectorParams};
 use super::curve::{interior, Curve};
 use super::layout::PaiLayout;
 use super::parts::{polar, split_parts, PartGeom, Sub};
-use super::PaiSettings;
+use super::{OriginChoice, PaiSettings, PAPER_ORIGINS};
 use crate::error::HostError;
 
 /// The automatic r0 of a curve: starting from `r0`, the level halfway
@@ -134,4 +134,31 @@ pub(crate) fn auto_layout(
     let l = PaiLayout::with_origins(curve, rotor, r0, &origins, settings)?;
     l.sample(curve)?;
     Ok(l)
+}
+
+impl PaiLayout {
+    /// The layout for `rotor` from the deterministic `curve`: origins from
+    /// `settings.origins` (paper, auto or explicit), r0 = δ unless set.
+    pub fn new(
+        curve: &Curve,
+        rotor: Rotor,
+        delta: f64,
+        settings: &PaiSettings,
+    ) -> Result<Self, HostError> {
+        settings.validate()?;
+        let r0 = match rotor {
+            Rotor::Hp => settings.r0_h,
+            Rotor::Lp => settings.r0_l,
+        }
+        .unwrap_or(delta);
+        let origins = match &settings.origins {
+            OriginChoice::Paper => PAPER_ORIGINS.to_vec(),
+            OriginChoice::Speeds(v) => v.clone(),
+            OriginChoice::Auto => return auto_layout(curve, rotor, r0, settings),
+        };
+        let layout = Self::with_origins(curve, rotor, r0, &origins, settings)?;
+        // The deterministic curve itself must be single-valued.
+        layout.sample(curve)?;
+        Ok(layout)
+    }
 }

@@ -138,3 +138,13 @@ pub fn exact_rho(nom: &Nominal, k: usize) -> Result<ExactRho, HostError> {
     }
     Ok(e)
 }
+
+/// The nominal ρ of rotor `k`: solved on the model when available.
+pub fn nominal_rho(res: &super::UqResult, k: usize) -> &[f64] {
+    let n = &res.nominal;
+    if n.rho_solve[k].len() == n.rho[k].len() {
+        &n.rho_solve[k]
+    } else {
+        &n.rho[k]
+    }
+}

@@ -51,7 +51,7 @@ pub fn bounds_csv(res: &UqResult) -> String {
                 rl,
                 wh,
                 rh,
-                nominal_rho(res, k)[j]
+                super::exact::nominal_rho(res, k)[j]
             ));
         }
     }
@@ -62,16 +62,6 @@ pub fn bounds_csv(res: &UqResult) -> String {
 /// read back by looking it up among the known names (`de::…`). The alias
 /// keeps the derived `Deserialize` from borrowing the name from the input.
 pub type KnownName = &'static str;
-/// The nominal ρ of rotor `k`: solved on the model when available.
-pub fn nominal_rho(res: &UqResult, k: usize) -> &[f64] {
-    let n = &res.nominal;
-    if n.rho_solve[k].len() == n.rho[k].len() {
-        &n.rho_solve[k]
-    } else {
-        &n.rho[k]
-    }
-}
-
 /// One uncertain parameter in the JSON documents.
 #[derive(Debug, Serialize, Deserialize)]
 pub struct VarDoc {
