@@ -30,7 +30,7 @@ use core::marker::PhantomData;
 pub struct Contact<S> {
     /// Contact stiffness K_c [N/m].
     pub kc: S,
-    /// Clearance δ [m].
+    /// Clearance δ \[m\].
     pub delta: S,
     /// Friction coefficient μ.
     pub mu: S,

@@ -20,11 +20,11 @@ pub const DEFAULT_GRID: usize = 64;
 /// Location and value of a radial maximum.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Peak {
-    /// max √(x² + y²) [m].
+    /// max √(x² + y²) \[m\].
     pub radius: f64,
-    /// τ1 at the maximum [rad].
+    /// τ1 at the maximum \[rad\].
     pub tau1: f64,
-    /// τ2 at the maximum [rad].
+    /// τ2 at the maximum \[rad\].
     pub tau2: f64,
 }
 

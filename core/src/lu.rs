@@ -17,7 +17,7 @@ const NB: usize = 8;
 /// Factorises `a` (row-major, `n × n`) in place as P A = L U; `piv[k]` is the
 /// row swapped with row k at step k. `a.len() >= n*n`, `piv.len() >= n`.
 ///
-/// Right-looking blocked LU with partial pivoting: panels of [`NB`] columns
+/// Right-looking blocked LU with partial pivoting: panels of `NB` columns
 /// are factorised unblocked, then the trailing matrix gets one rank-NB
 /// update per panel, so each trailing row is streamed through L1 once per
 /// panel rather than once per column.

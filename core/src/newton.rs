@@ -34,7 +34,7 @@ pub struct NewtonOptions {
     /// Stop when ‖ΔX‖∞ ≤ `step_tolerance` · max(‖X‖∞, `scale`);
     /// range (0, 1). Default 1e-11 for f64, 2e-5 for f32.
     pub step_tolerance: f64,
-    /// Floor of the step test's reference magnitude [m], > 0. Default 1e-6 m.
+    /// Floor of the step test's reference magnitude \[m\], > 0. Default 1e-6 m.
     pub scale: f64,
     /// Maximum step halvings of the backtracking safeguard, 0..=30. Default 12.
     pub max_halvings: u8,

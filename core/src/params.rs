@@ -6,9 +6,9 @@ use crate::error::{Error, Field, Requirement};
 /// table of `rotor.toml` (SI units; see `docs/model.md` §1 for the geometry).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RotorParams {
-    /// LP rotor mass [kg].
+    /// LP rotor mass \[kg\].
     pub ml: f64,
-    /// HP rotor mass [kg].
+    /// HP rotor mass \[kg\].
     pub mh: f64,
     /// LP transverse moment of inertia [kg m²].
     pub jdl: f64,
@@ -18,15 +18,15 @@ pub struct RotorParams {
     pub jpl: f64,
     /// HP polar moment of inertia [kg m²].
     pub jph: f64,
-    /// Bearing #1 to LP centre (disc 1) [m].
+    /// Bearing #1 to LP centre (disc 1) \[m\].
     pub l1: f64,
-    /// Disc 1 to bearing #2 [m].
+    /// Disc 1 to bearing #2 \[m\].
     pub l2: f64,
-    /// Bearing #2 to HP centre (disc 2) [m].
+    /// Bearing #2 to HP centre (disc 2) \[m\].
     pub l3: f64,
-    /// Disc 2 to inter-shaft bearing [m].
+    /// Disc 2 to inter-shaft bearing \[m\].
     pub l4: f64,
-    /// Inter-shaft bearing to bearing #3 [m].
+    /// Inter-shaft bearing to bearing #3 \[m\].
     pub l5: f64,
     /// Bearing #1 stiffness [N/m].
     pub k1: f64,
@@ -42,13 +42,13 @@ pub struct RotorParams {
     pub c2: f64,
     /// Bearing #3 damping [N s/m].
     pub c3: f64,
-    /// LP (disc 1) imbalance eccentricity [m].
+    /// LP (disc 1) imbalance eccentricity \[m\].
     pub e1: f64,
-    /// HP (disc 2) imbalance eccentricity [m].
+    /// HP (disc 2) imbalance eccentricity \[m\].
     pub e2: f64,
     /// Rub contact stiffness [N/m].
     pub kc: f64,
-    /// Radial clearance between HP rotor and casing [m].
+    /// Radial clearance between HP rotor and casing \[m\].
     pub delta: f64,
     /// Coulomb friction coefficient [-].
     pub mu: f64,

@@ -29,9 +29,9 @@ pub struct HarmonicLinear {
     /// a unit force on x_h / y_h [m/N].
     pub transfer: [[C64; NCOND]; NDOF],
     /// Linear forced response Z_j⁻¹ F_j of every DOF (gravity for j = 0,
-    /// LP unbalance at k = (1,0), HP unbalance at k = (0,1), else 0) [m].
+    /// LP unbalance at k = (1,0), HP unbalance at k = (0,1), else 0) \[m\].
     pub forced: [C64; NDOF],
-    /// External force F_j (complex amplitude) [N].
+    /// External force F_j (complex amplitude) \[N\].
     pub force: [C64; NDOF],
     /// ∂D_j/∂ω1 (condensed dynamic stiffness derivative) [N s/m].
     pub dyn_stiffness_dw: [[C64; NCOND]; NCOND],

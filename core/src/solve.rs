@@ -75,9 +75,9 @@ pub struct Solution {
     pub omega1: f64,
     /// HP speed ω2 = λ ω1 [rad/s].
     pub omega2: f64,
-    /// LP amplitude r_l = max √(x_l² + y_l²) [m].
+    /// LP amplitude r_l = max √(x_l² + y_l²) \[m\].
     pub r_l: f64,
-    /// HP amplitude r_h = max √(x_h² + y_h²) [m].
+    /// HP amplitude r_h = max √(x_h² + y_h²) \[m\].
     pub r_h: f64,
     /// Newton report (iterations, ‖ΔX‖∞, ‖g‖∞).
     pub newton: NewtonReport,

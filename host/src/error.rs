@@ -39,7 +39,7 @@ pub enum HostError {
     TooLarge {
         /// The file.
         path: PathBuf,
-        /// The cap [bytes].
+        /// The cap \[bytes\].
         limit: u64,
     },
     /// A parameter-file problem, attributed to the file it came from.
@@ -179,11 +179,11 @@ pub enum HostError {
         sector: usize,
         /// The sector's origin speed [rad/s].
         omega0: f64,
-        /// The origin ordinate [m].
+        /// The origin ordinate \[m\].
         r0: f64,
         /// Where the angle turns back: speed [rad/s].
         omega1: f64,
-        /// Where the angle turns back: amplitude [m].
+        /// Where the angle turns back: amplitude \[m\].
         r: f64,
     },
     /// An uncertain-parameter specification that cannot be used.

@@ -7,12 +7,12 @@ use std::path::Path;
 
 use crate::error::HostError;
 
-/// Cap of a parameter file (`--params`) [bytes]; the reference file is
+/// Cap of a parameter file (`--params`) \[bytes\]; the reference file is
 /// about 1 KB.
 pub const PARAMS_MAX_BYTES: u64 = 1 << 20;
 
 /// Cap of a text file of a UQ output directory (`bounds.csv`, `uq.json`)
-/// [bytes]; `bounds.csv` of the default 2 × 8000 samples is about 3 MB.
+/// \[bytes\]; `bounds.csv` of the default 2 × 8000 samples is about 3 MB.
 pub const UQ_TEXT_MAX_BYTES: u64 = 256 << 20;
 
 /// Reads at most `limit` bytes of `path`; a longer input is

@@ -5,7 +5,7 @@ use super::{BandSource, SamplePoint, SectorParams, SectorSource};
 use core::fmt;
 
 /// Where a measured amplitude lies relative to a band at the measured speed
-/// (see the [module docs](self) for the geometry). Margins are metres of
+/// (see the [module docs](super) for the geometry). Margins are metres of
 /// amplitude, > 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -275,7 +275,7 @@ fn scan_sector<S: SectorSource>(s: &S, omega1: f64, acc: &mut Acc) {
 }
 
 /// The verdict for a measured amplitude `amplitude` \[m\] at LP speed
-/// `omega1` \[rad/s\] (see the [module docs](self): vertical cross-section of
+/// `omega1` \[rad/s\] (see the [module docs](super): vertical cross-section of
 /// the band at `omega1`, margins in metres of amplitude). Cost: one pass
 /// over the samples, trigonometry only for quadrilaterals within reach of
 /// the speed; no allocation, constant stack.

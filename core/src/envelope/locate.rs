@@ -25,7 +25,7 @@ pub struct Location {
 
 /// sample interval, the point's polar coordinates there and the band's
 /// radii on its ray; `None` if no sector's band contains it. This is the
-/// sector-and-angle view of [`check`]'s `Inside` (the two agree except for
+/// sector-and-angle view of `check`'s `Inside` (the two agree except for
 /// rounding on the band's edges). Cost: O(sectors · log samples).
 pub fn locate<B: BandSource + ?Sized>(band: &B, omega1: f64, amplitude: f64) -> Option<Location> {
     if !(omega1.is_finite() && amplitude.is_finite()) {

@@ -17,7 +17,7 @@ pub struct SamplePoint {
     pub rho_hi: f64,
 }
 
-/// Read access to one sector (validated data: see [`format`] for the rules).
+/// Read access to one sector (validated data: see `format` for the rules).
 pub trait SectorSource {
     /// The origin.
     fn params(&self) -> SectorParams;

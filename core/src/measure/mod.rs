@@ -60,7 +60,7 @@ use crate::scalar::Cplx;
 pub const CHANNELS: usize = 4;
 /// Channel names, in sample order.
 pub const CHANNEL_NAMES: [&str; CHANNELS] = ["x_l", "y_l", "x_h", "y_h"];
-/// Smallest window length [samples].
+/// Smallest window length \[samples\].
 pub const MIN_LEN: u32 = 64;
 
 /// One measurement window.

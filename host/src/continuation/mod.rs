@@ -70,9 +70,9 @@ pub struct BranchPoint {
     pub omega1: f64,
     /// HP speed ω2 = λ ω1 [rad/s].
     pub omega2: f64,
-    /// LP amplitude [m].
+    /// LP amplitude \[m\].
     pub r_l: f64,
-    /// HP amplitude [m].
+    /// HP amplitude \[m\].
     pub r_h: f64,
     /// Arc length from the start of the path (scaled units).
     pub arc_length: f64,
@@ -85,7 +85,7 @@ pub struct BranchPoint {
     pub contact_points: u32,
     /// dω1/ds of the unit tangent (scaled), sign tells the path direction.
     pub d_omega_ds: f64,
-    /// The condensed coefficients (x_h, y_h) [m], `cond_index` layout.
+    /// The condensed coefficients (x_h, y_h) \[m\], `cond_index` layout.
     pub u: Vec<f64>,
 }
 
@@ -104,9 +104,9 @@ pub enum FoldKind {
 pub struct Fold {
     /// LP speed at the fold [rad/s].
     pub omega1: f64,
-    /// LP amplitude [m].
+    /// LP amplitude \[m\].
     pub r_l: f64,
-    /// HP amplitude [m].
+    /// HP amplitude \[m\].
     pub r_h: f64,
     /// Arc length of the fold (scaled units).
     pub arc_length: f64,
@@ -145,7 +145,7 @@ pub struct RubBand {
     pub enter_grazing: bool,
     /// `omega_exit` is a located grazing speed.
     pub exit_grazing: bool,
-    /// Largest r_h inside the band [m].
+    /// Largest r_h inside the band \[m\].
     pub r_h_max: f64,
     /// Index of the first point in contact.
     pub first_point: usize,
@@ -212,7 +212,7 @@ pub struct SweepStats {
     pub factorisations: u64,
     /// Rejected arc-length steps.
     pub rejected_steps: u64,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub elapsed_s: f64,
 }
 

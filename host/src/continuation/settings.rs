@@ -160,7 +160,7 @@ impl SweepSettings {
         Ok(self)
     }
 
-    /// Largest accepted turn of the tangent between steps [rad], (0, π/2];
+    /// Largest accepted turn of the tangent between steps \[rad\], (0, π/2];
     /// default 0.5. Larger turns make the step shrink and retry.
     pub fn with_max_turn(mut self, v: f64) -> Result<Self, SettingError> {
         check(

@@ -162,7 +162,7 @@ pub fn healthy_band_for_uq(
     })
 }
 
-/// Options of [`from_uq_case`] and [`from_uq_dir`].
+/// Options of [`from_uq_case`] and `from_uq_dir`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UqEnvelopeOptions {
     /// File precision.

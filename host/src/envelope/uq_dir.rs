@@ -75,7 +75,7 @@ pub fn read_bounds_csv(text: &str) -> Result<BoundsByPart, String> {
 
 /// Envelopes from the output directory of any `dualrub uq` run:
 /// `DIR/bounds.csv` (columns `rotor, origin, alpha, rho_lo, rho_hi` and
-/// optionally `sample`, per angle sample: [`read_bounds_csv`]) and
+/// optionally `sample`, per angle sample: `read_bounds_csv`) and
 /// `DIR/uq.json` ([`UqDoc`]: per rotor `r0`, `a_scale`, `omega0` of the
 /// layouts; the nominal `parameters` and the `uncertain` list). The rub
 /// envelope per rotor is the surrogate bounds (sectors closed at α_end, one

@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::HostError;
 
-/// One segment of a [`Curve`] (also its serde form, tagged by `kind`).
+/// One segment of a `Curve` (also its serde form, tagged by `kind`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Segment {

@@ -17,9 +17,9 @@ use crate::error::HostError;
 pub struct PartLayout {
     /// Origin speed ω0 [rad/s].
     pub omega0: f64,
-    /// First angle α_start [rad].
+    /// First angle α_start \[rad\].
     pub alpha_start: f64,
-    /// Angle α_end [rad] (not itself a sample).
+    /// Angle α_end \[rad\] (not itself a sample).
     pub alpha_end: f64,
     /// Number of angle samples N_k.
     pub samples: usize,
@@ -33,12 +33,12 @@ pub struct PartLayout {
 /// deterministic curve and shared by every parameter sample.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PaiLayout {
-    /// Which curve (serialised as its [`curve_name`](super::curve_name)).
+    /// Which curve (serialised as its [`curve_name`]).
     #[serde(with = "curve_name_serde")]
     pub rotor: Rotor,
     /// Amplification [rad/s per metre].
     pub a_scale: f64,
-    /// Origin ordinate r0 [m] (all origins of this curve).
+    /// Origin ordinate r0 \[m\] (all origins of this curve).
     pub r0: f64,
     /// The parts, in path order.
     pub parts: Vec<PartLayout>,

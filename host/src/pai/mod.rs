@@ -220,14 +220,14 @@ pub struct PaiSettings {
     /// Amplification A_scale of the amplitudes [rad/s per metre];
     /// default [`A_SCALE_PAPER`].
     pub a_scale: f64,
-    /// Angle step [rad]; default [`PAPER_STEP`]. Each part gets
+    /// Angle step \[rad\]; default [`PAPER_STEP`]. Each part gets
     /// ⌈span/step⌉ samples.
     pub step: f64,
     /// Origin speeds.
     pub origins: OriginChoice,
-    /// r0 of the r_h origins [m]; `None`: the clearance δ.
+    /// r0 of the r_h origins \[m\]; `None`: the clearance δ.
     pub r0_h: Option<f64>,
-    /// r0 of the r_l origins [m]; `None`: the clearance δ.
+    /// r0 of the r_l origins \[m\]; `None`: the clearance δ.
     pub r0_l: Option<f64>,
 }
 

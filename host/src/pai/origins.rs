@@ -1,5 +1,5 @@
 //! The automatic choice of r0 and of the origin speeds
-//! ([`OriginChoice::Auto`](super::OriginChoice::Auto)).
+//! ([`OriginChoice::Auto`]).
 
 use dualrub_core::envelope::{Rotor, SectorParams};
 

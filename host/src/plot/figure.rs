@@ -20,7 +20,7 @@ pub struct Figure {
     pub panels: Vec<LinePlot>,
     /// Panels per row (≥ 1).
     pub columns: usize,
-    /// Height of a panel row [px].
+    /// Height of a panel row \[px\].
     pub panel_height: u32,
 }
 

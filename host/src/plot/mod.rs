@@ -105,7 +105,7 @@ pub struct LinePlot {
     /// Preferred legend corner (another corner is used when this one
     /// would cover data).
     pub legend: LegendPosition,
-    /// Caption font size [px] (24; smaller for panels).
+    /// Caption font size \[px\] (24; smaller for panels).
     pub title_size: u32,
     /// Whether the top of the y range may grow to free a legend corner
     /// (default true; also for a given `y_range`).

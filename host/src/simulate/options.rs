@@ -40,7 +40,7 @@ pub enum InitialState {
     Hbm(Vec<f64>),
 }
 
-/// Options of [`simulate`] and [`simulate_stepped`].
+/// Options of `simulate` and `simulate_stepped`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulateOptions {
     /// End of the integration \[s\], measured from the start of the final
@@ -187,7 +187,7 @@ pub enum SimulateError {
         /// The longest stage that can fit \[s\].
         longest: f64,
     },
-    /// The solution grew without bound (see [`DIVERGENCE_FACTOR`]).
+    /// The solution grew without bound (see `DIVERGENCE_FACTOR`).
     #[error("the time integration diverged at t = {t} s (omega1 = {omega1} rad/s): {reason}")]
     Diverged {
         /// LP speed \[rad/s\].

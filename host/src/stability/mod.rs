@@ -501,7 +501,7 @@ pub fn assess_path_tracked(
 pub struct StabilityChange {
     /// LP speed [rad/s].
     pub omega1: f64,
-    /// HP amplitude [m] (interpolated between the bracketing path points
+    /// HP amplitude \[m\] (interpolated between the bracketing path points
     /// at the located crossing).
     pub r_h: f64,
     /// Kind of the exponent that crosses zero.

@@ -49,7 +49,7 @@ type Mat16 = SMatrix<f64, 16, 16>;
 /// The Floquet multipliers of one periodic solution.
 #[derive(Debug, Clone)]
 pub struct Floquet {
-    /// Period T [s].
+    /// Period T \[s\].
     pub period: f64,
     /// Multipliers μ (16).
     pub multipliers: Vec<C64>,

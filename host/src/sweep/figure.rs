@@ -36,7 +36,7 @@ pub enum Rotor {
 }
 
 impl Rotor {
-    /// The amplitude of this rotor at a path point [m].
+    /// The amplitude of this rotor at a path point \[m\].
     pub fn amplitude(self, p: &BranchPoint) -> f64 {
         match self {
             Rotor::Hp => p.r_h,

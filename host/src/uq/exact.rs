@@ -1,13 +1,13 @@
 //! The nominal curve at the solver's accuracy.
 //!
-//! [`PaiLayout::sample`] finds ρ at each angle sample on a spline through
+//! `PaiLayout::sample` finds ρ at each angle sample on a spline through
 //! the sweep's path points (and, where the rotor does not rub, through the
 //! linear response's knots). That interpolation is good to ~1e-4 relative
 //! (e.g. 8.4e-5 at 770 rad/s in the linear range), the noise level every
 //! sample shares. The nominal curve written to `bounds.csv` is compared by
 //! users with `dualrub solve`, so it is not interpolated: at every angle
 //! sample the intersection of the ray with the response is solved with
-//! [`dualrub_core::solve`] itself (a secant root in ρ of
+//! [`dualrub_core::solve()`] itself (a secant root in ρ of
 //! r_ray(ρ) − r_solve(ω_ray(ρ)), started on the spline's ρ, each solve
 //! warm-started on the nearest path point of the nominal sweep so that it
 //! stays on the same branch inside a hysteresis loop).

@@ -1,5 +1,5 @@
-//! Interval parameters [p] = p_c (1 + β [−1, 1]) and their standard
-//! variables γ = ([p] − p_c)/(β p_c) ∈ [−1, 1] (paper Eq. 32–35), and the
+//! Interval parameters \[p\] = p_c (1 + β [−1, 1]) and their standard
+//! variables γ = (\[p\] − p_c)/(β p_c) ∈ [−1, 1] (paper Eq. 32–35), and the
 //! nine cases of docs/model.md §6 (Table 2, labels as in the figure captions).
 
 use dualrub_core::{Field, RotorModel, RotorParams};

@@ -134,7 +134,7 @@ pub struct IsmResult {
     pub kept: Vec<KeptSample>,
     /// Union of the samples' rub bands (ω_min, ω_max), merged.
     pub rub_bands: Vec<(f64, f64)>,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub elapsed_s: f64,
 }
 

@@ -12,7 +12,7 @@
 //! 4. per angle sample a total-degree Chebyshev surrogate by least squares
 //!    ([`chebyshev::Surrogate`]) and its min/max over [−1, 1]^n;
 //! 5. the nominal curve at the solver's accuracy ([`exact`]: every angle
-//!    sample's ρ root-solved on [`dualrub_core::solve`], not interpolated);
+//!    sample's ρ root-solved on [`dualrub_core::solve()`], not interpolated);
 //! 6. the verification set ([`verify`]: real sweeps at the box corners and
 //!    Halton points) and the surrogate's error there;
 //! 7. the bounds: the surrogate's min/max over [−1, 1]^n, widened to hold
@@ -377,7 +377,7 @@ impl Bounds {
     }
 }
 
-/// Timings of a UQ run [s].
+/// Timings of a UQ run \[s\].
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Timings {
     /// Nominal sweep, curve and layouts.
@@ -575,7 +575,7 @@ pub fn widen(bounds: &mut [Bounds; 2], rho: &[Vec<f64>; 2]) {
     }
 }
 
-/// The guard band of each rotor's bounds [m], r_h then r_l: the largest
+/// The guard band of each rotor's bounds \[m\], r_h then r_l: the largest
 /// verified amplitude error at the same speed ([`verify::RotorError`]), by
 /// which an envelope built from the bounds is widened so that the
 /// surrogate's own error cannot produce a false alarm. `None` without a

@@ -84,7 +84,7 @@ pub struct LayoutDoc {
     /// `r_h` or `r_l`.
     #[serde(deserialize_with = "de::curve")]
     pub rotor: KnownName,
-    /// Origin ordinate r0 [m].
+    /// Origin ordinate r0 \[m\].
     pub r0: f64,
     /// Amplification [rad/s per metre].
     pub a_scale: f64,
@@ -94,7 +94,7 @@ pub struct LayoutDoc {
     /// Angle samples per sector.
     #[serde(default)]
     pub samples: Vec<usize>,
-    /// Largest band width (ρ_hi − ρ_lo)/A per sector [m].
+    /// Largest band width (ρ_hi − ρ_lo)/A per sector \[m\].
     #[serde(default)]
     pub max_width_m: Vec<f64>,
     /// Largest RMS residual of the least-squares fit (ρ units).
@@ -135,7 +135,7 @@ pub struct UqDoc {
     /// Bounds method.
     #[serde(skip_deserializing)]
     pub bounds_method: &'static str,
-    /// Timings [s].
+    /// Timings \[s\].
     #[serde(default)]
     pub timings: super::Timings,
     /// Nominal rotor parameters.
@@ -157,13 +157,13 @@ pub struct UqDoc {
     /// The verification set and the verified error (`null` without one).
     #[serde(skip_deserializing)]
     pub verification: Option<super::verify::Verification>,
-    /// Guard band per rotor [m]: the largest verified amplitude error at
+    /// Guard band per rotor \[m\]: the largest verified amplitude error at
     /// the same speed ([`super::guard_band`]); `null` without verification.
     #[serde(skip_deserializing)]
     pub guard_band_m: Option<BTreeMap<&'static str, f64>>,
 }
 
-/// Largest band width per sector of rotor `k` [m].
+/// Largest band width per sector of rotor `k` \[m\].
 pub fn sector_widths(l: &PaiLayout, b: &Bounds) -> Vec<f64> {
     l.parts
         .iter()
@@ -291,13 +291,13 @@ pub struct IsmDoc {
     pub complete: bool,
     /// Checkpoint file, if any.
     pub checkpoint: Option<String>,
-    /// ISM wall time of this run [s].
+    /// ISM wall time of this run \[s\].
     pub ism_elapsed_s: f64,
     /// Surrogate order q and collocation samples used for comparison.
     pub surrogate_order: usize,
     /// Collocation samples of the surrogate.
     pub surrogate_samples: usize,
-    /// Surrogate run time [s].
+    /// Surrogate run time \[s\].
     pub surrogate_elapsed_s: f64,
     /// max η (Eq. 53) per rotor and bound.
     pub max_eta_percent: BTreeMap<&'static str, EtaDoc>,

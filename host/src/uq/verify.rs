@@ -98,7 +98,7 @@ pub struct RotorError {
     pub eta_max_percent: f64,
     /// Where.
     pub eta_at: Option<At>,
-    /// max amplitude error at the same speed [m].
+    /// max amplitude error at the same speed \[m\].
     pub amplitude_max_m: f64,
     /// Where.
     pub amplitude_at: Option<At>,
@@ -124,7 +124,7 @@ pub struct Verification {
     pub sweeps: usize,
     /// Errors, r_h then r_l.
     pub rotors: [RotorError; 2],
-    /// Wall time of the verification sweeps and comparison [s].
+    /// Wall time of the verification sweeps and comparison \[s\].
     pub elapsed_s: f64,
 }
 
@@ -174,7 +174,7 @@ fn r_at_speed(s: &[(f64, f64)], j: usize, w: f64, r_ref: f64, window: usize) -> 
 }
 
 /// Amplitude errors at the same speed of the surrogate radii `rho_s`
-/// against the sample radii `rho`, per angle sample: (|Δr| [m], r [m]) or
+/// against the sample radii `rho`, per angle sample: (|Δr| \[m\], r \[m\]) or
 /// `None` where the surrogate's curve has no point at that speed in the
 /// sector (a fold tip).
 pub fn amplitude_errors(l: &PaiLayout, rho_s: &[f64], rho: &[f64]) -> Vec<Option<(f64, f64)>> {

@@ -181,7 +181,7 @@ pub enum FormatError {
     /// An f64 file cannot be loaded into f32 storage (verdicts would differ
     /// from the host's).
     PrecisionLoss,
-    /// The output buffer of [`encode`] has the wrong size.
+    /// The output buffer of `encode` has the wrong size.
     BufferSize {
         /// Needed \[bytes\].
         needed: u32,

@@ -40,7 +40,7 @@ pub struct FileSector<'a> {
 }
 
 impl<'a> EnvelopeFile<'a> {
-    /// Validates `bytes` completely (see the [module docs](self)).
+    /// Validates `bytes` completely (see the [module docs](super)).
     pub fn parse(bytes: &'a [u8]) -> Result<Self, FormatError> {
         let len = bytes.len();
         if len > MAX_FILE_LEN {
