@@ -26,18 +26,23 @@ const FOLD: Color = Color::rgb(44, 160, 44);
 /// Colour of the zoom boxes.
 const ZOOM: Color = Color::rgb(90, 90, 90);
 
-/// The two rotors of a sweep figure.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Rotor {
-    /// HP rotor, r_h (carries the rub).
-    Hp,
-    /// LP rotor, r_l.
-    Lp,
+/// The two rotors of a sweep figure: the core's rotor identifier.
+pub use dualrub_core::envelope::Rotor;
+
+/// What a sweep figure draws of each rotor.
+pub trait RotorCurve {
+    /// The amplitude of this rotor at a path point \[m\].
+    fn amplitude(self, p: &BranchPoint) -> f64;
+    /// The amplitude of this rotor at a fold \[m\].
+    fn fold_amplitude(self, f: &crate::continuation::Fold) -> f64;
+    /// The legend name, `"r_h (HP rotor)"` or `"r_l (LP rotor)"`.
+    fn label(self) -> &'static str;
+    /// The curve colour.
+    fn color(self) -> Color;
 }
 
-impl Rotor {
-    /// The amplitude of this rotor at a path point \[m\].
-    pub fn amplitude(self, p: &BranchPoint) -> f64 {
+impl RotorCurve for Rotor {
+    fn amplitude(self, p: &BranchPoint) -> f64 {
         match self {
             Rotor::Hp => p.r_h,
             Rotor::Lp => p.r_l,
@@ -51,7 +56,7 @@ impl Rotor {
         }
     }
 
-    fn name(self) -> &'static str {
+    fn label(self) -> &'static str {
         match self {
             Rotor::Hp => "r_h (HP rotor)",
             Rotor::Lp => "r_l (LP rotor)",
@@ -85,7 +90,7 @@ pub fn rotor_series(branch: &Branch, rotor: Rotor, stability: Option<&[Stability
                 Rotor::Lp => "r_l",
             };
             vec![
-                Series::line(rotor.name(), stable, rotor.color()),
+                Series::line(rotor.label(), stable, rotor.color()),
                 Series::dashed(
                     &format!("{short} unstable"),
                     unstable,
@@ -93,7 +98,7 @@ pub fn rotor_series(branch: &Branch, rotor: Rotor, stability: Option<&[Stability
                 ),
             ]
         }
-        _ => vec![Series::line(rotor.name(), pts, rotor.color())],
+        _ => vec![Series::line(rotor.label(), pts, rotor.color())],
     }
 }
 
