@@ -7,9 +7,11 @@ use crate::error::HostError;
 use crate::params_file;
 
 /// Options shared by every subcommand that needs a rotor.
+// The field docs are clap help text (plain `[rotor]`), not rustdoc links.
+#[allow(rustdoc::broken_intra_doc_links)]
 #[derive(Debug, Clone, clap::Args)]
 pub struct ModelArgs {
-    /// Rotor parameter file: TOML with every parameter in a \[rotor\] table,
+    /// Rotor parameter file: TOML with every parameter in a [rotor] table,
     /// SI units (m, kg, N/m), keys as in host/data/rotor.toml (docs/model.md
     /// explains them); default: the built-in reference rotor.
     #[arg(long, value_name = "FILE.toml")]
