@@ -424,13 +424,14 @@ pub fn band_plot(res: &UqResult, k: usize, title: &str) -> LinePlot {
     // legend box over the data).
     if let Some(v) = &res.verification {
         let e = &v.rotors[k];
+        // Short enough to fit the 1000 px width with the longest case
+        // description (case 9); the sweep count and the relative error
+        // are in uq.json and the text report.
         p.title = format!(
-            "{} | verified on {} real sweeps: max eta {:.3} %, max |dr| {:.2} um ({:.3} %)",
+            "{}; verified: eta {:.3} %, |dr| {:.2} um",
             p.title,
-            v.points.len(),
             e.eta_max_percent,
             e.amplitude_max_m * 1e6,
-            e.amplitude_rel_max_percent
         );
     }
     p.legend = LegendPosition::UpperLeft;
