@@ -89,7 +89,7 @@ def uq(
 ) -> UqRun: ...
 def uq_with(
     rotor: Rotor,
-    sweeper: Callable[[bool, str, List[List[float]]], List[List[float]]],
+    sweeper: Callable[[bool, str, List[List[float]], bytes], List[List[float]]],
     case: Optional[int] = None,
     uncertain: Sequence[str] = ...,
     order: Optional[int] = None,
@@ -100,6 +100,7 @@ def sample_payloads(
     rotor: Rotor,
     auto: bool,
     gammas: Sequence[Sequence[float]],
+    nominal: Optional[bytes] = None,
     case: Optional[int] = None,
     uncertain: Sequence[str] = ...,
     order: Optional[int] = None,
@@ -107,11 +108,13 @@ def sample_payloads(
     origins: Optional[str] = None,
 ) -> Tuple[str, List[List[float]]]: ...
 def ism_key(uq: UqRun, samples: int) -> Tuple[str, int]: ...
+def nominal_bytes(uq: UqRun) -> bytes: ...
 def ism_records(
     rotor: Rotor,
     auto: bool,
     samples: int,
     indices: Sequence[int],
+    nominal: Optional[bytes] = None,
     case: Optional[int] = None,
     uncertain: Sequence[str] = ...,
     order: Optional[int] = None,

@@ -17,10 +17,17 @@ Fault tolerance:
   same arguments, it reads the checkpoint back and submits only the samples
   without a record (none lost).
 
-Every worker computes the nominal response itself, once per process (it
-is cached), and returns the run key it used; the client checks the key
-against its own, so workers on other machines cannot silently mix
+The client computes the nominal response once and ships it to the
+workers (as bytes, through one small recomputable task that every batch
+depends on, so a worker that joins later or replaces a dead one fetches
+it like any other input): no worker sweeps the nominal again. Every
+batch returns the run key of the nominal it used; the client checks the
+key against its own, so workers on other machines cannot silently mix
 different runs.
+
+Batches are "guided": each holds a quarter of the remaining samples per
+worker thread (at most 16), down to single samples at the end, so that
+no worker idles while another finishes a long last batch.
 """
 
 from __future__ import annotations
@@ -53,18 +60,29 @@ def _threads(client) -> int:
     return max(1, n)
 
 
-def _batches(items: Sequence[Any], size: int) -> List[List[Any]]:
-    return [list(items[i : i + size]) for i in range(0, len(items), size)]
+# Largest automatic batch (samples per task): bounds the work lost when
+# the client dies and the tail of the run.
+MAX_BATCH = 16
 
 
-def _batch_size(n: int, threads: int, batch_size: Optional[int]) -> int:
+def _batches(items: Sequence[Any], threads: int, batch_size: Optional[int]) -> List[List[Any]]:
+    """`items` cut into batches: of `batch_size` each when given, else
+    guided (each batch a quarter of the remaining items per worker thread,
+    at most MAX_BATCH, at least one): few tasks while there is much to do,
+    single samples at the end, where the last batches decide the wall
+    time."""
     if batch_size is not None:
         if int(batch_size) < 1:
             raise _core_invalid("batch_size", f"must be >= 1, got {batch_size}")
-        return int(batch_size)
-    # About 4 tasks per worker thread (load balance, small loss on a
-    # client kill), at most 16 samples per task.
-    return max(1, min(16, math.ceil(n / (4 * threads))))
+        size = int(batch_size)
+        return [list(items[i : i + size]) for i in range(0, len(items), size)]
+    out: List[List[Any]] = []
+    i = 0
+    while i < len(items):
+        size = max(1, min(MAX_BATCH, math.ceil((len(items) - i) / (4 * threads))))
+        out.append(list(items[i : i + size]))
+        i += size
+    return out
 
 
 def _core_invalid(option: str, message: str):
@@ -76,22 +94,41 @@ def _core_invalid(option: str, message: str):
 # Worker-side task functions (module level, so that they pickle by name).
 
 
-def _uq_batch(rotor: Rotor, auto: bool, gammas: List[List[float]], spec: Dict[str, Any]) -> Tuple[str, List[List[float]]]:
-    return _core.sample_payloads(rotor, auto, gammas, **spec)
+def _nominal(nominal: bytes) -> bytes:
+    return nominal
 
 
-def _ism_batch(rotor: Rotor, auto: bool, samples: int, indices: List[int], spec: Dict[str, Any]) -> Tuple[str, List[Tuple[int, List[float]]]]:
-    return _core.ism_records(rotor, auto, samples, indices, **spec)
+async def _warm() -> None:
+    """Loads the extension module in a worker process (a coroutine:
+    ``client.run(..., wait=False)`` takes only those)."""
+    from . import _core  # noqa: F401
+
+
+def _uq_batch(rotor: Rotor, auto: bool, gammas: List[List[float]], nominal: bytes, spec: Dict[str, Any]) -> Tuple[str, List[List[float]]]:
+    return _core.sample_payloads(rotor, auto, gammas, nominal, **spec)
+
+
+def _ism_batch(rotor: Rotor, auto: bool, samples: int, indices: List[int], nominal: bytes, spec: Dict[str, Any]) -> Tuple[str, List[Tuple[int, List[float]]]]:
+    return _core.ism_records(rotor, auto, samples, indices, nominal, **spec)
+
+
+def _ship(client, nominal: bytes, tag: str):
+    """The nominal bytes as the future every batch depends on: a task (not
+    scattered data), so that Dask recomputes it from its spec if every
+    worker holding it dies."""
+    return client.submit(_nominal, nominal, pure=False, key=f"dualrub-nominal-{tag}")
 
 
 def _surrogate(client, rotor: Rotor, spec: Dict[str, Any], batch_size: Optional[int]) -> "_core.UqRun":
     tag = uuid.uuid4().hex[:8]
+    # The workers load the extension while the client sweeps the nominal.
+    client.run(_warm, wait=False)
 
-    def sweeper(auto: bool, key: str, gammas: List[List[float]]) -> List[List[float]]:
-        size = _batch_size(len(gammas), _threads(client), batch_size)
+    def sweeper(auto: bool, key: str, gammas: List[List[float]], nominal: bytes) -> List[List[float]]:
+        nom = _ship(client, nominal, f"uq-{tag}")
         futures = [
-            client.submit(_uq_batch, rotor, auto, b, spec, pure=False, key=f"dualrub-uq-{tag}-{i}")
-            for i, b in enumerate(_batches(gammas, size))
+            client.submit(_uq_batch, rotor, auto, b, nom, spec, pure=False, key=f"dualrub-uq-{tag}-{i}")
+            for i, b in enumerate(_batches(gammas, _threads(client), batch_size))
         ]
         payloads: List[List[float]] = []
         for wkey, part in client.gather(futures):
@@ -168,11 +205,11 @@ def ism(
         done = set(ck.done())
         resumed = len(done)
         todo = [i for i in range(total) if i not in done]
-        size = _batch_size(len(todo), _threads(client), batch_size)
         tag = uuid.uuid4().hex[:8]
+        nom = _ship(client, _core.nominal_bytes(run), f"ism-{tag}")
         futures = [
-            client.submit(_ism_batch, rotor, auto, int(samples), b, spec, pure=False, key=f"dualrub-ism-{tag}-{b[0]}")
-            for b in _batches(todo, size)
+            client.submit(_ism_batch, rotor, auto, int(samples), b, nom, spec, pure=False, key=f"dualrub-ism-{tag}-{b[0]}")
+            for b in _batches(todo, _threads(client), batch_size)
         ]
         from distributed import as_completed
 

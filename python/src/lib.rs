@@ -25,18 +25,20 @@ use dualrub::uq_cli::UqArgs;
 use dualrub::HostError;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString, PyTuple};
+use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyString, PyTuple};
 
 mod analysis;
 mod envelope;
 mod rotor;
 mod scan;
+mod ship;
 mod surrogate;
 
 use analysis::{campbell, solve, sweep};
 use envelope::PyEnvelope;
 use rotor::PyRotor;
 use scan::{ism_key, ism_records, ism_run, PyCheckpoint};
+use ship::nominal_bytes;
 use surrogate::{sample_payloads, uq, uq_with, PyUq};
 
 /// Whether a host error is the caller's bad input (the CLI's usage and
@@ -103,5 +105,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ism_key, m)?)?;
     m.add_function(wrap_pyfunction!(ism_records, m)?)?;
     m.add_function(wrap_pyfunction!(ism_run, m)?)?;
+    m.add_function(wrap_pyfunction!(nominal_bytes, m)?)?;
     Ok(())
 }

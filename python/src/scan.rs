@@ -2,7 +2,7 @@
 //! checkpoint, and the in-process run / final assembly (`ism_run`).
 
 use super::*;
-use crate::surrogate::{prepared, uq_args};
+use crate::surrogate::{uq_args, worker_run};
 
 fn check_samples(m: i64) -> PyResult<usize> {
     if !(2..=1001).contains(&m) {
@@ -33,9 +33,11 @@ pub(crate) fn ism_key(uq: &PyUq, samples: i64) -> PyResult<(String, usize)> {
 type Records = Vec<(u64, Vec<f64>)>;
 
 /// Worker side of the distributed ISM: the records of grid samples
-/// `indices` (index, payload), with the run key of the nominal used.
+/// `indices` (index, payload), with the run key of the nominal used
+/// (`nominal`: the client's nominal bytes, [`crate::ship`]; none: the
+/// worker sweeps the nominal itself, once per process).
 #[pyfunction]
-#[pyo3(signature = (rotor, auto, samples, indices, case = None, uncertain = Vec::new(), order = None, seed = 0, origins = None))]
+#[pyo3(signature = (rotor, auto, samples, indices, nominal = None, case = None, uncertain = Vec::new(), order = None, seed = 0, origins = None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn ism_records(
     py: Python<'_>,
@@ -43,6 +45,7 @@ pub(crate) fn ism_records(
     auto: bool,
     samples: i64,
     indices: Vec<usize>,
+    nominal: Option<&Bound<'_, PyBytes>>,
     case: Option<i64>,
     uncertain: Vec<String>,
     order: Option<i64>,
@@ -52,8 +55,9 @@ pub(crate) fn ism_records(
     let m = check_samples(samples)?;
     let args = uq_args(case, uncertain, order, seed, origins)?;
     let rotor = rotor.clone();
+    let nominal = nominal.map(|b| b.as_bytes().to_vec());
     py.detach(move || {
-        let p = prepared(&rotor, &args, auto)?;
+        let p = worker_run(&rotor, &args, auto, nominal.as_deref())?;
         let (space, settings, nom) = (&p.0, &p.1, &p.2);
         let key = ism::run_key(space, nom, &settings.sweep, m);
         let recs = indices

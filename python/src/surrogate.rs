@@ -154,11 +154,12 @@ pub(crate) fn uq(
     .map_err(py_err)
 }
 
-/// UQ with the collocation sweeps done by `sweeper(auto, key, gammas)`, a
-/// Python callable returning one payload (list of floats,
+/// UQ with the collocation sweeps done by `sweeper(auto, key, gammas,
+/// nominal)`, a Python callable returning one payload (list of floats,
 /// [`ism::encode`]) per γ, in order, computed by [`sample_payloads`]
 /// elsewhere. `key` is the nominal's run key that every payload's producer
-/// must have used.
+/// must have used; `nominal` the nominal as bytes ([`ship`]) for
+/// [`sample_payloads`], so that no worker sweeps the nominal again.
 #[pyfunction]
 #[pyo3(signature = (rotor, sweeper, case = None, uncertain = Vec::new(), order = None, seed = 0, origins = None))]
 #[allow(clippy::too_many_arguments)]
@@ -180,10 +181,11 @@ pub(crate) fn uq_with(
         let hook = |nom: &Nominal, points: &[Vec<f64>]| -> Result<Vec<SampleResult>, HostError> {
             let auto = settings.pai.origins == OriginChoice::Auto;
             let key = ism::run_key(&space, nom, &settings.sweep, 0);
+            let bytes = ship::encode(nom);
             let payloads: PyResult<Vec<Vec<f64>>> = Python::attach(|py| {
                 sweeper
                     .bind(py)
-                    .call1((auto, key, points.to_vec()))?
+                    .call1((auto, key, points.to_vec(), PyBytes::new(py, &bytes)))?
                     .extract()
             });
             let payloads = match payloads {
@@ -218,7 +220,7 @@ pub(crate) fn uq_with(
 
 /// Per-process cache of nominal responses of the worker functions (a Dask
 /// worker computes its nominal once per run, not once per task).
-type Prepared = Arc<(IntervalModel, UqSettings, Nominal)>;
+pub(crate) type Prepared = Arc<(IntervalModel, UqSettings, Nominal)>;
 static NOMINALS: Mutex<Option<HashMap<String, Prepared>>> = Mutex::new(None);
 
 pub(crate) fn prepared(rotor: &PyRotor, args: &UqArgs, auto: bool) -> Result<Prepared, HostError> {
@@ -241,16 +243,32 @@ pub(crate) fn prepared(rotor: &PyRotor, args: &UqArgs, auto: bool) -> Result<Pre
     Ok(p)
 }
 
+/// The prepared run of a worker: from the client's nominal bytes when
+/// given ([`ship`]), else by its own nominal sweep.
+pub(crate) fn worker_run(
+    rotor: &PyRotor,
+    args: &UqArgs,
+    auto: bool,
+    nominal: Option<&[u8]>,
+) -> Result<Prepared, HostError> {
+    match nominal {
+        Some(b) => ship::shipped(rotor, args, auto, b),
+        None => prepared(rotor, args, auto),
+    }
+}
+
 /// Worker side of [`uq_with`]: the sweeps of `gammas` as payloads, with the
-/// run key of the nominal used.
+/// run key of the nominal used (`nominal`: the client's nominal bytes; none:
+/// the worker sweeps the nominal itself, once per process).
 #[pyfunction]
-#[pyo3(signature = (rotor, auto, gammas, case = None, uncertain = Vec::new(), order = None, seed = 0, origins = None))]
+#[pyo3(signature = (rotor, auto, gammas, nominal = None, case = None, uncertain = Vec::new(), order = None, seed = 0, origins = None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sample_payloads(
     py: Python<'_>,
     rotor: &PyRotor,
     auto: bool,
     gammas: Vec<Vec<f64>>,
+    nominal: Option<&Bound<'_, PyBytes>>,
     case: Option<i64>,
     uncertain: Vec<String>,
     order: Option<i64>,
@@ -259,8 +277,9 @@ pub(crate) fn sample_payloads(
 ) -> PyResult<(String, Vec<Vec<f64>>)> {
     let args = uq_args(case, uncertain, order, seed, origins)?;
     let rotor = rotor.clone();
+    let nominal = nominal.map(|b| b.as_bytes().to_vec());
     py.detach(move || {
-        let p = prepared(&rotor, &args, auto)?;
+        let p = worker_run(&rotor, &args, auto, nominal.as_deref())?;
         let (space, settings, nom) = (&p.0, &p.1, &p.2);
         let key = ism::run_key(space, nom, &settings.sweep, 0);
         let shared = nom.shared_linear.is_some();

@@ -125,3 +125,38 @@ def test_client_killed_and_rerun_resumes(tmp_path, cli_ism_case2):
     assert info["computed"] == 21 - len(before)
     assert strip(info, DROP) == strip(cli_ism_case2, DROP)
     _once_each(ck, 21)
+
+
+def test_guided_batches_cover_every_sample_once():
+    """The automatic batches hold every sample exactly once, in order, never
+    more than MAX_BATCH, shrinking to single samples at the end (the tail
+    of the run); a fixed batch_size cuts equal batches; batch_size < 1 is
+    the caller's error."""
+    for n in (0, 1, 7, 10, 21, 343, 5000):
+        for threads in (1, 2, 256):
+            b = dd._batches(list(range(n)), threads, None)
+            assert [i for x in b for i in x] == list(range(n))
+            sizes = [len(x) for x in b]
+            assert all(1 <= s <= dd.MAX_BATCH for s in sizes)
+            assert sizes == sorted(sizes, reverse=True)
+            if n:
+                assert sizes[-1] == 1
+    assert [len(x) for x in dd._batches(list(range(10)), 2, 3)] == [3, 3, 3, 1]
+    with pytest.raises(dualrub.errors.InvalidInput, match="batch_size"):
+        dd._batches([0], 1, 0)
+
+
+def test_malformed_nominal_bytes_raise_not_crash():
+    """Nominal bytes that are not the client's encoding (a version mismatch,
+    a truncated transfer) raise RunError naming them, before any sweep."""
+    import struct
+
+    from dualrub import _core, _spec
+
+    spec = _spec(2, None, None, 0, None)
+    tag = struct.pack("<d", float(0x5D0A0001))
+    for junk in (b"", b"\x00" * 7, b"\x00" * 8, tag, tag + struct.pack("<d", 7.0), tag + b"\xff" * 800):
+        with pytest.raises(dualrub.errors.RunError, match="malformed nominal bytes"):
+            _core.ism_records(REF, False, 21, [0], junk, **spec)
+        with pytest.raises(dualrub.errors.RunError, match="malformed nominal bytes"):
+            _core.sample_payloads(REF, False, [[0.0]], junk, **spec)
