@@ -2,6 +2,11 @@
 //! stability post-pass of the default sweep 0–1500 rad/s.
 //!
 //! Run: `cargo bench -p dualrub-benches --bench stability`
+//!
+//! Instruction counts (load-independent): with `STABILITY_ONCE=1` the
+//! binary runs the default sweep and its stability post-pass once, outside
+//! criterion, e.g.
+//! `STABILITY_ONCE=1 valgrind --tool=callgrind --toggle-collect='*stability_pass*' target/release/deps/stability-<hash> --bench`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dualrub::continuation::{sweep, Silent, SweepSettings};
@@ -12,6 +17,16 @@ use dualrub_core::RotorModel;
 fn stability(c: &mut Criterion) {
     let model = RotorModel::reference();
     let settings = SweepSettings::paper();
+    if std::env::var_os("STABILITY_ONCE").is_some() {
+        let b = sweep(&model, &settings, &mut Silent);
+        let st = dualrub::sweep::stability_pass(&model, &b).unwrap();
+        eprintln!(
+            "default sweep: {} points, {} changes",
+            st.points.len(),
+            st.changes.len()
+        );
+        std::process::exit(0);
+    }
     let b = sweep(&model, &settings, &mut Silent);
     let contact: Vec<_> = b.points.iter().filter(|p| p.in_contact).collect();
     eprintln!(
@@ -43,6 +58,12 @@ fn stability(c: &mut Criterion) {
         bch.iter(|| {
             let (st, tr) = assess_path_tracked(&model, &b.points).unwrap();
             locate_changes_from(&model, &b.points, &st, &tr).unwrap()
+        })
+    });
+    c.bench_function("paper_sweep_with_stability", |bch| {
+        bch.iter(|| {
+            let b = sweep(&model, &settings, &mut Silent);
+            dualrub::sweep::stability_pass(&model, &b).unwrap()
         })
     });
 }

@@ -10,6 +10,7 @@ use dualrub::continuation::{sweep, Branch, BranchPoint, Silent, SweepSettings};
 use dualrub::simulate::{hbm_state, InitialState, SimulateOptions, Simulator};
 use dualrub::stability::changes::locate_changes;
 use dualrub::stability::monodromy::dominant_mode;
+use dualrub::stability::orbit::orbit_stability;
 use dualrub::stability::{analyse, assess_path, monodromy, operator_at, ExponentKind};
 use dualrub_core::{solve, Guess, NewtonOptions, RotorModel, Workspace64};
 
@@ -181,6 +182,75 @@ fn hill_exponents_against_monodromy_floquet_multipliers() {
         );
         if lo > 0.0 || hi < 0.0 {
             assert_eq!(hill.stable, hi < 0.0, "{name}");
+        }
+    }
+}
+
+/// The six path points of the Must-show: both stable branches (first and
+/// second band), the middle branch, next to each fold, and one point above
+/// 2600 rad/s.
+fn must_show_points(model: &RotorModel) -> Vec<(String, f64, Vec<f64>)> {
+    let mut cases: Vec<(String, f64, Vec<f64>)> = vec![
+        ("first band", point_near(886.0, true)),
+        ("second band", point_near(1085.0, true)),
+        ("upper branch near fold", point_near(1113.6, true)),
+        ("middle branch", point_near(1111.0, false)),
+        ("lower branch near fold", point_near(1108.3, true)),
+    ]
+    .into_iter()
+    .map(|(n, p)| (n.to_string(), p.omega1, p.u.clone()))
+    .collect();
+    let mut ws = Box::new(Workspace64::new());
+    let sol = solve(
+        model,
+        &mut ws,
+        2700.0,
+        Guess::Linear,
+        &NewtonOptions::default_for::<f64>(),
+    )
+    .unwrap();
+    assert!(sol.r_h > model.params().delta);
+    cases.push(("2700 rad/s".into(), 2700.0, ws.condensed().to_vec()));
+    cases
+}
+
+#[test]
+fn hill_on_one_orbit_against_its_monodromy_floquet_multipliers() {
+    // Must-show: Hill exponents against the Floquet multipliers μ of the
+    // monodromy matrix, largest real part within 1 %. Both sides solve the
+    // same equation: the 16-state variational equation along the periodic
+    // orbit τ = (ω1 t, ω2 t + φ) of the harmonic-balance solution (λ = 6/5,
+    // T = 10π/ω1). Hill: the condensed Hill problem with the orbit's own
+    // Fourier coefficients of J_φ(t) (harmonics n ω1/5, |n| ≤ 45, kernel
+    // from 8192 samples per period), Newton from the linear eigenvalues and
+    // the selection rule of the torus problem. Monodromy: RK4 over one
+    // period (20000 steps; 80000 change ln|μ|/T by < 1e-3 1/s), J evaluated
+    // pointwise on the trajectory, Re s = ln|μ_max| / T. Two orbits each:
+    // φ = 0 (the rotor `simulate` integrates) and φ = π/10.
+    let model = RotorModel::reference();
+    for (name, omega1, u) in &must_show_points(&model) {
+        for phase in [0.0, PI / 10.0] {
+            let hill = orbit_stability(&model, *omega1, u, phase, 45, 8192).unwrap();
+            let mono = monodromy::floquet_at_phase(&model, *omega1, u, 20000, phase)
+                .unwrap()
+                .max_exponent();
+            // The criterion: 1 % of the monodromy exponent; near
+            // zero an absolute floor, here 1e-5 ω1 (≈ 0.01 1/s, 100× below
+            // the 1e-3 ω1, 10× the RK4 accuracy). None of these
+            // points is near zero (|Re s| ≥ 2.7 1/s); measured gaps ≤ 0.06 %.
+            let tol = (0.01 * mono.abs()).max(1e-5 * omega1);
+            println!(
+                "{name}: omega1 = {omega1:.3}, phi = {phase:.4}: Hill {:.4} ({:?}), monodromy {mono:.4}, gap {:.3} %",
+                hill.max_exponent,
+                hill.kind,
+                100.0 * (hill.max_exponent - mono).abs() / mono.abs()
+            );
+            assert!(
+                (hill.max_exponent - mono).abs() <= tol,
+                "{name}, phi = {phase}: Hill {} vs monodromy {mono} (tol {tol})",
+                hill.max_exponent
+            );
+            assert_eq!(hill.stable, mono < 0.0, "{name}, phi = {phase}");
         }
     }
 }

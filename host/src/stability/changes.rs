@@ -5,10 +5,16 @@
 //! bordered Newton corrector on `g(u, ω1) = 0` and the hyperplane
 //! `(y − y(θ)) · (y_b − y_a) = 0`, y(θ) = (1 − θ) y_a + θ y_b in the scaled
 //! variables (u/δ, ω1/ω_a) — regular at folds, where ω1 alone is not a
-//! parameter. The largest exponent real part σ(θ) is evaluated there with
-//! the Hill exponents followed from a, and its zero is found by the
+//! parameter. The function whose zero is the change is found by the
 //! project's Illinois solver ([`dualrub_core::root::illinois`]) to a
-//! bracket in θ that is within [`OMEGA_TOL`] in ω1.
+//! bracket in θ that is within [`OMEGA_TOL`] in ω1:
+//!
+//! * a real exponent crossing zero (the unstable side's largest exponent is
+//!   real and det T(0) changes sign between a and b): det T(0) itself,
+//!   since T(0) x = 0 exactly when s = 0 is an exponent (one factorisation
+//!   per evaluation);
+//! * otherwise (a complex pair): the largest exponent real part σ(θ), with
+//!   the Hill exponents followed from a.
 
 use dualrub_core::amplitude::DEFAULT_GRID;
 use dualrub_core::layout::{Dims, Nh5};
@@ -117,6 +123,36 @@ impl<'a> Segment<'a> {
     }
 }
 
+/// det T(0) on the path at θ, relative to `reference` (log |det| of the
+/// bracket's start): sign · exp(log|det| − reference), and the state.
+fn det_at_zero(
+    model: &RotorModel,
+    seg: &mut Segment,
+    theta: f64,
+    reference: f64,
+) -> Result<(f64, Vec<f64>, f64), HostError> {
+    let (u, omega) = seg.solve(theta).ok_or_else(|| HostError::Eigen {
+        omega1: f64::NAN,
+        message: format!("path corrector failed at theta = {theta}"),
+    })?;
+    let (sign, log_abs) = det_zero(model, omega, &u)?;
+    Ok((
+        sign * (log_abs - reference).clamp(-700.0, 700.0).exp(),
+        u,
+        omega,
+    ))
+}
+
+/// (sign, log |det|) of T(0) at (u, ω1).
+fn det_zero(model: &RotorModel, omega: f64, u: &[f64]) -> Result<(f64, f64), HostError> {
+    operator_at(model, omega, u)?
+        .det_sign(0.0, 1.0)
+        .ok_or_else(|| HostError::Eigen {
+            omega1: omega,
+            message: "singular Hill operator at s = 0".into(),
+        })
+}
+
 /// σ(θ) with the families followed from `base`.
 fn sigma(
     model: &RotorModel,
@@ -163,14 +199,6 @@ pub fn locate_changes_from(
         }
         let (a, b) = (&points[i - 1], &points[i]);
         let mut seg = Segment::new(model, a, b);
-        // Families at a (if a has no contact, its linear modes seed them).
-        let base = match trackers.get(i - 1) {
-            Some(Some(t)) => t.clone(),
-            _ => {
-                let op = operator_at(model, a.omega1, &a.u)?;
-                Tracker::homotopy(model, &op)?
-            }
-        };
         // σ(θ) on the path; every evaluation kept to report the root's
         // state. The core's Illinois solver stops on the bracket width in
         // θ: |dω1/dθ| ≤ ω_ref |τ| (the path is close to its chord τ in the
@@ -181,6 +209,58 @@ pub fn locate_changes_from(
             x: OMEGA_TOL / (seg.w_ref * chord).max(f64::MIN_POSITIVE),
             f: 0.0,
             max_evaluations: 60,
+        };
+        // A real exponent crossing zero is a zero of det T(0) (T(0) is the
+        // harmonic-balance Jacobian with the stability kernel): where the
+        // unstable side's largest exponent is real and det T(0) changes sign
+        // between a and b, the change is the root of det T(0) on the path
+        // (one factorisation per evaluation instead of a full verdict).
+        let unstable_kind = if stab[i].stable {
+            stab[i - 1].kind
+        } else {
+            stab[i].kind
+        };
+        if unstable_kind == ExponentKind::Real {
+            let (sa, la) = det_zero(model, a.omega1, &a.u)?;
+            let (sb, lb) = det_zero(model, b.omega1, &b.u)?;
+            if sa != sb {
+                let mut seen: Vec<(f64, Vec<f64>, f64)> = Vec::new();
+                let fb = sb * (lb - la).clamp(-700.0, 700.0).exp();
+                let br = illinois(
+                    |t| {
+                        let (f, u, w) = det_at_zero(model, &mut seg, t, la)?;
+                        seen.push((t, u, w));
+                        Ok::<f64, HostError>(f)
+                    },
+                    0.0,
+                    1.0,
+                    sa,
+                    fb,
+                    tol,
+                )?;
+                let (u, w) = match seen.into_iter().find(|e| e.0 == br.best) {
+                    Some((_, u, w)) => (u, w),
+                    None if br.best == 0.0 => (a.u.clone(), a.omega1),
+                    None => (b.u.clone(), b.omega1),
+                };
+                let r_h = seg.r_h(&u, w).unwrap_or(f64::NAN);
+                out.push(StabilityChange {
+                    omega1: w,
+                    r_h,
+                    kind: ExponentKind::Real,
+                    becomes_stable: stab[i].stable,
+                    after_point: i - 1,
+                });
+                continue;
+            }
+        }
+        // Families at a (if a has no contact, its linear modes seed them).
+        let base = match trackers.get(i - 1) {
+            Some(Some(t)) => t.clone(),
+            _ => {
+                let op = operator_at(model, a.omega1, &a.u)?;
+                Tracker::homotopy(model, &op)?
+            }
         };
         let mut seen: Vec<(f64, ExponentKind, Vec<f64>, f64)> = Vec::new();
         let br = illinois(

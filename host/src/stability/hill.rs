@@ -51,8 +51,6 @@ pub const HILL_HARMONICS: usize = 1 + 2 * <Nh5 as Dims>::NC;
 /// Unknowns of the condensed Hill problem of order 5 (122).
 pub const HILL_LEN: usize = NC * HILL_HARMONICS;
 
-type CMat8 = SMatrix<C64, 8, 8>;
-type CMat8x2 = SMatrix<C64, 8, 2>;
 type CMat2 = SMatrix<C64, 2, 2>;
 
 /// The full-diamond harmonic list (k1, k2), |k1| + |k2| ≤ `nh`: (0, 0)
@@ -89,6 +87,8 @@ pub struct HillOperator {
     m: Mat8,
     ct: Mat8,
     kt: Mat8,
+    /// Harmonics that may carry a seed (the solution's harmonic set).
+    central: Vec<bool>,
     /// Ĵ as a dense HILL_LEN² row-major matrix [N/m].
     jhat: Vec<C64>,
     /// Scale of T (K_c, or 1 without contact stiffness) for the LU.
@@ -105,7 +105,7 @@ impl HillOperator {
     ) -> Self {
         let ker = aft.kernel();
         let p = 2 * <Nh5 as Dims>::NH as i32;
-        Self::assemble(model, omega1, <Nh5 as Dims>::NH, |m1, m2, e| {
+        Self::torus(model, omega1, <Nh5 as Dims>::NH, |m1, m2, e| {
             diamond_get(ker[e], p as usize, m1, m2)
         })
     }
@@ -124,12 +124,14 @@ impl HillOperator {
         let kernel = torus_kernel(model, u, 2 * nh as i32, grid);
         let p = 2 * nh as i32;
         let w = (2 * p + 1) as usize;
-        Self::assemble(model, omega1, nh, |m1, m2, e| {
+        Self::torus(model, omega1, nh, |m1, m2, e| {
             kernel[((m1 + p) as usize * w + (m2 + p) as usize) * 4 + e]
         })
     }
 
-    fn assemble(
+    /// The torus operator of Hill order `nh` with kernel Ĵ_{(m1, m2)}
+    /// entry `e` from `kernel(m1, m2, e)`.
+    fn torus(
         model: &RotorModel,
         omega1: f64,
         nh: usize,
@@ -141,13 +143,34 @@ impl HillOperator {
             .iter()
             .map(|&(k1, k2)| (k1 as f64 + lam * k2 as f64) * omega1)
             .collect();
+        let central = harmonics
+            .iter()
+            .map(|&(k1, k2)| (k1.abs() + k2.abs()) as usize <= <Nh5 as Dims>::NH)
+            .collect();
+        let h = harmonics.clone();
+        Self::assemble(model, omega1, harmonics, freqs, central, |r, c, e| {
+            kernel(h[r].0 - h[c].0, h[r].1 - h[c].1, e)
+        })
+    }
+
+    /// The operator on the harmonic list `harmonics` (frequencies `freqs`,
+    /// seed harmonics `central`), with the coupling of harmonic r to
+    /// harmonic c, entry `e` = 2 i + d (∂F_i/∂u_d), from `coupling(r, c, e)`.
+    pub(crate) fn assemble(
+        model: &RotorModel,
+        omega1: f64,
+        harmonics: Vec<(i32, i32)>,
+        freqs: Vec<f64>,
+        central: Vec<bool>,
+        coupling: impl Fn(usize, usize, usize) -> C64,
+    ) -> Self {
         let n = NC * harmonics.len();
         let mut jhat = vec![C64::new(0.0, 0.0); n * n];
-        for (r, &(a1, a2)) in harmonics.iter().enumerate() {
-            for (c, &(b1, b2)) in harmonics.iter().enumerate() {
+        for r in 0..harmonics.len() {
+            for c in 0..harmonics.len() {
                 for i in 0..NC {
                     for d in 0..NC {
-                        jhat[(NC * r + i) * n + NC * c + d] = kernel(a1 - b1, a2 - b2, NC * i + d);
+                        jhat[(NC * r + i) * n + NC * c + d] = coupling(r, c, NC * i + d);
                     }
                 }
             }
@@ -156,6 +179,7 @@ impl HillOperator {
             omega1,
             harmonics,
             freqs,
+            central,
             m: model.m,
             ct: model.c_total(omega1),
             kt: model.k_total(),
@@ -189,40 +213,53 @@ impl HillOperator {
         &self.freqs
     }
 
+    /// Whether harmonic `h` may carry a linear seed (it belongs to the
+    /// solution's harmonic set).
+    pub fn is_central(&self, h: usize) -> bool {
+        self.central[h]
+    }
+
     /// Largest |Ĵ_m| entry [N/m] (0 without contact).
     pub fn kernel_norm(&self) -> f64 {
         self.jhat.iter().fold(0.0, |a, z| a.max(z.norm()))
     }
 
-    fn pencil(&self, lam: C64) -> (CMat8, CMat8) {
-        let mut z = CMat8::zeros();
-        let mut dz = CMat8::zeros();
-        for r in 0..8 {
-            for c in 0..8 {
-                z[(r, c)] = lam * lam * self.m[(r, c)] + lam * self.ct[(r, c)] + self.kt[(r, c)];
-                dz[(r, c)] = lam * (2.0 * self.m[(r, c)]) + self.ct[(r, c)];
-            }
-        }
-        (z, dz)
-    }
-
-    /// D_k(s) and, if `derivative`, D_k'(s) for harmonic index `h`.
+    /// D_k(s) and, if `derivative`, D_k'(s) for harmonic index `h`:
+    /// R = P Z(λ)⁻¹ Pᵀ from two solves with the 8 × 8 pencil
+    /// Z(λ) = λ² M + λ C̃ + K̃, λ = s + iΩ_k, and D = R⁻¹.
     fn block(&self, s: C64, h: usize, derivative: bool) -> Option<(CMat2, CMat2)> {
         let lam = s + C64::new(0.0, self.freqs[h]);
-        let (z, dz) = self.pencil(lam);
-        let lu = z.lu();
-        let mut rhs = CMat8x2::zeros();
-        rhs[(XH, 0)] = C64::new(1.0, 0.0);
-        rhs[(YH, 1)] = C64::new(1.0, 0.0);
-        let x = lu.solve(&rhs)?;
-        let r = CMat2::new(x[(XH, 0)], x[(XH, 1)], x[(YH, 0)], x[(YH, 1)]);
+        let zero = C64::new(0.0, 0.0);
+        let mut z = [[zero; 8]; 8];
+        let mut dz = [[zero; 8]; 8];
+        for r in 0..8 {
+            for c in 0..8 {
+                let (m, ct) = (self.m[(r, c)], self.ct[(r, c)]);
+                z[r][c] = lam * lam * m + lam * ct + self.kt[(r, c)];
+                dz[r][c] = lam * (2.0 * m) + ct;
+            }
+        }
+        let piv = lu8(&mut z)?;
+        let mut x = [[zero; 8]; 2];
+        x[0][XH] = C64::new(1.0, 0.0);
+        x[1][YH] = C64::new(1.0, 0.0);
+        for col in x.iter_mut() {
+            solve8(&z, &piv, col);
+        }
+        let r = CMat2::new(x[0][XH], x[1][XH], x[0][YH], x[1][YH]);
         let d = r.try_inverse()?;
         if !derivative {
             return Some((d, CMat2::zeros()));
         }
-        let y = lu.solve(&(dz * x))?;
-        let py = CMat2::new(y[(XH, 0)], y[(XH, 1)], y[(YH, 0)], y[(YH, 1)]);
-        // R' = −P Z⁻¹ Z' Z⁻¹ Pᵀ, D' = −D R' D = D (P Y) D.
+        // R' = −P Z⁻¹ Z' Z⁻¹ Pᵀ, D' = −D R' D = D (P Y) D, Y = Z⁻¹ Z' X.
+        let mut y = [[zero; 8]; 2];
+        for (yc, xc) in y.iter_mut().zip(&x) {
+            for (r, yr) in yc.iter_mut().enumerate() {
+                *yr = (0..8).map(|c| dz[r][c] * xc[c]).sum();
+            }
+            solve8(&z, &piv, yc);
+        }
+        let py = CMat2::new(y[0][XH], y[1][XH], y[0][YH], y[1][YH]);
         Some((d, d * py * d))
     }
 
@@ -406,6 +443,58 @@ fn torus_kernel(model: &RotorModel, u: &[f64], p: i32, grid: usize) -> Vec<C64> 
     out
 }
 
+/// In-place LU with partial pivoting of an 8 × 8 complex matrix (the
+/// pencil of one harmonic); `None` if a pivot is zero or not finite.
+fn lu8(a: &mut [[C64; 8]; 8]) -> Option<[usize; 8]> {
+    let mut piv = [0usize; 8];
+    for k in 0..8 {
+        let (mut p, mut best) = (k, a[k][k].norm_sqr());
+        for (r, row) in a.iter().enumerate().skip(k + 1) {
+            let v = row[k].norm_sqr();
+            if v > best {
+                best = v;
+                p = r;
+            }
+        }
+        if !(best > 0.0 && best.is_finite()) {
+            return None;
+        }
+        piv[k] = p;
+        a.swap(k, p);
+        let inv = C64::new(1.0, 0.0) / a[k][k];
+        let pivot_row = a[k];
+        for row in a.iter_mut().skip(k + 1) {
+            let f = row[k] * inv;
+            row[k] = f;
+            for c in (k + 1)..8 {
+                row[c] -= f * pivot_row[c];
+            }
+        }
+    }
+    Some(piv)
+}
+
+/// Solves A x = b in place with the factors of [`lu8`].
+fn solve8(a: &[[C64; 8]; 8], piv: &[usize; 8], b: &mut [C64; 8]) {
+    for k in 0..8 {
+        b.swap(k, piv[k]);
+    }
+    for r in 1..8 {
+        let mut acc = b[r];
+        for c in 0..r {
+            acc -= a[r][c] * b[c];
+        }
+        b[r] = acc;
+    }
+    for r in (0..8).rev() {
+        let mut acc = b[r];
+        for c in (r + 1)..8 {
+            acc -= a[r][c] * b[c];
+        }
+        b[r] = acc / a[r][r];
+    }
+}
+
 fn normalise(x: &mut [C64]) {
     let n = x.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
     if n > 0.0 {
@@ -515,6 +604,37 @@ impl ComplexLu {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pencil_lu_solves_a_known_system() {
+        // 8 × 8 complex system with a known solution, diagonal made
+        // non-dominant so that pivoting is exercised: exact to rounding.
+        let mut a = [[C64::new(0.0, 0.0); 8]; 8];
+        for (r, row) in a.iter_mut().enumerate() {
+            for (c, z) in row.iter_mut().enumerate() {
+                let (fr, fc) = (r as f64, c as f64);
+                *z = C64::new((1.3 * fr + 0.7 * fc).sin(), (0.4 * fr * fc).cos() - 0.5);
+            }
+            row[r] *= 0.01;
+        }
+        let x_true: [C64; 8] =
+            core::array::from_fn(|i| C64::new(i as f64 - 3.5, 1.0 / (i as f64 + 1.0)));
+        let mut b = [C64::new(0.0, 0.0); 8];
+        for r in 0..8 {
+            b[r] = (0..8).map(|c| a[r][c] * x_true[c]).sum();
+        }
+        let mut f = a;
+        let piv = lu8(&mut f).unwrap();
+        solve8(&f, &piv, &mut b);
+        for i in 0..8 {
+            assert!(
+                (b[i] - x_true[i]).norm() < 1e-11,
+                "{i}: {} vs {}",
+                b[i],
+                x_true[i]
+            );
+        }
+    }
 
     #[test]
     fn complex_lu_solves_and_det_matches_product() {

@@ -30,10 +30,24 @@
 //!
 //! The largest real part over the families and the real roots is
 //! [`Stability::max_exponent`]; the point is stable when it is negative.
+//!
+//! # Which equation: the torus, not one orbit
+//!
+//! The verdicts use the torus operator of [`hill`] with the solution's own
+//! harmonic set: at s = 0 it is the harmonic-balance Jacobian, so a real
+//! exponent is zero exactly at the harmonic-balance folds. For rational λ
+//! (6/5 on the reference rotor) a rotor with a given HP unbalance phase φ
+//! lives on one periodic orbit of the torus, whose exact variational
+//! equation also couples the phase-locked aliases; [`orbit`] solves that
+//! equation by the same Hill machinery (checked against the monodromy
+//! matrix, [`monodromy`]). The torus operator is the φ-average of the orbit
+//! operators; the measured gap between its exponent and single orbits'
+//! is in the README (Stability).
 
 pub mod changes;
 pub mod hill;
 pub mod monodromy;
+pub mod orbit;
 
 use dualrub_core::aft::Aft;
 use dualrub_core::dft::SparseDft;
@@ -68,7 +82,8 @@ pub struct Stability {
     /// Kind of that exponent.
     pub kind: ExponentKind,
     /// The selected exponents (one per conjugate pair of families, plus the
-    /// real roots found on the real axis) [1/s].
+    /// real roots found on the real axis) [1/s]; families far below the
+    /// largest real part are given on their followed copy.
     pub exponents: Vec<C64>,
 }
 
@@ -96,6 +111,10 @@ const NEWTON_MAX: usize = 20;
 /// damped one's (the reference rotor: −475 … −3020 1/s against −35 1/s)
 /// are not followed; they enter the verdict with their linear value.
 const DAMPED_CUTOFF: f64 = 5.0;
+/// Families whose followed real part is below the largest one by more
+/// than this fraction of it (plus 1e-3 ω1) are not re-centred
+/// ([`Tracker::stability`]).
+const CENTRE_MARGIN: f64 = 0.5;
 /// Smallest homotopy step in ε before giving up.
 const MIN_EPS_STEP: f64 = 1.0 / 1024.0;
 
@@ -190,10 +209,7 @@ fn seeds(model: &RotorModel, op: &HillOperator) -> Result<Tracker, HostError> {
             .frequencies()
             .iter()
             .enumerate()
-            .filter(|(h, _)| {
-                let (k1, k2) = op.harmonics()[*h];
-                (k1.abs() + k2.abs()) as usize <= <Nh5 as Dims>::NH
-            })
+            .filter(|(h, _)| op.is_central(*h))
             .map(|(h, &w)| {
                 let (k1, k2) = op.harmonics()[h];
                 (h, ((s0.im - w).abs(), k1.abs() + k2.abs()))
@@ -281,7 +297,27 @@ impl Tracker {
     /// real-axis roots.
     pub fn stability(&self, op: &HillOperator) -> Stability {
         let w = op.omega1().max(1.0);
-        let mut exponents: Vec<C64> = self.families.iter().map(|f| centred(op, f)).collect();
+        // The centred copy (one Newton solve each) only for the families
+        // that can carry the largest real part: the copies' real parts
+        // differ by truncation effects far below CENTRE_MARGIN; the others
+        // keep their followed value.
+        let top = self
+            .families
+            .iter()
+            .map(|f| f.s.re)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let margin = CENTRE_MARGIN * top.abs() + 1e-3 * w;
+        let mut exponents: Vec<C64> = self
+            .families
+            .iter()
+            .map(|f| {
+                if f.s.re >= top - margin {
+                    centred(op, f)
+                } else {
+                    f.s
+                }
+            })
+            .collect();
         let mut best = f64::NEG_INFINITY;
         let mut kind = ExponentKind::Complex;
         for (f, e) in self.families.iter().zip(&exponents) {
@@ -318,16 +354,20 @@ impl Tracker {
     }
 }
 
+/// Sample points of the scan above a real root for further sign changes
+/// of det T ([`largest_real_root`]).
+const SCAN_POINTS: usize = 4;
+
 /// The largest real root of det T(σ) above `floor`: a root in the bracket
-/// of [`real_root_in`], then the interval above it sampled at 8 points for
-/// further sign changes (a pair of roots closer than 1/8 of the bracket
-/// can be missed).
+/// of [`real_root_in`], then the interval above it sampled at
+/// [`SCAN_POINTS`] points for further sign changes (a pair of roots closer
+/// than 1/4 of the bracket can be missed).
 fn largest_real_root(op: &HillOperator, floor: f64) -> Option<f64> {
     let (mut r, hi) = real_root_in(op, floor)?;
+    let (s_hi, _) = op.det_sign(hi, 1.0)?;
     for _ in 0..8 {
-        let (s_hi, _) = op.det_sign(hi, 1.0)?;
         let mut found = None;
-        let n = 8;
+        let n = SCAN_POINTS;
         for j in (0..n).rev() {
             let a = r + (hi - r) * j as f64 / n as f64;
             let a = if j == 0 { r + 1e-6 * (hi - r) } else { a };
@@ -375,8 +415,9 @@ fn illinois(
     flo: f64,
     fhi: f64,
 ) -> Option<f64> {
+    // 1e-8 ω1 (≈ 1e-5 1/s): far below the exponents' accuracy (1e-3 1/s).
     let tol = dualrub_core::root::RootTolerance {
-        x: 1e-10 * op.omega1().max(1.0),
+        x: 1e-8 * op.omega1().max(1.0),
         f: 0.0,
         max_evaluations: 100,
     };

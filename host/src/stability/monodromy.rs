@@ -21,20 +21,19 @@
 //! For λ = p/q the torus τ = (τ1, τ2) is foliated by periodic orbits
 //! τ = (ω1 t, ω2 t + φ), φ ∈ [0, 2π/q) (shifting t by 2π/ω1 moves φ by
 //! 2πp/q), and each orbit is the response of a rotor whose HP unbalance
-//! has phase φ. Each has its own multipliers, so its largest exponent s(φ)
-//! depends on φ ([`floquet_at_phase`]); a simulated rotor grows at its own
-//! s(φ) ([`dominant_mode`] gives the mode to start it on). Hill's ansatz
-//! with |k1| + |k2| ≤ 5 contains no two harmonics of equal frequency (k and
-//! k + (6, −5) for λ = 6/5 are 11 orders apart), so it cannot
-//! resolve functions of φ: it treats the torus like a quasi-periodic one.
-//! The corresponding monodromy quantity is the exponent of the variational
-//! equation on the whole torus with its uniform measure: the mean of
-//! ln|μ_max(φ)|/T over the orbit family ([`torus_exponent`]); for a scalar
-//! equation both it and the (untruncated, non-resonant) Hill exponent are
-//! the torus mean of the coefficient. For the 16-state equation the two differ by what the
-//! truncated ansatz misses: measured 2.5–7.6 % on the reference rotor (see
-//! the README's Stability section), so the φ-mean is a check of the
-//! Hill exponent, not an identity at Nh = 5.
+//! has phase φ. Along one orbit the rub-force derivative J_φ(t) couples
+//! harmonics through every torus coefficient of equal frequency (the
+//! phase-locked aliases k and k + (−p, q)), so each orbit has its own
+//! multipliers and its largest exponent s(φ) depends on φ
+//! ([`floquet_at_phase`]); a simulated rotor grows at its own s(φ)
+//! ([`dominant_mode`] gives the mode to start it on). Hill's method on
+//! that orbit's equation ([`super::orbit`]) reproduces s(φ) to < 0.03 %
+//! (`tests/tests/stability.rs`). The torus operator of [`super::hill`]
+//! keeps only the alias-free coupling Ĵ_{k − k'}: it is the φ-average of
+//! the orbit operators, the linearisation of the (phase-independent)
+//! harmonic-balance equations, whose exponent is not that of any single
+//! orbit (on the reference rotor it lies inside the family's range
+//! [min s(φ), max s(φ)]). [`torus_exponent`] samples the family.
 
 use dualrub_core::aft::Contact;
 use dualrub_core::layout::{cond_index, cos_coef, sin_coef, Dims, Nh5, NDOF, XH, YH};
@@ -113,7 +112,6 @@ pub fn monodromy_matrix(
     phase: f64,
 ) -> Option<Mat16> {
     let t_end = period(model, omega1)?;
-    let omega2 = model.lambda() * omega1;
     let contact = Contact::<f64>::from_model(model);
     let minv = model.m.try_inverse()?;
     let mk = minv * model.k_total();
@@ -126,18 +124,7 @@ pub fn monodromy_matrix(
             base[(NDOF + i, NDOF + j)] = -mc[(i, j)];
         }
     }
-    let set = <Nh5 as Dims>::SET;
-    let xy = |t: f64| {
-        let mut x = u[cond_index(0, 0)];
-        let mut y = u[cond_index(0, 1)];
-        for (j, h) in set.iter().enumerate().skip(1) {
-            let th = (h.k1 as f64 * omega1 + h.k2 as f64 * omega2) * t + h.k2 as f64 * phase;
-            let (s, c) = th.sin_cos();
-            x += u[cond_index(cos_coef(j), 0)] * c + u[cond_index(sin_coef(j), 0)] * s;
-            y += u[cond_index(cos_coef(j), 1)] * c + u[cond_index(sin_coef(j), 1)] * s;
-        }
-        (x, y)
-    };
+    let xy = orbit_position(model, omega1, u, phase);
     let inv_mh = minv[(XH, XH)];
     let a_at = |t: f64| {
         let mut a = base;
@@ -167,8 +154,31 @@ pub fn monodromy_matrix(
     Some(phi)
 }
 
-/// The exponent of the variational equation on the whole resonant torus:
-/// the phase average of the single-orbit exponents (see the module docs).
+/// Rub-DOF position (x_h, y_h)(t) [m] of the harmonic-balance solution `u`
+/// on the orbit τ = (ω1 t, ω2 t + `phase`).
+pub(crate) fn orbit_position<'a>(
+    model: &RotorModel,
+    omega1: f64,
+    u: &'a [f64],
+    phase: f64,
+) -> impl Fn(f64) -> (f64, f64) + 'a {
+    let omega2 = model.lambda() * omega1;
+    let set = <Nh5 as Dims>::SET;
+    move |t: f64| {
+        let mut x = u[cond_index(0, 0)];
+        let mut y = u[cond_index(0, 1)];
+        for (j, h) in set.iter().enumerate().skip(1) {
+            let th = (h.k1 as f64 * omega1 + h.k2 as f64 * omega2) * t + h.k2 as f64 * phase;
+            let (s, c) = th.sin_cos();
+            x += u[cond_index(cos_coef(j), 0)] * c + u[cond_index(sin_coef(j), 0)] * s;
+            y += u[cond_index(cos_coef(j), 1)] * c + u[cond_index(sin_coef(j), 1)] * s;
+        }
+        (x, y)
+    }
+}
+
+/// The single-orbit exponents over the orbit family of a resonant torus
+/// and their phase average (see the module docs).
 #[derive(Debug, Clone)]
 pub struct TorusExponent {
     /// Mean of `per_phase` (trapezoidal rule on the periodic φ) [1/s].
