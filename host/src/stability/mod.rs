@@ -46,6 +46,7 @@
 
 pub mod changes;
 pub mod hill;
+mod lu;
 pub mod monodromy;
 pub mod orbit;
 
