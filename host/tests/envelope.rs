@@ -498,7 +498,10 @@ fn uq_case_envelope_round_trip_and_nominal_inside() {
     };
     let host = from_uq_case(&RotorModel::reference(), 2, &opts).unwrap();
     let rub = host.band(BandId::new(Rotor::Hp, Kind::Rub)).unwrap();
-    assert_eq!(rub.sectors.len(), 5);
+    // The five PAI parts; the one holding the hysteresis loop is split
+    // where no response in the box is stable (the middle branch, issue #12:
+    // bounds over stable solutions).
+    assert_eq!(rub.sectors.len(), 6);
     assert!(rub.sample_count() > 7000, "{}", rub.sample_count());
     let bytes = host.to_bytes().unwrap();
     let file = EnvelopeFile::parse(&bytes).unwrap();

@@ -71,8 +71,17 @@ fn uq_writes_bounds_json_and_plots() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "rotor,sample,origin,omega0,alpha,rho_lo,rho_hi,omega_lo,r_lo,omega_hi,r_hi,rho_nominal"
+        "rotor,sample,origin,omega0,alpha,rho_lo,rho_hi,omega_lo,r_lo,omega_hi,r_hi,rho_nominal,stable"
     );
+    // `stable` (bounds over stable solutions): 1, or 0 on the middle
+    // branch of the hysteresis loop, where no response in the box is stable.
+    let stable: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap())
+        .collect();
+    assert!(stable.iter().all(|v| *v == "0" || *v == "1"));
+    assert!(stable.contains(&"0") && stable.contains(&"1"));
     assert_eq!(csv.lines().filter(|l| l.starts_with("r_h,")).count(), 8000);
     assert_eq!(csv.lines().filter(|l| l.starts_with("r_l,")).count(), 8000);
     for l in lines.take(50) {
@@ -84,6 +93,7 @@ fn uq_writes_bounds_json_and_plots() {
     assert_eq!(j["case"], 2);
     assert_eq!(j["sample_count"], 10);
     assert_eq!(j["order"], 4);
+    assert_eq!(j["bounds_over"], "stable");
     assert_eq!(j["uncertain"][0]["name"], "e1");
     assert!(j["timings"]["total_s"].as_f64().unwrap() > 0.0);
     assert_eq!(

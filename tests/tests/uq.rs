@@ -72,7 +72,12 @@ fn surrogate_recovers_a_known_polynomial_and_its_exact_extremes() {
 #[test]
 fn case_2_surrogate_against_ism_21() {
     let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(2).unwrap()).unwrap();
-    let s = UqSettings::default();
+    // The ISM envelope is over every solution of its sweeps: compared with
+    // the surrogate bounds over all solutions (not the default stable ones).
+    let s = UqSettings {
+        include_unstable: true,
+        ..UqSettings::default()
+    };
     let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
     assert_eq!((r.order, r.points.len()), (4, 10));
     let i = ism::run_ism(
@@ -122,7 +127,11 @@ fn two_variable_case_against_ism_21_by_21() {
         Uncertain::parse("e2=5%").unwrap(),
     ];
     let space = IntervalModel::new(RotorParams::REFERENCE, vars).unwrap();
-    let s = UqSettings::default();
+    // Over all solutions, as the ISM envelope.
+    let s = UqSettings {
+        include_unstable: true,
+        ..UqSettings::default()
+    };
     let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
     assert_eq!((r.order, r.points.len()), (4, 30));
     let i = ism::run_ism(
@@ -178,7 +187,16 @@ fn imbalance_cases_widen_their_own_peak() {
 #[test]
 fn contact_parameters_change_nothing_outside_the_rub_bands() {
     for n in [5, 6, 7] {
-        let r = run_case(n);
+        // Over all solutions: the check classifies an angle sample by the
+        // speeds of its two bound points, which holds for bounds over the
+        // whole box (over stable solutions the bounds near a fold come from
+        // part of it).
+        let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+        let settings = UqSettings {
+            include_unstable: true,
+            ..UqSettings::default()
+        };
+        let r = uq::run_uq(&space, &settings, &|_, _| {}).unwrap();
         eprintln!("case {n}: origins note: {:?}", r.nominal.origins_note);
         // Union of every collocation sample's rub bands.
         let bands = ism::merge_bands(

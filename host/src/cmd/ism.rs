@@ -57,7 +57,11 @@ pub struct Args {
 
 /// Runs `dualrub ism`.
 pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
-    let (space, settings) = args.uq.load()?;
+    let (space, mut settings) = args.uq.load()?;
+    // The ISM envelope is over every solution of its sweeps (stability is
+    // not assessed there yet): the surrogate it is compared with (η) is
+    // taken over all solutions too.
+    settings.include_unstable = true;
     if !(2..=1001).contains(&args.samples) {
         return Err(HostError::InvalidOption {
             option: "--samples",

@@ -154,6 +154,11 @@ pub struct Args {
     /// and widen the bounds to hold it.
     #[arg(long)]
     pub exact_nominal: bool,
+    /// Take the bounds over every steady state, stable or unstable
+    /// (default: over stable solutions only; the Hill verdict of every
+    /// sample path, see README).
+    #[arg(long)]
+    pub include_unstable: bool,
 }
 
 // The orchestration lives in `crate::uq::run`; re-exported here for the
@@ -174,6 +179,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     }
     settings.verify = (!args.no_verify).then_some(args.verify);
     settings.exact_nominal = args.exact_nominal;
+    settings.include_unstable = args.include_unstable;
     let mut files = OutputSet::new(&args.out)?;
     files.owns(UQ_FILES);
     let res = run_surrogate(&space, &settings)?;

@@ -57,16 +57,95 @@ pub(super) fn pai_sector(
     }
 }
 
+/// The sectors of one PAI part from its uniform angle samples `alpha`
+/// (path order) and bounds, widened by the guard band `guard` (ρ units:
+/// ρ_lo − guard, clamped at 0, and ρ_hi + guard) and, where `stable` is
+/// given, without the angle samples that have no stable solution: the part
+/// becomes one sector per run of stable samples. A run that borders such
+/// a gap is extended by one angle step into it (radii extrapolated
+/// linearly from the run's two nearest samples), as the part's end is
+/// closed at α_end ([`pai_sector`]): the stability change lies between the
+/// last stable and the first unstable sample, and a stable response there
+/// must stay inside.
+pub(super) fn rub_sectors(
+    omega0: f64,
+    r0: f64,
+    a_scale: f64,
+    alpha: &[f64],
+    rho_lo: &[f64],
+    rho_hi: &[f64],
+    alpha_end: f64,
+    stable: Option<&[bool]>,
+    guard: f64,
+) -> Vec<SectorData> {
+    let n = alpha.len();
+    let lo: Vec<f64> = rho_lo.iter().map(|v| (v - guard).max(0.0)).collect();
+    let hi: Vec<f64> = rho_hi.iter().map(|v| v + guard).collect();
+    let ok = |j: usize| stable.is_none_or(|s| s.get(j).copied().unwrap_or(true));
+    let step = if n >= 2 { alpha[1] - alpha[0] } else { 0.0 };
+    let extrapolate = |v: &[f64], a: usize, b: usize| 2.0 * v[a] - v[b];
+    let mut out = Vec::new();
+    let mut j = 0;
+    while j < n {
+        if !ok(j) {
+            j += 1;
+            continue;
+        }
+        let j0 = j;
+        while j < n && ok(j) {
+            j += 1;
+        }
+        let (mut a, mut l, mut h): (Vec<f64>, Vec<f64>, Vec<f64>) =
+            (Vec::new(), Vec::new(), Vec::new());
+        if j0 > 0 {
+            // After a gap: one step back into it.
+            let b = (j0 + 1).min(j - 1);
+            a.push(alpha[j0] - step);
+            l.push(if b > j0 {
+                extrapolate(&lo, j0, b).max(0.0)
+            } else {
+                lo[j0]
+            });
+            h.push(if b > j0 {
+                extrapolate(&hi, j0, b)
+            } else {
+                hi[j0]
+            });
+        }
+        a.extend_from_slice(&alpha[j0..j]);
+        l.extend_from_slice(&lo[j0..j]);
+        h.extend_from_slice(&hi[j0..j]);
+        for i in 0..l.len() {
+            h[i] = h[i].max(l[i]);
+        }
+        // Closed at α_end (the part's end) or one step into the gap.
+        let end = if j == n {
+            alpha_end
+        } else {
+            alpha[j - 1] + step
+        };
+        out.push(pai_sector(omega0, r0, a_scale, a, l, h, end));
+    }
+    out
+}
+
 /// The rub envelope of one rotor from a UQ result: one sector per PAI part
 /// (origin ω0, r0 and A of the layout), the part's angle samples with the
 /// surrogate bounds ρ_lo, ρ_hi. The PAI samples a part at
 /// α_start + i·(α_end − α_start)/N, i < N, so α_end (where the part meets
 /// the next one on r = r0, or the curve's end) is not a sample; the sector
 /// is closed there by linear extrapolation (`pai_sector`).
+///
+/// The bands are widened by the verified guard band
+/// ([`crate::uq::guard_band_rho`], none without a verification), and the
+/// angle samples without a stable solution (bounds over stable solutions,
+/// [`crate::uq::stable`]) are left out (`rub_sectors`).
 pub fn band_from_uq(res: &crate::uq::UqResult, rotor: Rotor) -> Result<BandData, HostError> {
     let k = crate::pai::curve_index(rotor);
     let layout = &res.nominal.layouts[k];
     let bounds = &res.bounds[k];
+    let guard = crate::uq::guard_band_rho(res).map_or(0.0, |g| g[k]);
+    let stable = res.stable.as_ref().map(|m| m.stable[k].as_slice());
     let mut sectors = Vec::with_capacity(layout.parts.len());
     for (pi, part) in layout.parts.iter().enumerate() {
         let range = part.offset..part.offset + part.samples;
@@ -82,14 +161,16 @@ pub fn band_from_uq(res: &crate::uq::UqResult, rotor: Rotor) -> Result<BandData,
         let n = part.samples;
         let step = (part.alpha_end - part.alpha_start) / n as f64;
         let alpha: Vec<f64> = (0..n).map(|i| part.alpha_start + i as f64 * step).collect();
-        sectors.push(pai_sector(
+        sectors.extend(rub_sectors(
             part.omega0,
             layout.r0,
             layout.a_scale,
-            alpha,
-            lo.to_vec(),
-            hi.to_vec(),
+            &alpha,
+            lo,
+            hi,
             part.alpha_end,
+            stable.and_then(|s| s.get(part.offset..part.offset + n)),
+            guard,
         ));
     }
     Ok(BandData {

@@ -10,7 +10,7 @@ use dualrub_core::envelope::{BandId, Kind};
 use dualrub_core::Field;
 use serde::Deserialize;
 
-use super::uq::{healthy_band_for_uq, pai_sector, UqEnvelopeOptions};
+use super::uq::{healthy_band_for_uq, rub_sectors, UqEnvelopeOptions};
 use super::{BandData, EnvelopeSet};
 use crate::error::HostError;
 use crate::pai::{curve_name, rotor_of_curve};
@@ -34,11 +34,36 @@ pub struct BoundsRow {
     pub rho_lo: f64,
     /// Upper bound ρ_hi.
     pub rho_hi: f64,
+    /// `1` where a stable solution exists at this angle sample, `0` where
+    /// none does (bounds over stable solutions); absent in older files
+    /// (then 1).
+    #[serde(default)]
+    pub stable: Option<u8>,
 }
 
 /// Bound samples per (rotor name, sector index): (α, ρ_lo, ρ_hi) in file
 /// order.
 pub type BoundsByPart = BTreeMap<(String, usize), Vec<[f64; 3]>>;
+
+/// The `stable` column per (rotor name, sector index), in file order.
+pub type StableByPart = BTreeMap<(String, usize), Vec<bool>>;
+
+/// [`read_bounds_csv`], also returning the `stable` column (`true` where
+/// absent).
+pub fn read_bounds_csv_stable(text: &str) -> Result<(BoundsByPart, StableByPart), String> {
+    let rows = read_bounds_csv(text)?;
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(text.as_bytes());
+    let mut st = StableByPart::new();
+    for (i, row) in reader.deserialize::<BoundsRow>().enumerate() {
+        let row = row.map_err(|e| format!("bounds.csv line {}: {e}", i + 2))?;
+        st.entry((row.rotor, row.origin))
+            .or_default()
+            .push(row.stable.is_none_or(|v| v != 0));
+    }
+    Ok((rows, st))
+}
 
 /// The rows of a `bounds.csv` text per (rotor name, sector), each as
 /// (α, ρ_lo, ρ_hi) in file order. The angle samples of each rotor must be
@@ -79,7 +104,9 @@ pub fn read_bounds_csv(text: &str) -> Result<BoundsByPart, String> {
 /// `DIR/uq.json` ([`UqDoc`]: per rotor `r0`, `a_scale`, `omega0` of the
 /// layouts; the nominal `parameters` and the `uncertain` list). The rub
 /// envelope per rotor is the surrogate bounds (sectors closed at α_end, one
-/// uniform step past the last sample: `pai_sector`); the healthy band is
+/// uniform step past the last sample: `pai_sector`), widened by the
+/// verified guard band (`guard_band_rho` of uq.json) and without the angle
+/// samples whose `stable` is false (`rub_sectors`); the healthy band is
 /// rebuilt from the interval model as for `--case` ([`healthy_band_for_uq`]).
 pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, HostError> {
     let read = |name: &str| {
@@ -91,7 +118,7 @@ pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, 
     };
     let doc: UqDoc =
         serde_json::from_str(&read("uq.json")?).map_err(|e| bad(format!("uq.json: {e}")))?;
-    let rows = read_bounds_csv(&read("bounds.csv")?).map_err(bad)?;
+    let (rows, stable) = read_bounds_csv_stable(&read("bounds.csv")?).map_err(bad)?;
     // The interval model, for the healthy band.
     let mut params = dualrub_core::RotorParams::REFERENCE;
     for (k, v) in &doc.parameters {
@@ -127,14 +154,24 @@ pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, 
                 [.., a, b] => 2.0 * b - a,
                 _ => return Err(bad(format!("{name} sector {k}: fewer than 2 samples"))),
             };
-            sectors.push(pai_sector(
+            let guard = doc
+                .guard_band_rho
+                .as_ref()
+                .and_then(|g| g.get(name))
+                .copied()
+                .unwrap_or(0.0);
+            let lo: Vec<f64> = part.iter().map(|r| r[1]).collect();
+            let hi: Vec<f64> = part.iter().map(|r| r[2]).collect();
+            sectors.extend(rub_sectors(
                 w0,
                 r0,
                 a_scale,
-                alpha,
-                part.iter().map(|r| r[1]).collect(),
-                part.iter().map(|r| r[2]).collect(),
+                &alpha,
+                &lo,
+                &hi,
                 end,
+                stable.get(&(name.to_string(), k)).map(|v| v.as_slice()),
+                guard,
             ));
         }
         bands.push(BandData {

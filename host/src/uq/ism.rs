@@ -175,10 +175,27 @@ pub fn run_key(space: &IntervalModel, nom: &Nominal, sweep: &SweepSettings, m: u
 /// The checkpoint payload of a sample: its rub bands and its curve
 /// ([`Curve::encode`]; the linear part is left out when `shared`).
 /// [`decode_sample`] inverts it exactly.
+///
+/// With the sample's unstable stretches ([`SampleResult::unstable`]) the
+/// first number is −(1 + bands) and the bands are followed by the stretch
+/// count and each stretch's two points (ω1, r_l, r_h); without them the
+/// layout is the original one (first number = bands), which checkpoints of
+/// ISM runs keep.
 pub fn encode(res: &SampleResult, shared: bool) -> Vec<f64> {
-    let mut v = vec![res.rub_bands.len() as f64];
+    let nb = res.rub_bands.len() as f64;
+    let mut v = vec![if res.unstable.is_some() {
+        -(1.0 + nb)
+    } else {
+        nb
+    }];
     for b in &res.rub_bands {
         v.extend([b.0, b.1]);
+    }
+    if let Some(st) = &res.unstable {
+        v.push(st.len() as f64);
+        for s in st {
+            v.extend([s.from.0, s.from.1, s.from.2, s.to.0, s.to.1, s.to.2]);
+        }
     }
     v.extend(res.curve.encode(shared));
     v
@@ -186,27 +203,55 @@ pub fn encode(res: &SampleResult, shared: bool) -> Vec<f64> {
 
 fn decode(nom: &Nominal, payload: &[f64]) -> Result<SampleResult, HostError> {
     let s = decode_sample(nom, payload)?;
-    sample_curve(nom, s.curve, s.rub_bands)
+    let unstable = s.unstable;
+    sample_curve(nom, s.curve, s.rub_bands).map(|r| SampleResult { unstable, ..r })
 }
 
 /// Inverse of [`encode`]: the sample's curve and rub bands, ρ left empty
 /// (see [`sample_curve`]).
 pub fn decode_sample(nom: &Nominal, payload: &[f64]) -> Result<SampleResult, HostError> {
-    let nb = payload.first().copied().unwrap_or(-1.0);
-    if nb.is_nan() || nb < 0.0 || payload.len() < 1 + 2 * nb as usize {
-        return Err(HostError::Pai {
-            message: "malformed checkpoint record".into(),
-        });
+    let malformed = || HostError::Pai {
+        message: "malformed checkpoint record".into(),
+    };
+    let first = payload.first().copied().unwrap_or(f64::NAN);
+    if first.is_nan() {
+        return Err(malformed());
+    }
+    let with_stability = first < 0.0;
+    let nb = if with_stability { -first - 1.0 } else { first };
+    if !(0.0..=1e6).contains(&nb) || payload.len() < 1 + 2 * nb as usize {
+        return Err(malformed());
     }
     let nb = nb as usize;
     let bands = (0..nb)
         .map(|i| (payload[1 + 2 * i], payload[2 + 2 * i]))
         .collect();
-    let curve = Curve::decode(&payload[1 + 2 * nb..], nom.shared_linear.as_ref())?;
+    let mut at = 1 + 2 * nb;
+    let unstable = if with_stability {
+        let ns = payload.get(at).copied().unwrap_or(f64::NAN);
+        if !(0.0..=1e6).contains(&ns) || payload.len() < at + 1 + 6 * ns as usize {
+            return Err(malformed());
+        }
+        let ns = ns as usize;
+        let p = &payload[at + 1..at + 1 + 6 * ns];
+        at += 1 + 6 * ns;
+        Some(
+            p.chunks_exact(6)
+                .map(|c| super::stable::Stretch {
+                    from: (c[0], c[1], c[2]),
+                    to: (c[3], c[4], c[5]),
+                })
+                .collect(),
+        )
+    } else {
+        None
+    };
+    let curve = Curve::decode(&payload[at..], nom.shared_linear.as_ref())?;
     Ok(SampleResult {
         rho: [Vec::new(), Vec::new()],
         rub_bands: bands,
         curve,
+        unstable,
     })
 }
 

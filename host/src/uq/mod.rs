@@ -28,6 +28,7 @@ pub mod interval;
 pub mod ism;
 pub mod output;
 pub mod run;
+pub mod stable;
 pub mod verify;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -87,6 +88,10 @@ pub struct UqSettings {
     /// sample costs far more than the surrogate itself) and widen the
     /// bounds to hold it.
     pub exact_nominal: bool,
+    /// Take the bounds over every steady state, stable or not
+    /// (`--include-unstable`); default `false`: over stable solutions
+    /// only ([`stable`]).
+    pub include_unstable: bool,
 }
 
 impl Default for UqSettings {
@@ -99,6 +104,7 @@ impl Default for UqSettings {
             origin_fallback: true,
             verify: Some(verify::DEFAULT_VERIFY),
             exact_nominal: false,
+            include_unstable: false,
         }
     }
 }
@@ -145,6 +151,9 @@ pub struct Nominal {
     pub shared_linear: Option<Arc<LinearResponse>>,
     /// Empty, or why the configured origins were replaced by automatic ones.
     pub origins_note: String,
+    /// The unstable stretches of the nominal path ([`stable`]); `None`
+    /// when not assessed.
+    pub unstable: Option<Vec<stable::Stretch>>,
 }
 
 /// Computes the nominal sweep, curve and layouts.
@@ -181,6 +190,7 @@ pub fn nominal(space: &IntervalModel, settings: &UqSettings) -> Result<Nominal, 
         curve,
         shared_linear,
         origins_note: String::new(),
+        unstable: None,
     };
     nom.rho = [
         nom.layouts[0].sample(&nom.curve)?,
@@ -253,6 +263,9 @@ pub struct SampleResult {
     pub rub_bands: Vec<(f64, f64)>,
     /// The sample's curve.
     pub curve: Curve,
+    /// The unstable stretches of the sample's path ([`stable`]); `None`
+    /// when not assessed.
+    pub unstable: Option<Vec<stable::Stretch>>,
 }
 
 /// One sample at `gamma`: model, sweep, curve, ρ for both rotors. Any
@@ -263,20 +276,48 @@ pub fn sample_rho(
     sweep_settings: &SweepSettings,
     gamma: &[f64],
 ) -> Result<SampleResult, HostError> {
-    let s = sample_sweep(space, nom, sweep_settings, gamma)?;
-    sample_curve(nom, s.curve, s.rub_bands).map_err(|e| HostError::UqSample {
-        gamma: gamma.to_vec(),
-        params: space.describe_at(gamma),
-        error: Box::new(e),
-    })
+    sample_rho_assessed(space, nom, sweep_settings, gamma, false)
 }
 
-/// The sample's sweep and curve only (ρ left empty).
+/// [`sample_rho`], with the unstable stretches when `stability` is set.
+pub fn sample_rho_assessed(
+    space: &IntervalModel,
+    nom: &Nominal,
+    sweep_settings: &SweepSettings,
+    gamma: &[f64],
+    stability: bool,
+) -> Result<SampleResult, HostError> {
+    let s = sample_sweep_assessed(space, nom, sweep_settings, gamma, stability)?;
+    let unstable = s.unstable;
+    sample_curve(nom, s.curve, s.rub_bands)
+        .map(|r| SampleResult { unstable, ..r })
+        .map_err(|e| HostError::UqSample {
+            gamma: gamma.to_vec(),
+            params: space.describe_at(gamma),
+            error: Box::new(e),
+        })
+}
+
+/// The sample's sweep and curve only (ρ left empty), with the unstable
+/// stretches of its path ([`stable::unstable_stretches`], carried by
+/// [`ism::encode`]) for bounds over stable solutions.
 pub fn sample_sweep(
     space: &IntervalModel,
     nom: &Nominal,
     sweep_settings: &SweepSettings,
     gamma: &[f64],
+) -> Result<SampleResult, HostError> {
+    sample_sweep_assessed(space, nom, sweep_settings, gamma, true)
+}
+
+/// [`sample_sweep`], with the unstable stretches of the path
+/// ([`stable::unstable_stretches`]) when `stability` is set.
+pub fn sample_sweep_assessed(
+    space: &IntervalModel,
+    nom: &Nominal,
+    sweep_settings: &SweepSettings,
+    gamma: &[f64],
+    stability: bool,
 ) -> Result<SampleResult, HostError> {
     let wrap = |e: HostError| HostError::UqSample {
         gamma: gamma.to_vec(),
@@ -291,10 +332,16 @@ pub fn sample_sweep(
         }));
     }
     let curve = Curve::from_branch(&model, &branch, nom.shared_linear.as_ref()).map_err(wrap)?;
+    let unstable = if stability {
+        Some(stable::unstable_stretches(&model, &branch).map_err(wrap)?)
+    } else {
+        None
+    };
     Ok(SampleResult {
         rho: [Vec::new(), Vec::new()],
         rub_bands: curve.contact_ranges(),
         curve,
+        unstable,
     })
 }
 
@@ -310,6 +357,7 @@ pub fn sample_curve(
         rho: [rh, rl],
         rub_bands,
         curve,
+        unstable: None,
     })
 }
 
@@ -322,11 +370,23 @@ pub fn run_samples(
     points: &[Vec<f64>],
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Vec<SampleResult>, HostError> {
+    run_samples_assessed(space, nom, sweep_settings, points, progress, false)
+}
+
+/// [`run_samples`], with the unstable stretches when `stability` is set.
+pub fn run_samples_assessed(
+    space: &IntervalModel,
+    nom: &Nominal,
+    sweep_settings: &SweepSettings,
+    points: &[Vec<f64>],
+    progress: &(dyn Fn(usize) + Sync),
+    stability: bool,
+) -> Result<Vec<SampleResult>, HostError> {
     let done = AtomicUsize::new(0);
     let results: Vec<Result<SampleResult, HostError>> = points
         .par_iter()
         .map(|g| {
-            let r = sample_rho(space, nom, sweep_settings, g);
+            let r = sample_rho_assessed(space, nom, sweep_settings, g, stability);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);
             r
         })
@@ -346,11 +406,14 @@ pub fn resample(
         .into_par_iter()
         .zip(points.par_iter())
         .map(|(s, g)| {
-            sample_curve(nom, s.curve, s.rub_bands).map_err(|e| HostError::UqSample {
-                gamma: g.clone(),
-                params: space.describe_at(g),
-                error: Box::new(e),
-            })
+            let unstable = s.unstable;
+            sample_curve(nom, s.curve, s.rub_bands)
+                .map(|r| SampleResult { unstable, ..r })
+                .map_err(|e| HostError::UqSample {
+                    gamma: g.clone(),
+                    params: space.describe_at(g),
+                    error: Box::new(e),
+                })
         })
         .collect()
 }
@@ -416,6 +479,13 @@ pub struct UqResult {
     /// The verification set and the surrogate's error on it (`None` when
     /// [`UqSettings::verify`] is `None`).
     pub verification: Option<verify::Verification>,
+    /// Which angle samples have a stable solution in the box (bounds over
+    /// stable solutions, [`stable::restrict`]); `None` when the bounds are
+    /// over all solutions (see `stability_note`).
+    pub stable: Option<stable::StableMask>,
+    /// Empty, or why the bounds are over all solutions although stable
+    /// ones were asked for (or that no sample has an unstable stretch).
+    pub stability_note: String,
     /// Timings.
     pub timings: Timings,
 }
@@ -433,7 +503,13 @@ pub fn run_uq(
         points
             .par_iter()
             .map(|g| {
-                let r = sample_sweep(space, nom, &settings.sweep, g);
+                let r = sample_sweep_assessed(
+                    space,
+                    nom,
+                    &settings.sweep,
+                    g,
+                    !settings.include_unstable,
+                );
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 r
             })
@@ -506,6 +582,53 @@ pub fn run_uq_with(
         }
     });
     let mut bounds = bounds;
+    // Bounds over stable solutions.
+    let mut mask = None;
+    let mut stability_note = String::new();
+    let mut nominal_unstable: [Option<Vec<bool>>; 2] = [None, None];
+    if !settings.include_unstable {
+        let st = stable::unstable_stretches(&nom.model, &nom.branch)?;
+        for k in 0..2 {
+            let l = &nom.layouts[k];
+            nominal_unstable[k] = stable::intervals(l, k, &st, &nom.rho[k])
+                .map(|iv| stable::unstable_samples(l, &iv));
+        }
+        nom.unstable = Some(st);
+        match stable::restrict(
+            &basis,
+            &points,
+            &samples,
+            &nom.layouts,
+            &surrogates,
+            &mut bounds,
+        ) {
+            Ok(Some(mut m)) => {
+                // The nominal is in the box: where it is stable, a stable
+                // solution exists.
+                for k in 0..2 {
+                    if let Some(u) = &nominal_unstable[k] {
+                        for (s, &un) in m.stable[k].iter_mut().zip(u) {
+                            *s |= !un;
+                        }
+                    }
+                    m.unstable[k] = m.stable[k].iter().filter(|s| !**s).count();
+                }
+                mask = Some(m);
+            }
+            Ok(None) => {
+                // Every collocation sample is stable everywhere.
+                mask = Some(stable::StableMask {
+                    method: "all-stable",
+                    stable: [0, 1].map(|k| vec![true; nom.layouts[k].len()]),
+                    constrained: [0; 2],
+                    unstable: [0; 2],
+                });
+            }
+            Err(why) => {
+                stability_note = format!("bounds over all solutions: {why}");
+            }
+        }
+    }
     let t_bounds = t3.elapsed().as_secs_f64();
     let t4 = Instant::now();
     if settings.exact_nominal {
@@ -527,6 +650,7 @@ pub fn run_uq_with(
                 &bounds,
                 &points,
                 interior,
+                !settings.include_unstable,
             )?;
             // The verification samples are reported (and give the guard
             // band of exported envelopes), not folded into the bounds: a
@@ -538,9 +662,9 @@ pub fn run_uq_with(
         }
         None => None,
     };
-    widen(&mut bounds, &nom.rho);
+    widen_where(&mut bounds, &nom.rho, &nominal_unstable);
     if settings.exact_nominal {
-        widen(&mut bounds, &nom.rho_solve);
+        widen_where(&mut bounds, &nom.rho_solve, &nominal_unstable);
     }
     let t_verify = t5.elapsed().as_secs_f64();
     Ok(UqResult {
@@ -552,6 +676,8 @@ pub fn run_uq_with(
         surrogates,
         bounds,
         verification,
+        stable: mask,
+        stability_note,
         timings: Timings {
             nominal_s: t_nom,
             samples_s: t_samples,
@@ -575,6 +701,20 @@ pub fn widen(bounds: &mut [Bounds; 2], rho: &[Vec<f64>; 2]) {
     }
 }
 
+/// [`widen`], skipping the angle samples marked in `skip` (where the
+/// curve is unstable, for bounds over stable solutions).
+pub fn widen_where(bounds: &mut [Bounds; 2], rho: &[Vec<f64>; 2], skip: &[Option<Vec<bool>>; 2]) {
+    for ((b, r), s) in bounds.iter_mut().zip(rho).zip(skip) {
+        for (j, &v) in r.iter().enumerate() {
+            if s.as_ref().is_some_and(|s| s[j]) {
+                continue;
+            }
+            b.rho_lo[j] = b.rho_lo[j].min(v);
+            b.rho_hi[j] = b.rho_hi[j].max(v);
+        }
+    }
+}
+
 /// The guard band of each rotor's bounds \[m\], r_h then r_l: the largest
 /// verified amplitude error at the same speed ([`verify::RotorError`]), by
 /// which an envelope built from the bounds is widened so that the
@@ -584,6 +724,21 @@ pub fn guard_band(res: &UqResult) -> Option<[f64; 2]> {
     res.verification
         .as_ref()
         .map(|v| [v.rotors[0].amplitude_max_m, v.rotors[1].amplitude_max_m])
+}
+
+/// The guard band of each rotor's bounds in the scaled polar unit
+/// (rad/s), r_h then r_l: the larger of the verified radial error at the
+/// same angle ([`verify::RotorError::rho_abs_max`]) and the verified
+/// amplitude error ([`guard_band`]) times the layout's A. An envelope
+/// widened by it on every ray holds every verification sample (the bounds
+/// hold the surrogate's values in the box). `None` without a verification.
+pub fn guard_band_rho(res: &UqResult) -> Option<[f64; 2]> {
+    let v = res.verification.as_ref()?;
+    Some([0, 1].map(|k| {
+        v.rotors[k]
+            .rho_abs_max
+            .max(v.rotors[k].amplitude_max_m * res.nominal.layouts[k].a_scale)
+    }))
 }
 
 /// Least-squares surrogate of rotor `r` (0 = r_h, 1 = r_l) over the samples.

@@ -24,14 +24,17 @@ const RHO_MAX: Color = Color::rgb(214, 39, 40);
 
 /// The `bounds.csv` text: one row per rotor and angle sample. Columns (a
 /// public interface: add, never rename):
-/// `rotor,sample,origin,omega0,alpha,rho_lo,rho_hi,omega_lo,r_lo,omega_hi,r_hi,rho_nominal`
+/// `rotor,sample,origin,omega0,alpha,rho_lo,rho_hi,omega_lo,r_lo,omega_hi,r_hi,rho_nominal,stable`
 /// (origin = sector index; ω in rad/s, r in m, ρ in the scaled polar
 /// unit rad/s). `rho_nominal` is the nominal curve solved on the model at
 /// every angle sample ([`super::exact`]), not interpolated; the bounds
-/// contain it.
+/// contain it. `stable` is `0` where no response in the box is stable
+/// at that angle sample (bounds over stable solutions, [`super::stable`]:
+/// the row's bounds are then those over all solutions, and an exported
+/// envelope leaves the angle out), `1` elsewhere.
 pub fn bounds_csv(res: &UqResult) -> String {
     let mut s = String::from(
-        "rotor,sample,origin,omega0,alpha,rho_lo,rho_hi,omega_lo,r_lo,omega_hi,r_hi,rho_nominal\n",
+        "rotor,sample,origin,omega0,alpha,rho_lo,rho_hi,omega_lo,r_lo,omega_hi,r_hi,rho_nominal,stable\n",
     );
     for (k, rotor) in CURVES.iter().enumerate() {
         let l = &res.nominal.layouts[k];
@@ -41,7 +44,7 @@ pub fn bounds_csv(res: &UqResult) -> String {
             let (wl, rl) = l.to_cartesian(j, b.rho_lo[j]);
             let (wh, rh) = l.to_cartesian(j, b.rho_hi[j]);
             s.push_str(&format!(
-                "{},{j},{part},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+                "{},{j},{part},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{}\n",
                 curve_name(*rotor),
                 l.parts[part].omega0,
                 alpha,
@@ -51,7 +54,8 @@ pub fn bounds_csv(res: &UqResult) -> String {
                 rl,
                 wh,
                 rh,
-                super::exact::nominal_rho(res, k)[j]
+                super::exact::nominal_rho(res, k)[j],
+                u8::from(res.stable.as_ref().is_none_or(|m| m.stable[k][j]))
             ));
         }
     }
@@ -161,6 +165,25 @@ pub struct UqDoc {
     /// the same speed ([`super::guard_band`]); `null` without verification.
     #[serde(skip_deserializing)]
     pub guard_band_m: Option<BTreeMap<&'static str, f64>>,
+    /// Guard band per rotor in the scaled polar unit (rad/s) by which an
+    /// exported envelope widens the bands ([`super::guard_band_rho`]);
+    /// `null` without verification.
+    #[serde(default)]
+    pub guard_band_rho: Option<BTreeMap<String, f64>>,
+    /// `"stable"` (bounds over stable solutions, the default) or `"all"`
+    /// (`--include-unstable`, or stable ones asked for but not available:
+    /// see `stability_note`).
+    #[serde(default)]
+    pub bounds_over: String,
+    /// How the stable bounds were taken and how many angle samples they
+    /// changed ([`super::stable::StableMask`]); `null` for bounds over all
+    /// solutions.
+    #[serde(skip_deserializing)]
+    pub stability: Option<super::stable::StableMask>,
+    /// Empty, or why the bounds are over all solutions although stable
+    /// ones were asked for.
+    #[serde(default)]
+    pub stability_note: String,
 }
 
 /// Largest band width per sector of rotor `k` \[m\].
@@ -256,6 +279,24 @@ pub fn uq_doc(res: &UqResult, case: Option<u32>, seed: u64) -> UqDoc {
                 .map(|k| (crate::pai::curve_name(crate::pai::CURVES[k]), g[k]))
                 .collect()
         }),
+        guard_band_rho: super::guard_band_rho(res).map(|g| {
+            (0..2)
+                .map(|k| {
+                    (
+                        crate::pai::curve_name(crate::pai::CURVES[k]).to_string(),
+                        g[k],
+                    )
+                })
+                .collect()
+        }),
+        bounds_over: if res.stable.is_some() {
+            "stable"
+        } else {
+            "all"
+        }
+        .to_string(),
+        stability: res.stable.clone(),
+        stability_note: res.stability_note.clone(),
     }
 }
 

@@ -83,6 +83,20 @@ pub fn report(res: &UqResult) -> String {
             ));
         }
     }
+    match &res.stable {
+        Some(m) => s.push_str(&format!(
+            "bounds over stable solutions ({}): r_h {} angle samples restricted, {} without a stable solution; r_l {}, {}\n",
+            m.method, m.constrained[0], m.unstable[0], m.constrained[1], m.unstable[1]
+        )),
+        None => s.push_str(&format!(
+            "bounds over all solutions{}\n",
+            if res.stability_note.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", res.stability_note)
+            }
+        )),
+    }
     if !res.nominal.origins_note.is_empty() {
         s.push_str(&format!("note: {}\n", res.nominal.origins_note));
     }

@@ -98,6 +98,10 @@ pub struct RotorError {
     pub eta_max_percent: f64,
     /// Where.
     pub eta_at: Option<At>,
+    /// max |ρ̃ − ρ| over the verification set, in the scaled polar unit
+    /// (rad/s): the radial error at the same angle, which an envelope's
+    /// polar test sees.
+    pub rho_abs_max: f64,
     /// max amplitude error at the same speed \[m\].
     pub amplitude_max_m: f64,
     /// Where.
@@ -192,7 +196,10 @@ pub fn amplitude_errors(l: &PaiLayout, rho_s: &[f64], rho: &[f64]) -> Vec<Option
     out
 }
 
-/// The errors of surrogate `sur` of rotor `k` at the verification samples.
+/// The errors of surrogate `sur` of rotor `k` at the verification samples;
+/// `unstable[i][j]` (when given) marks angle samples where sample i is
+/// unstable: they do not count in `max_outside_percent` (bounds over stable
+/// solutions need not hold them).
 pub fn rotor_error(
     k: usize,
     l: &PaiLayout,
@@ -200,33 +207,45 @@ pub fn rotor_error(
     bounds: &Bounds,
     points: &[Vec<f64>],
     rhos: &[&[f64]],
+    unstable: &[Option<Vec<bool>>],
 ) -> RotorError {
     let mut e = RotorError {
         rotor: crate::pai::curve_name(crate::pai::CURVES[k]),
         eta_max_percent: 0.0,
         eta_at: None,
+        rho_abs_max: 0.0,
         amplitude_max_m: 0.0,
         amplitude_at: None,
         amplitude_rel_max_percent: 0.0,
         amplitude_rel_at: None,
         max_outside_percent: 0.0,
     };
-    for (g, rho) in points.iter().zip(rhos) {
+    for (i, (g, rho)) in points.iter().zip(rhos).enumerate() {
         let rs = sur.eval(g);
+        let skip = |j: usize| {
+            unstable
+                .get(i)
+                .and_then(|u| u.as_ref())
+                .is_some_and(|u| u[j])
+        };
         let at = |j: usize| At {
             gamma: g.clone(),
             sample: j,
             omega1: l.to_cartesian(j, rho[j]).0,
         };
         for j in 0..rho.len() {
+            e.rho_abs_max = e.rho_abs_max.max((rs[j] - rho[j]).abs());
             let eta = (rs[j] - rho[j]).abs() / rho[j].abs() * 100.0;
             if eta > e.eta_max_percent {
                 e.eta_max_percent = eta;
                 e.eta_at = Some(at(j));
             }
-            let out =
-                ((bounds.rho_lo[j] - rho[j]).max(rho[j] - bounds.rho_hi[j])) / rho[j].abs() * 100.0;
-            e.max_outside_percent = e.max_outside_percent.max(out);
+            if !skip(j) {
+                let out = ((bounds.rho_lo[j] - rho[j]).max(rho[j] - bounds.rho_hi[j]))
+                    / rho[j].abs()
+                    * 100.0;
+                e.max_outside_percent = e.max_outside_percent.max(out);
+            }
         }
         for (j, a) in amplitude_errors(l, &rs, rho).into_iter().enumerate() {
             let Some((d, r)) = a else { continue };
@@ -258,17 +277,25 @@ pub fn verify(
     bounds: &[Bounds; 2],
     collocation: &[Vec<f64>],
     interior: usize,
+    stability: bool,
 ) -> Result<(Verification, Vec<SampleResult>), HostError> {
     let t0 = Instant::now();
     let n = space.dim();
     let pts = verification_points(n, interior, collocation);
-    let samples = super::run_samples(space, nom, sweep, &pts, &|_| {})?;
+    let samples = super::run_samples_assessed(space, nom, sweep, &pts, &|_| {}, stability)?;
     let mut all = vec![vec![0.0; n]];
     all.extend(pts.iter().cloned());
     let rotors = [0, 1].map(|k| {
+        let l = &nom.layouts[k];
         let mut rhos: Vec<&[f64]> = vec![&nominal_rho[k]];
         rhos.extend(samples.iter().map(|s| s.rho[k].as_slice()));
-        rotor_error(k, &nom.layouts[k], &surrogates[k], &bounds[k], &all, &rhos)
+        let mask = |u: Option<&Vec<super::stable::Stretch>>, rho: &[f64]| {
+            u.and_then(|u| super::stable::intervals(l, k, u, rho))
+                .map(|iv| super::stable::unstable_samples(l, &iv))
+        };
+        let mut unstable = vec![mask(nom.unstable.as_ref(), &nominal_rho[k])];
+        unstable.extend(samples.iter().map(|s| mask(s.unstable.as_ref(), &s.rho[k])));
+        rotor_error(k, l, &surrogates[k], &bounds[k], &all, &rhos, &unstable)
     });
     Ok((
         Verification {

@@ -1,0 +1,376 @@
+//! Bounds over stable solutions (issue #12): the surrogate's min/max at an
+//! angle sample is taken only over the parameter points γ whose response is
+//! stable there.
+//!
+//! * **Per sample**: the unstable stretches of the sample's path
+//!   ([`unstable_stretches`]): Hill exponents at the contact points
+//!   (one Hill analysis per segment between the sweep's located folds,
+//!   [`unstable_stretches`]; points without contact are linear and damped,
+//!   hence stable).
+//! * **In the layout**: each change point is given its *path coordinate*
+//!   g = k + t in the rotor's layout ([`path_coordinate`]): k the sector
+//!   that holds it, t ∈ [0, 1] its fraction of the sector's angle span. The
+//!   sectors follow the path and each is single-valued in its angle, so
+//!   angle sample j (at g_j = k + i/N_k) is unstable for that sample
+//!   exactly when g_j lies inside one of its stretches (g_a, g_b).
+//! * **Over the box**: when every collocation sample has the same number of
+//!   unstable stretches, the change coordinates g_a(γ), g_b(γ) get their own
+//!   Chebyshev surrogate (smooth in γ as the folds move). Angle j is then
+//!   stable everywhere in the box (g_j outside [min g_a, max g_b]: the
+//!   surrogate's bounds unchanged), unstable everywhere (max g_a < g_j <
+//!   min g_b: no stable solution, marked in [`StableMask`]), or in between:
+//!   min/max of ρ̃_j(γ) over the γ of a fine tensor grid ([`GRID`]) whose
+//!   predicted g_j is stable, kept within the bounds over the whole box
+//!   (method `"change-surrogate"`).
+//! * When the count differs between samples (stability topology changes in
+//!   the box) or a change point cannot be placed, the rule is the
+//!   conservative one (method `"any-sample"`): angle j keeps the full
+//!   bounds if any collocation sample is stable there, and has no stable
+//!   solution only if none is.
+
+use dualrub_core::RotorModel;
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+use super::chebyshev::{Basis, Surrogate};
+use super::{Bounds, SampleResult};
+use crate::continuation::Branch;
+use crate::error::HostError;
+use crate::pai::PaiLayout;
+
+/// A point of a path: (ω1 [rad/s], r_l \[m\], r_h \[m\]).
+pub type PathPoint = (f64, f64, f64);
+
+/// One unstable stretch of a sample's path, from the change where it loses
+/// stability to the one where it regains it (located by a root solve); an
+/// end of the stretch that is an end of a contact run (stability lost at
+/// the first contact point, or never regained before the last) is that
+/// path point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stretch {
+    /// Where the path loses stability.
+    pub from: PathPoint,
+    /// Where it regains it.
+    pub to: PathPoint,
+}
+
+/// Tensor-grid points per variable of the constrained min/max (n = 1, 2,
+/// 3, ≥ 4).
+pub const GRID: [usize; 4] = [513, 65, 21, 9];
+
+/// Which angle samples have a stable solution somewhere in the box, and how
+/// that was decided.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StableMask {
+    /// `"change-surrogate"` or `"any-sample"` (module docs), or
+    /// `"all-stable"` (no collocation sample has an unstable stretch).
+    pub method: &'static str,
+    /// Per rotor (r_h then r_l), per angle sample: a stable solution exists
+    /// (in `bounds.csv`, column `stable`; not in `uq.json`).
+    #[serde(skip)]
+    pub stable: [Vec<bool>; 2],
+    /// Per rotor: angle samples whose bounds were taken over part of the
+    /// box (the constrained min/max).
+    pub constrained: [usize; 2],
+    /// Per rotor: angle samples without any stable solution.
+    pub unstable: [usize; 2],
+}
+
+/// The unstable stretches of a complete sweep (module docs).
+///
+/// Per run of contact points, the run is cut at the sweep's located folds
+/// ([`Branch::folds`], root-solved on the path) into segments, and each
+/// segment's verdict is the Hill verdict ([`crate::stability::analyse`]) at
+/// its middle path point (by arc length); a segment without a path point
+/// strictly inside takes the opposite verdict of the previous one (a fold
+/// turns one real exponent through zero). An unstable segment is a stretch
+/// from fold to fold (or run end). This assumes stability changes only at
+/// folds inside a contact run, which is what the Hill analysis finds for
+/// the reference rotor over 0–1500 rad/s (issue #12: unstable strictly
+/// between the two folds, stable elsewhere); one Hill analysis per segment
+/// instead of one per point keeps a UQ sample at a few tenths of a second.
+/// Points without contact are stable (linear, damped).
+pub fn unstable_stretches(model: &RotorModel, branch: &Branch) -> Result<Vec<Stretch>, HostError> {
+    let pts = &branch.points;
+    let contact = |p: &crate::continuation::BranchPoint| p.in_contact && p.contact_points > 0;
+    let point = |p: &crate::continuation::BranchPoint| (p.omega1, p.r_l, p.r_h);
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < pts.len() {
+        if !contact(&pts[i]) {
+            i += 1;
+            continue;
+        }
+        let i0 = i;
+        while i < pts.len() && contact(&pts[i]) {
+            i += 1;
+        }
+        let run = &pts[i0..i];
+        let (s0, s1) = (run[0].arc_length, run[run.len() - 1].arc_length);
+        let folds: Vec<&crate::continuation::Fold> = branch
+            .folds
+            .iter()
+            .filter(|f| f.arc_length > s0 && f.arc_length < s1)
+            .collect();
+        // Segment ends: run start, folds, run end (arc length, point).
+        let mut ends: Vec<(f64, PathPoint)> = vec![(s0, point(&run[0]))];
+        ends.extend(
+            folds
+                .iter()
+                .map(|f| (f.arc_length, (f.omega1, f.r_l, f.r_h))),
+        );
+        ends.push((s1, point(&run[run.len() - 1])));
+        let mut prev: Option<bool> = None;
+        for w in ends.windows(2) {
+            let (a, b) = (w[0].0, w[1].0);
+            let mid = 0.5 * (a + b);
+            let inner = run
+                .iter()
+                .filter(|p| p.arc_length > a && p.arc_length < b)
+                .min_by(|p, q| {
+                    (p.arc_length - mid)
+                        .abs()
+                        .total_cmp(&(q.arc_length - mid).abs())
+                });
+            let stable = match (inner, prev) {
+                (Some(p), _) => crate::stability::analyse(model, p.omega1, &p.u)?.stable,
+                (None, Some(v)) => !v,
+                (None, None) => true,
+            };
+            if !stable {
+                match out.last_mut() {
+                    // Two unstable segments in a row (a fold that does not
+                    // restore stability): one stretch.
+                    Some(Stretch { to, .. }) if prev == Some(false) => *to = w[1].1,
+                    _ => out.push(Stretch {
+                        from: w[0].1,
+                        to: w[1].1,
+                    }),
+                }
+            }
+            prev = Some(stable);
+        }
+    }
+    Ok(out)
+}
+
+/// The path coordinate g = k + t of the point (ω, r) of a sample's curve in
+/// `layout` (module docs), given the sample's radii `rho` at the layout's
+/// angle samples: the sector on the point's side of r0 whose angle span
+/// holds it and whose sampled curve (chord between the neighbouring angle
+/// samples) passes nearest to it, within 5 % of its ρ (chords cut the
+/// corner at fold tips); `None` if no sector does.
+pub fn path_coordinate(layout: &PaiLayout, rho: &[f64], omega: f64, r: f64) -> Option<f64> {
+    let mut best: Option<(f64, f64)> = None;
+    for (k, p) in layout.parts.iter().enumerate() {
+        if p.samples < 2 || (r >= layout.r0) != p.above && (r - layout.r0).abs() > 0.0 {
+            continue;
+        }
+        let (a, rp) = layout.to_polar(k, omega, r);
+        let t = (a - p.alpha_start) / (p.alpha_end - p.alpha_start);
+        if !(-1e-9..=1.0 + 1e-9).contains(&t) {
+            continue;
+        }
+        let x = t * p.samples as f64;
+        let i = (x.floor() as usize).min(p.samples - 2);
+        let f = x - i as f64;
+        let rc = rho[p.offset + i] * (1.0 - f) + rho[p.offset + i + 1] * f;
+        let d = (rc - rp).abs() / rp.abs().max(f64::MIN_POSITIVE);
+        if d <= 0.05 && best.is_none_or(|b| d < b.1) {
+            best = Some((k as f64 + t.clamp(0.0, 1.0), d));
+        }
+    }
+    best.map(|b| b.0)
+}
+
+/// g of angle sample j of `layout`.
+pub fn sample_coordinate(layout: &PaiLayout, j: usize) -> f64 {
+    let (k, _) = layout.angle(j);
+    let p = &layout.parts[k];
+    k as f64 + (j - p.offset) as f64 / p.samples as f64
+}
+
+/// The unstable intervals (g_a, g_b) of a curve with radii `rho` and
+/// unstable stretches `stretches` in rotor `k`'s layout, in path order;
+/// `None` if a change point cannot be placed.
+pub fn intervals(
+    layout: &PaiLayout,
+    k: usize,
+    stretches: &[Stretch],
+    rho: &[f64],
+) -> Option<Vec<(f64, f64)>> {
+    let r_of = |p: &PathPoint| if k == 0 { p.2 } else { p.1 };
+    stretches
+        .iter()
+        .map(|st| {
+            let a = path_coordinate(layout, rho, st.from.0, r_of(&st.from))?;
+            let b = path_coordinate(layout, rho, st.to.0, r_of(&st.to))?;
+            Some((a.min(b), a.max(b)))
+        })
+        .collect()
+}
+
+/// [`intervals`] of a sample; `None` if it was not assessed or a change
+/// point cannot be placed.
+pub fn sample_intervals(layout: &PaiLayout, k: usize, s: &SampleResult) -> Option<Vec<(f64, f64)>> {
+    intervals(layout, k, s.unstable.as_ref()?, &s.rho[k])
+}
+
+/// Per angle sample of `layout`: the curve with unstable intervals `iv`
+/// ([`intervals`]) is unstable there.
+pub fn unstable_samples(layout: &PaiLayout, iv: &[(f64, f64)]) -> Vec<bool> {
+    (0..layout.len())
+        .map(|j| inside(sample_coordinate(layout, j), iv))
+        .collect()
+}
+
+/// A sample's unstable intervals in one layout, if placed.
+type Intervals = Option<Vec<(f64, f64)>>;
+
+fn inside(g: f64, iv: &[(f64, f64)]) -> bool {
+    iv.iter().any(|&(a, b)| g > a && g < b)
+}
+
+/// Restricts `bounds` (the surrogates' min/max over the box, both rotors)
+/// to stable solutions (module docs) and returns the mask; `Ok(None)` when
+/// no collocation sample has an unstable stretch (nothing to restrict) and
+/// `Err(reason)` when some sample was not assessed.
+pub fn restrict(
+    basis: &Basis,
+    points: &[Vec<f64>],
+    samples: &[SampleResult],
+    layouts: &[PaiLayout; 2],
+    surrogates: &[Surrogate; 2],
+    bounds: &mut [Bounds; 2],
+) -> Result<Option<StableMask>, String> {
+    if samples.iter().any(|s| s.unstable.is_none()) {
+        return Err("a collocation sample has no stability verdicts".into());
+    }
+    if samples
+        .iter()
+        .all(|s| s.unstable.as_ref().is_some_and(|u| u.is_empty()))
+    {
+        return Ok(None);
+    }
+    let intervals: [Vec<Intervals>; 2] = [0, 1].map(|k| {
+        samples
+            .iter()
+            .map(|s| sample_intervals(&layouts[k], k, s))
+            .collect()
+    });
+    let placed = intervals.iter().flatten().all(|v| v.is_some());
+    let count = |k: usize| intervals[k][0].as_ref().map_or(0, |v| v.len());
+    let same = placed
+        && (0..2).all(|k| {
+            intervals[k]
+                .iter()
+                .all(|v| v.as_ref().is_some_and(|v| v.len() == count(k)))
+        });
+    let mut mask = StableMask {
+        method: if same {
+            "change-surrogate"
+        } else {
+            "any-sample"
+        },
+        stable: [Vec::new(), Vec::new()],
+        constrained: [0; 2],
+        unstable: [0; 2],
+    };
+    for k in 0..2 {
+        let l = &layouts[k];
+        let m = l.len();
+        let g: Vec<f64> = (0..m).map(|j| sample_coordinate(l, j)).collect();
+        if !same {
+            // Conservative: a stable solution exists where any sample is
+            // stable (an unplaced sample counts as stable everywhere).
+            let st: Vec<bool> = (0..m)
+                .map(|j| {
+                    intervals[k]
+                        .iter()
+                        .any(|v| v.as_ref().is_none_or(|iv| !inside(g[j], iv)))
+                })
+                .collect();
+            mask.unstable[k] = st.iter().filter(|s| !**s).count();
+            mask.stable[k] = st;
+            continue;
+        }
+        let nc = count(k);
+        if nc == 0 {
+            mask.stable[k] = vec![true; m];
+            continue;
+        }
+        // Surrogate of the change coordinates (g_a, g_b per stretch).
+        let vals = DMatrix::from_fn(samples.len(), 2 * nc, |i, c| {
+            let iv = intervals[k][i].as_ref().expect("placed");
+            if c % 2 == 0 {
+                iv[c / 2].0
+            } else {
+                iv[c / 2].1
+            }
+        });
+        let changes = Surrogate::fit(basis, points, &vals).map_err(|e| e.to_string())?;
+        let (clo, chi) = changes.bounds();
+        // Per angle: 0 = stable for every γ, 1 = for none, 2 = partly.
+        let class: Vec<u8> = g
+            .iter()
+            .map(|&gj| {
+                let mut c = 0u8;
+                for s in 0..nc {
+                    let (a_lo, a_hi, b_lo, b_hi) =
+                        (clo[2 * s], chi[2 * s], clo[2 * s + 1], chi[2 * s + 1]);
+                    if gj > a_hi && gj < b_lo {
+                        return 1;
+                    }
+                    if gj > a_lo && gj < b_hi {
+                        c = 2;
+                    }
+                }
+                c
+            })
+            .collect();
+        let partial: Vec<usize> = (0..m).filter(|&j| class[j] == 2).collect();
+        let mut st: Vec<bool> = class.iter().map(|&c| c != 1).collect();
+        if !partial.is_empty() {
+            let n = basis.dim();
+            let q = GRID[(n.max(1) - 1).min(3)];
+            let total = q.pow(n as u32);
+            let grid: Vec<Vec<f64>> = (0..total)
+                .map(|mut idx| {
+                    (0..n)
+                        .map(|_| {
+                            let v = -1.0 + 2.0 * (idx % q) as f64 / (q - 1) as f64;
+                            idx /= q;
+                            v
+                        })
+                        .collect()
+                })
+                .collect();
+            let gv: Vec<Vec<f64>> = grid.iter().map(|p| changes.eval(p)).collect();
+            let ivs: Vec<Vec<(f64, f64)>> = gv
+                .iter()
+                .map(|c| (0..nc).map(|s| (c[2 * s], c[2 * s + 1])).collect())
+                .collect();
+            for &j in &partial {
+                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                for (p, iv) in grid.iter().zip(&ivs) {
+                    if !inside(g[j], iv) {
+                        let v = surrogates[k].eval_one(j, p);
+                        lo = lo.min(v);
+                        hi = hi.max(v);
+                    }
+                }
+                if lo <= hi {
+                    // A part of the box: within the bounds over all of it.
+                    bounds[k].rho_lo[j] = lo.max(bounds[k].rho_lo[j]);
+                    bounds[k].rho_hi[j] = hi.min(bounds[k].rho_hi[j]).max(bounds[k].rho_lo[j]);
+                    mask.constrained[k] += 1;
+                } else {
+                    st[j] = false;
+                }
+            }
+        }
+        mask.unstable[k] = st.iter().filter(|s| !**s).count();
+        mask.stable[k] = st;
+    }
+    Ok(Some(mask))
+}
