@@ -55,11 +55,16 @@ if [ "${FIRMWARE_ENVELOPE:-1}" != 0 ]; then
   # the host build for the Cortex-M7).
   (cd .. && cargo run --release -q -p dualrub -- envelope export --from-sweep \
      --margin 5% --samples 64 --precision f32 -o firmware/data/envelope.bin)
-  say "probe records: dualrub simulate --probe-record (host, release)"
-  for w in 800 885 1065; do
-    (cd .. && cargo run --release -q -p dualrub -- simulate --omega "$w" --fs 2300 \
-       --probe-record "firmware/data/probe-$w.bin" >/dev/null)
+  say "probe records: dualrub simulate --probe-record, envelope probe-record (host, release)"
+  # 656 samples at fs ~ 2.05 omega1 Hz: 10.2 bins between the closest tones.
+  for p in 800:1640 885:1815 1065:2185; do
+    (cd .. && cargo run --release -q -p dualrub -- simulate --omega "${p%%:*}" --fs "${p##*:}" \
+       --probe-samples 656 --probe-record "firmware/data/probe-${p%%:*}.bin" >/dev/null)
   done
+  # The unstable middle branch at 1111 rad/s: synthesised from its
+  # harmonic-balance coefficients (a time integration cannot stay there).
+  (cd .. && cargo run --release -q -p dualrub -- envelope probe-record --omega 1111 \
+     --branch middle --fs 2280 --samples 656 -o firmware/data/probe-1111.bin >/dev/null)
   if command -v git >/dev/null && git rev-parse --git-dir >/dev/null 2>&1 &&
      ! git diff --quiet -- data/envelope.bin; then
     say "note: data/envelope.bin differs from the committed file (host numerics changed); using the new one"

@@ -579,8 +579,9 @@ fn header_errors() {
     );
     assert_eq!(parse_err(b"XYZW"), FormatError::BadMagic);
     let mut g = f.clone();
-    g[4] = 2;
-    assert_eq!(parse_err(&g), FormatError::UnsupportedVersion { found: 2 });
+    // Versions 1 and 2 are read (issue 14: format v2); 3 is unknown.
+    g[4] = 3;
+    assert_eq!(parse_err(&g), FormatError::UnsupportedVersion { found: 3 });
     let mut g = f.clone();
     g.push(0);
     assert!(matches!(parse_err(&g), FormatError::TrailingBytes { .. }));

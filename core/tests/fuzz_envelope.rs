@@ -21,10 +21,10 @@
 use std::f64::consts::PI;
 
 use dualrub_core::envelope::crc::crc32;
-use dualrub_core::envelope::format::{encode, encoded_len};
+use dualrub_core::envelope::format::{encode, encode_v2, encoded_len, encoded_len_v2};
 use dualrub_core::envelope::{
-    check, locate, omega_range, Band, BandId, BandSource, EnvelopeFile, Kind, Precision, Rotor,
-    SectorParams, SectorSource,
+    check, check_indicator, locate, omega_range, Band, BandId, BandSource, EnvelopeFile, Extension,
+    IndicatorSlices, IndicatorSource, Kind, Precision, Rotor, SectorParams, SectorSource,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config, FileFailurePersistence, TestRunner};
@@ -65,6 +65,20 @@ fn seeds() -> Vec<Vec<u8>> {
         encode(precision, &bands, &mut buf).unwrap();
         out.push(buf);
     }
+    // A version-2 file: guard bands and a rub-indicator table.
+    let bands = [&a, &b];
+    let ext = Extension {
+        guard_bands: &[0.0, 1e-5],
+        threshold: 3e-7,
+        indicator: Some(IndicatorSlices {
+            edges: &[0.0, 800.0, 900.0, 1500.0],
+            lo: &[0.0, 1e-4, 0.0],
+            hi: &[0.0, 2e-3, 0.0],
+        }),
+    };
+    let mut buf = vec![0u8; encoded_len_v2(Precision::F32, &bands, &ext).unwrap()];
+    encode_v2(Precision::F32, &bands, &ext, &mut buf).unwrap();
+    out.push(buf);
     out
 }
 
@@ -239,6 +253,23 @@ fn exercise(bytes: &[u8]) -> Result<bool, TestCaseError> {
         prop_assert_eq!(total <= file.sample_total(), true);
     }
     prop_assert_eq!(total, file.sample_total());
+    // Version 2: guard bands and the indicator table of an accepted file
+    // are valid and can be checked against.
+    for i in 0..file.band_count() + 1 {
+        let g = file.guard_band(i);
+        prop_assert!(g.is_finite() && g >= 0.0);
+    }
+    if let Some(t) = file.indicator() {
+        prop_assert!(file.version() == 2 && t.cell_count() >= 1);
+        for j in 0..t.cell_count() {
+            let c = t.cell(j);
+            prop_assert!(c.is_some());
+            let c = c.unwrap();
+            prop_assert!(c.omega_lo < c.omega_hi && c.lo <= c.hi);
+            let w = 0.5 * (c.omega_lo + c.omega_hi);
+            prop_assert!(check_indicator(&t, w, c.lo).is_inside());
+        }
+    }
     Ok(true)
 }
 

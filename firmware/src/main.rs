@@ -18,8 +18,9 @@
 //! measure_<i> record=<name> samples=… fs=… omega1=… omega2=… r_l=<e> r_h=<e>
 //!             indicator=<e> indicator_raw=<e> spectrum=<rub|healthy>
 //! stack_measure <bytes>   stack_env_load …  stack_env_check …
-//! verdict_<i> rotor=hp omega=<e> amp=<e> rub=<verdict> rub_above=<e> rub_below=<e>
+//! verdict_<i> source=<point|record> rotor=hp omega=<e> amp=<e> rub=<verdict> rub_above=<e> rub_below=<e>
 //!             healthy=<verdict> healthy_above=<e> healthy_below=<e> condition=<condition>
+//!             [records: indicator=<e> spectrum=<verdict> spectrum_above=<e> spectrum_below=<e> diagnosis=<diagnosis>]
 //! clearance_grid_points …  clearance_grid_healthy_above_delta 0
 //! status ok
 //! ```
@@ -53,11 +54,14 @@ use core::mem::{size_of, ManuallyDrop};
 use core::ptr;
 
 use cortex_m_rt::{entry, exception, ExceptionFrame};
+#[cfg(envelope)]
+use cortex_m_semihosting::hprint;
 use cortex_m_semihosting::{debug, hprintln};
 
 #[cfg(envelope)]
 use dualrub_core::envelope::{
-    self as env, Band, BandId, Condition, EnvelopeFile, FormatError, Kind, Rotor, Verdict,
+    self as env, Band, BandId, Condition, Diagnosis, EnvelopeFile, FormatError, Kind, Rotor,
+    Verdict,
 };
 #[cfg(envelope)]
 use dualrub_core::measure::{
@@ -354,6 +358,8 @@ struct Probe {
     rotor: Rotor,
     omega1: f64,
     amp: f64,
+    /// Measured rub indicator (records only; NaN for the other probes).
+    indicator: f64,
 }
 
 /// Fixed probes (after the solved ones): below contact on and far above
@@ -373,20 +379,33 @@ const FIXED: [(Rotor, f64, f64); 9] = [
     (Rotor::Hp, 1600.0, 1.0e-4),
 ];
 
-/// Stored probe records written by the host (`dualrub simulate --omega W
-/// --fs 2300 --probe-record data/probe-W.bin`, 1024 samples of x_l, y_l,
-/// x_h, y_h as i16 counts of 2e-8 m, after a 1 s transient): a healthy rotor
-/// (800 rad/s, no contact) and one rubbing in each rub band.
+/// Stored probe records written by the host, 656 samples of x_l, y_l, x_h,
+/// y_h as i16 counts of 2e-8 m at fs ≈ 2.05·ω1 Hz (10.2 bins between the
+/// closest tones, ≥ the 10 `measure` requires): a healthy rotor (800 rad/s, no contact) and one rubbing
+/// in each rub band, from a time integration after a 1 s transient
+/// (`dualrub simulate --omega W --fs FS --probe-samples 656 --probe-record
+/// data/probe-W.bin`), and one on the unstable middle branch of the
+/// hysteresis loop at 1111 rad/s, synthesised from the harmonic-balance
+/// coefficients of that steady state (a time integration cannot stay on
+/// an unstable branch: `dualrub envelope probe-record --omega 1111 --branch
+/// middle --fs 2280 --samples 656 -o data/probe-1111.bin`).
 #[cfg(envelope)]
 static PROBE_RECORDS: [(&str, &[u8]); RECORDS] = [
     ("healthy_800", include_bytes!("../data/probe-800.bin")),
     ("rub_885", include_bytes!("../data/probe-885.bin")),
     ("rub_1065", include_bytes!("../data/probe-1065.bin")),
+    ("unstable_1111", include_bytes!("../data/probe-1111.bin")),
 ];
 
 /// Number of probe records.
 #[cfg(envelope)]
-const RECORDS: usize = 3;
+const RECORDS: usize = 4;
+
+/// Index in `PROBE_RECORDS` of the record on the unstable branch: its
+/// condition must be `anomalous` (not `rub`: the stability-aware rub
+/// envelope does not hold the unstable middle branch).
+#[cfg(envelope)]
+const UNSTABLE_RECORD: usize = 3;
 
 /// Rub-indicator threshold (README, `measure`): above it the spectrum says
 /// "rub".
@@ -405,6 +424,11 @@ struct Outcome {
     rub: Verdict,
     healthy: Verdict,
     condition: Condition,
+    /// The measured indicator against the file's predicted interval
+    /// (`OutOfRange` without a table).
+    spectrum: Verdict,
+    /// Amplitude + spectrum (`env::diagnose`).
+    diagnosis: Diagnosis,
     /// The in-place check on the flash bytes gave the same verdicts as the
     /// check on the loaded (RAM) bands.
     agree: bool,
@@ -415,6 +439,8 @@ const NO_OUTCOME: Outcome = Outcome {
     rub: Verdict::InvalidInput,
     healthy: Verdict::InvalidInput,
     condition: Condition::InvalidInput,
+    spectrum: Verdict::InvalidInput,
+    diagnosis: Diagnosis::InvalidInput,
     agree: false,
 };
 
@@ -456,10 +482,19 @@ fn check_probes(
         // The HP healthy band is clipped at the clearance: r_h > δ is never
         // healthy (the host's `envelope check` does the same).
         let healthy = env::clip_healthy(healthy, p.rotor, p.amp, DELTA);
+        let condition = env::assess(rub, healthy);
+        // The spectral side (format v2): the file's predicted interval and
+        // threshold of a healthy spectrum.
+        let spectrum = file.indicator().map_or(Verdict::OutOfRange, |t| {
+            env::check_indicator(&t, p.omega1, p.indicator)
+        });
+        let threshold = file.indicator_threshold().unwrap_or(RUB_THRESHOLD);
         *o = Outcome {
             rub,
             healthy,
-            condition: env::assess(rub, healthy),
+            condition,
+            spectrum,
+            diagnosis: env::diagnose(condition, p.indicator, threshold),
             agree: a && b,
         };
     }
@@ -506,7 +541,7 @@ fn measure_one(m: &mut Measure<Nh5>, bytes: &'static [u8]) -> Result<Summary, &'
 /// each and the stack; returns (ω1, r_h) of each for the envelope checks.
 #[cfg(envelope)]
 #[inline(never)]
-fn measure_records(arena: &mut Arena) -> Result<[(f64, f64); RECORDS], &'static str> {
+fn measure_records(arena: &mut Arena) -> Result<[(f64, f64, f64); RECORDS], &'static str> {
     // SAFETY: writing a union field is always sound; then we borrow the
     // field we wrote.
     let m: &mut Measure<Nh5> = unsafe {
@@ -517,7 +552,7 @@ fn measure_records(arena: &mut Arena) -> Result<[(f64, f64); RECORDS], &'static 
         &mut arena.meas
     };
     hprintln!("measure_state_bytes {}", size_of::<Measure<Nh5>>());
-    let mut out = [(0.0, 0.0); RECORDS];
+    let mut out = [(0.0, 0.0, 0.0); RECORDS];
     let mut stack_max = 0;
     for (i, (name, bytes)) in PROBE_RECORDS.iter().enumerate() {
         let (res, stack) = measure(|| measure_one(m, bytes));
@@ -541,7 +576,7 @@ fn measure_records(arena: &mut Arena) -> Result<[(f64, f64); RECORDS], &'static 
             s.rub_indicator_raw,
             if s.rub_indicator > RUB_THRESHOLD { "rub" } else { "healthy" }
         );
-        out[i] = (cfg.omega1, s.r_h);
+        out[i] = (cfg.omega1, s.r_h, s.rub_indicator);
     }
     hprintln!("stack_measure {}", stack_max);
     Ok(out)
@@ -599,38 +634,35 @@ fn check_envelope(
             return Err("envelope file rejected");
         }
     };
+    hprintln!("envelope_version {}", file.version());
     hprintln!("envelope_bands {}", file.band_count());
+    hprintln!(
+        "envelope_indicator_cells {}",
+        file.indicator().map_or(0, |t| {
+            use env::IndicatorSource;
+            t.cell_count()
+        })
+    );
     hprintln!("envelope_samples {}", file.sample_total());
 
-    let mut probes = [Probe {
-        rotor: Rotor::Hp,
-        omega1: 0.0,
-        amp: 0.0,
-    }; PROBES];
-    probes[0] = Probe {
-        rotor: Rotor::Hp,
-        omega1: s64.omega1,
-        amp: s64.r_h,
+    let probe = |rotor, omega1, amp| Probe {
+        rotor,
+        omega1,
+        amp,
+        indicator: f64::NAN,
     };
-    probes[1] = Probe {
-        rotor: Rotor::Hp,
-        omega1: s32.omega1,
-        amp: s32.r_h,
-    };
-    probes[2] = Probe {
-        rotor: Rotor::Lp,
-        omega1: s64.omega1,
-        amp: s64.r_l,
-    };
+    let mut probes = [probe(Rotor::Hp, 0.0, 0.0); PROBES];
+    probes[0] = probe(Rotor::Hp, s64.omega1, s64.r_h);
+    probes[1] = probe(Rotor::Hp, s32.omega1, s32.r_h);
+    probes[2] = probe(Rotor::Lp, s64.omega1, s64.r_l);
     for (p, m) in probes[3..3 + RECORDS].iter_mut().zip(measured.iter()) {
         *p = Probe {
-            rotor: Rotor::Hp,
-            omega1: m.0,
-            amp: m.1,
+            indicator: m.2,
+            ..probe(Rotor::Hp, m.0, m.1)
         };
     }
     for (p, &(rotor, omega1, amp)) in probes[3 + RECORDS..].iter_mut().zip(FIXED.iter()) {
-        *p = Probe { rotor, omega1, amp };
+        *p = probe(rotor, omega1, amp);
     }
     let mut out = [NO_OUTCOME; PROBES];
     let ((), stack) = measure(|| check_probes(store, &file, &probes, &mut out));
@@ -644,9 +676,15 @@ fn check_envelope(
     for (i, (p, o)) in probes.iter().zip(out.iter()).enumerate() {
         let (ra, rb) = o.rub.distances();
         let (ha, hb) = o.healthy.distances();
-        hprintln!(
-            "verdict_{} rotor={} omega={:e} amp={:e} rub={} rub_above={:e} rub_below={:e} healthy={} healthy_above={:e} healthy_below={:e} condition={}",
+        // Probes 3..3+RECORDS are the measured records: name them.
+        let source = i
+            .checked_sub(3)
+            .and_then(|k| PROBE_RECORDS.get(k))
+            .map_or("point", |r| r.0);
+        hprint!(
+            "verdict_{} source={} rotor={} omega={:e} amp={:e} rub={} rub_above={:e} rub_below={:e} healthy={} healthy_above={:e} healthy_below={:e} condition={}",
             i,
+            source,
             p.rotor.name(),
             p.omega1,
             p.amp,
@@ -658,6 +696,19 @@ fn check_envelope(
             hb,
             o.condition.code()
         );
+        if p.indicator.is_finite() {
+            let (sa, sb) = o.spectrum.distances();
+            hprintln!(
+                " indicator={:e} spectrum={} spectrum_above={:e} spectrum_below={:e} diagnosis={}",
+                p.indicator,
+                o.spectrum.code(),
+                sa,
+                sb,
+                o.diagnosis.code()
+            );
+        } else {
+            hprintln!();
+        }
         if !o.agree {
             result = Err("RAM and in-place (flash) checks disagree");
         }
@@ -670,6 +721,10 @@ fn check_envelope(
     }
     if !out[..3].iter().all(|o| o.rub.is_inside()) {
         return Err("a solved amplitude is outside its rub envelope");
+    }
+    let unstable = &out[3 + UNSTABLE_RECORD];
+    if unstable.condition != Condition::Anomalous || unstable.diagnosis != Diagnosis::Anomalous {
+        return Err("the record on the unstable branch is not anomalous");
     }
     if out[PROBES - 1].condition != Condition::OutOfRange {
         return Err("the probe beyond 1500 rad/s is not out of range");

@@ -350,6 +350,110 @@ pub fn probe_record_bytes(
     Ok(out)
 }
 
+/// One harmonic-balance steady state at a given speed on one branch of the
+/// response ([`solutions_at`]).
+#[derive(Debug, Clone)]
+pub struct BranchSolution {
+    /// The converged solution (amplitudes, Newton report).
+    pub solution: dualrub_core::Solution,
+    /// Its probe-DOF coefficients.
+    pub coefficients: ProbeCoefficients,
+    /// Condensed coefficients (x_h, y_h) \[m\].
+    pub u: Vec<f64>,
+    /// Hill stability ([`crate::stability::analyse`]).
+    pub stable: bool,
+    /// Largest real part of the Hill exponents \[1/s\].
+    pub max_exponent: f64,
+}
+
+/// Every steady state of `model` at `omega1` on the arc-length path of a
+/// sweep over `from..=to` (the stable and the unstable branches of a
+/// hysteresis loop alike), sorted by r_h: each crossing of ω1 = `omega1`
+/// by a path segment is interpolated linearly in the condensed
+/// coefficients and refined by Newton at exactly `omega1` (no linear
+/// guess, no fallback: it stays on its branch); solutions closer than
+/// 1e-9 relative in r_h are one.
+pub fn solutions_at(
+    model: &RotorModel,
+    omega1: f64,
+    from: f64,
+    to: f64,
+) -> Result<Vec<BranchSolution>, HostError> {
+    use crate::continuation::{sweep, Silent, SweepSettings};
+    let settings = SweepSettings::new(from, to).map_err(|e| HostError::InvalidOption {
+        option: "--omega",
+        message: e.to_string(),
+    })?;
+    let branch = sweep(model, &settings, &mut Silent);
+    if !branch.termination.is_success() {
+        return Err(HostError::Sweep {
+            message: branch.termination.to_string(),
+        });
+    }
+    let mut out: Vec<BranchSolution> = Vec::new();
+    let mut ws = Box::new(Workspace64::new());
+    for seg in branch.points.windows(2) {
+        let (a, b) = (&seg[0], &seg[1]);
+        if (a.omega1 - omega1) * (b.omega1 - omega1) > 0.0 || a.omega1 == b.omega1 {
+            continue;
+        }
+        let t = (omega1 - a.omega1) / (b.omega1 - a.omega1);
+        ws.prepare(model, omega1).map_err(map_solve(omega1))?;
+        for (d, (x, y)) in ws.condensed_mut().iter_mut().zip(a.u.iter().zip(&b.u)) {
+            *d = x + t * (y - x);
+        }
+        let sol = solve(
+            model,
+            &mut ws,
+            omega1,
+            Guess::Current,
+            &NewtonOptions::default_for::<f64>(),
+        )
+        .map_err(map_solve(omega1))?;
+        if out
+            .iter()
+            .any(|s| (s.solution.r_h - sol.r_h).abs() <= 1e-9 * sol.r_h)
+        {
+            continue;
+        }
+        let u = ws.condensed().to_vec();
+        let st = crate::stability::analyse(model, omega1, &u)?;
+        out.push(BranchSolution {
+            solution: sol,
+            coefficients: recover(&mut ws),
+            u,
+            stable: st.stable,
+            max_exponent: st.max_exponent,
+        });
+    }
+    out.sort_by(|x, y| x.solution.r_h.total_cmp(&y.solution.r_h));
+    Ok(out)
+}
+
+fn map_solve(omega1: f64) -> impl Fn(dualrub_core::Error) -> HostError {
+    move |error| HostError::Solve { omega1, error }
+}
+
+/// A probe record of the harmonic-balance steady state with coefficients
+/// `c`: the signal synthesised from the coefficients ([`synthesize`],
+/// t_n = `t0` + n / `fs`), quantised to i16 counts of `scale` metres like
+/// [`probe_record_bytes`]. This is how a record on an unstable branch is
+/// made: a time integration cannot stay there.
+#[allow(clippy::too_many_arguments)]
+pub fn synthesized_record_bytes(
+    c: &ProbeCoefficients,
+    omega1: f64,
+    omega2: f64,
+    fs: f64,
+    n: usize,
+    t0: f64,
+    scale: f64,
+) -> Result<Vec<u8>, String> {
+    let x = synthesize(c, omega1, omega2, fs, n, t0);
+    let t: Vec<f64> = (0..n).map(|k| t0 + k as f64 / fs).collect();
+    probe_record_bytes(&t, &x, fs, omega1, omega2, n, scale)
+}
+
 /// The `t,x_l,y_l,x_h,y_h` CSV text of samples.
 pub fn signal_csv(t: &[f64], x: &[[f64; CHANNELS]]) -> String {
     let mut s = String::with_capacity(x.len() * 96);

@@ -75,6 +75,72 @@ fn host_measure(name: &str) -> dualrub_core::measure::Summary {
     dualrub_core::measure::record::measure_record(&mut m, &rec).unwrap()
 }
 
+/// The committed record on the unstable middle branch (1111 rad/s,
+/// synthesised from the harmonic-balance coefficients): `measure` recovers
+/// the coefficients of the middle-branch steady state (an independent
+/// route: the harmonic balance solved here again, from the sweep path),
+/// its r_h lies strictly between the two stable branches, the spectrum
+/// says rub, and the host's verdict against the committed (stability-aware)
+/// envelope is `anomalous`, not `rub` (issue #12).
+#[test]
+fn unstable_branch_record_is_anomalous_not_rub() {
+    let model = dualrub_core::RotorModel::reference();
+    let delta = model.params().delta;
+    let all = dualrub::measure::solutions_at(&model, 1111.0, 0.0, 1500.0).unwrap();
+    assert_eq!(all.len(), 3, "steady states at 1111 rad/s");
+    let (lower, middle, upper) = (&all[0], &all[1], &all[2]);
+    assert!(lower.stable && upper.stable && !middle.stable);
+    let rec_bytes = std::fs::read(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../firmware/data/probe-1111.bin"),
+    )
+    .unwrap();
+    let rec = dualrub_core::measure::record::ProbeRecord::parse(&rec_bytes).unwrap();
+    assert_eq!(rec.config.omega1, 1111.0);
+    let mut m = Box::new(dualrub_core::measure::Measure::<dualrub_core::Nh5>::new());
+    let s = dualrub_core::measure::record::measure_record(&mut m, &rec).unwrap();
+    let got = dualrub::measure::measured_coefficients(&m);
+    // Quantisation to counts of `scale` adds white-ish noise of
+    // scale/sqrt(12) per sample: each coefficient is off by about
+    // noise_gain * scale/sqrt(12) (~4e-10 m); leakage of the window at
+    // >= 10 bins is <= 2.5e-7 of the largest amplitude (~1e-10 m). Both
+    // far below 5e-9 m.
+    let fund = middle.coefficients[2][1].hypot(middle.coefficients[2][2]);
+    let mut worst: f64 = 0.0;
+    for ch in 0..4 {
+        for k in 0..dualrub::measure::NX {
+            worst = worst.max((got[ch][k] - middle.coefficients[ch][k]).abs());
+        }
+    }
+    assert!(
+        worst < 5e-9,
+        "coefficient error {worst:e} m (fundamental {fund:e} m)"
+    );
+    // Window maximum on the torus lines the signal visits (lambda = 6/5):
+    // never above the harmonic-balance torus maximum (+ half a count of
+    // quantisation), and well above the stable lower branch.
+    assert!(s.r_h <= middle.solution.r_h + rec.scale, "{:e}", s.r_h);
+    assert!(
+        s.r_h > lower.solution.r_h && s.r_h < upper.solution.r_h,
+        "measured r_h {:e} not between {:e} and {:e}",
+        s.r_h,
+        lower.solution.r_h,
+        upper.solution.r_h
+    );
+    assert!(
+        s.rub_indicator > 2.0 * MEASURE_THRESHOLD,
+        "{:e}",
+        s.rub_indicator
+    );
+    let set = EnvelopeSet::read(&envelope_path()).unwrap();
+    let rep = set.check_with_clearance(Rotor::Hp, 1111.0, s.r_h, delta);
+    assert_eq!(rep.condition, "anomalous", "{rep:?}");
+    assert_ne!(rep.rub.as_ref().unwrap().verdict, "inside");
+    eprintln!(
+        "unstable_1111: measured r_h {:e} (HB middle {:e}, lower {:e}, upper {:e}), coefficient error {worst:e} m, indicator {:e}, condition {}",
+        s.r_h, middle.solution.r_h, lower.solution.r_h, upper.solution.r_h, s.rub_indicator, rep.condition
+    );
+}
+
 /// The committed probe records: the healthy one is below the threshold,
 /// the rubbing ones (one per rub band) above it, by the documented margins.
 #[test]
@@ -177,7 +243,7 @@ fn firmware_output_matches_host() {
     // `measure` on the stored probe records vs the host's core on the same
     // files (f64: ≤ 1e-9 relative; the indicator of the healthy record is
     // a noise-level number, compared to 1e-9 of the fundamentals' scale).
-    assert_eq!(measures.len(), 3, "measure lines");
+    assert_eq!(measures.len(), 4, "measure lines");
     for (key, rest) in &measures {
         let f: BTreeMap<&str, &str> = rest
             .split_whitespace()
@@ -212,6 +278,8 @@ fn firmware_output_matches_host() {
     let env = envelope_path();
     let env = env.to_str().unwrap();
     let mut kinds = std::collections::BTreeSet::new();
+    let mut unstable_seen = false;
+    let mut spectral = 0;
     for (key, rest) in &verdicts {
         let f: BTreeMap<&str, &str> = rest
             .split_whitespace()
@@ -219,7 +287,7 @@ fn firmware_output_matches_host() {
             .collect();
         let get = |k: &str| *f.get(k).unwrap_or_else(|| panic!("{key}: no {k}"));
         let getf = |k: &str| -> f64 { get(k).parse().unwrap() };
-        let out = cli(&[
+        let mut argv = vec![
             "dualrub",
             "envelope",
             "check",
@@ -231,7 +299,16 @@ fn firmware_output_matches_host() {
             "--rotor",
             get("rotor"),
             "--json",
-        ]);
+        ];
+        // Measured records carry the rub indicator: the spectral side
+        // (format v2 table, diagnosis) is compared too.
+        // `--indicator=V`: a negative value in exponent form (a healthy
+        // record's noise-corrected indicator) is not taken for a flag.
+        let ind = f.get("indicator").map(|i| format!("--indicator={i}"));
+        if let Some(i) = &ind {
+            argv.push(i);
+        }
+        let out = cli(&argv);
         let rep: CheckReport = serde_json::from_str(out.trim()).unwrap();
         assert_eq!(rep.omega1, getf("omega"));
         assert_eq!(rep.amplitude, getf("amp"));
@@ -252,6 +329,27 @@ fn firmware_output_matches_host() {
         cmp("rub", &rep.rub);
         cmp("healthy", &rep.healthy);
         assert_eq!(get("condition"), rep.condition, "{key} condition");
+        if f.contains_key("indicator") {
+            let i = rep.indicator.as_ref().expect("host indicator report");
+            let p = i.predicted.as_ref().expect("host predicted interval");
+            assert_eq!(get("spectrum"), p.verdict, "{key} spectrum");
+            for (side, hv) in [("above", p.above), ("below", p.below)] {
+                let fv = getf(&format!("spectrum_{side}"));
+                assert!(
+                    rel(fv, hv) <= 1e-9,
+                    "{key} spectrum_{side}: {fv:e} vs {hv:e}"
+                );
+            }
+            assert_eq!(Some(get("diagnosis")), rep.diagnosis.as_deref(), "{key}");
+            spectral += 1;
+        }
+        // The measured record on the unstable middle branch (issue #12):
+        // anomalous on the device, as on the host.
+        if f.get("source") == Some(&"unstable_1111") {
+            assert_eq!(get("condition"), "anomalous", "{key}");
+            assert_eq!(get("diagnosis"), "anomalous", "{key}");
+            unstable_seen = true;
+        }
         kinds.insert(rep.rub.as_ref().unwrap().verdict.clone());
         rows.push(format!(
             "{key}: {} omega {} amp {}: rub {} healthy {} -> {} (equal)",
@@ -263,6 +361,11 @@ fn firmware_output_matches_host() {
             get("condition")
         ));
     }
+    assert!(
+        unstable_seen,
+        "no verdict line for the unstable_1111 record"
+    );
+    assert_eq!(spectral, 4, "verdict lines with the spectral check");
     for k in ["inside", "above", "below", "between", "out_of_range"] {
         assert!(
             kinds.contains(k),

@@ -127,13 +127,19 @@ mod id;
 mod locate;
 mod polar;
 mod sector;
+pub mod spectrum;
 
 pub use band::{Band, BandSector, Sample};
 pub use check::{check, omega_range, Verdict};
 pub use clearance::{assess_with_clearance, clip_healthy};
 pub use condition::{assess, Condition};
-pub use format::{Count, EnvelopeFile, FileBand, FileSector, FormatError, ValueError};
+pub use format::{
+    Count, EnvelopeFile, Extension, FileBand, FileIndicator, FileSector, FormatError, ValueError,
+};
 pub use id::{BandId, Kind, Precision, Rotor};
 pub use locate::{locate, Location};
 pub use polar::{chord_radius, polyline_radius, SectorParams};
 pub use sector::{validate_sector, BandSource, SamplePoint, SectorSource, ALPHA_LIMIT};
+pub use spectrum::{
+    check_indicator, diagnose, Diagnosis, IndicatorCell, IndicatorSlices, IndicatorSource,
+};

@@ -47,6 +47,7 @@
 //!   the torus: the window maximum can stay below the torus maximum of
 //!   Eq. 26 (see `dualrub::simulate`, "phase envelope").
 
+pub mod indicator;
 pub mod record;
 pub mod window;
 
@@ -445,7 +446,7 @@ impl<D: Dims> Measure<D> {
         }
         for (j, h) in D::SET.iter().enumerate() {
             let w = self.frequency(*h);
-            let is_fund = (h.k1, h.k2) == (1, 0) || (h.k1, h.k2) == (0, 1);
+            let is_fund = indicator::is_fundamental(*h);
             if j > 0 && !is_fund {
                 n_comb += 1;
             }
@@ -473,15 +474,7 @@ impl<D: Dims> Measure<D> {
             * noise_gain
             * noise_gain
             * (noise_sigma[2] * noise_sigma[2] + noise_sigma[3] * noise_sigma[3]);
-        let ratio = |c: f64, f: f64| {
-            if f > 0.0 {
-                c / f
-            } else if c > 0.0 {
-                f64::INFINITY
-            } else {
-                0.0
-            }
-        };
+        let ratio = indicator::ratio;
         let rub_indicator_raw = ratio(comb, fund);
         let rub_indicator = ratio(comb - n_comb as f64 * per_tone, fund - 2.0 * per_tone);
         let fs2 = self.cfg.fs * self.cfg.fs;

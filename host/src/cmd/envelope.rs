@@ -41,6 +41,48 @@ pub enum Action {
     Check(CheckArgs),
     /// List the bands and sectors of an envelope file.
     Info(InfoArgs),
+    /// Write a probe record synthesised from a harmonic-balance steady
+    /// state (any branch, also an unstable one) for the firmware.
+    ProbeRecord(ProbeRecordArgs),
+}
+
+/// Which of the steady states at one speed (sorted by r_h).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BranchArg {
+    /// The one with the smallest r_h.
+    Lower,
+    /// The median one (needs an odd number, e.g. the 3 of a hysteresis band).
+    Middle,
+    /// The one with the largest r_h.
+    Upper,
+}
+
+/// Arguments of `dualrub envelope probe-record`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ProbeRecordArgs {
+    /// LP speed omega1 in rad/s, or with a unit.
+    #[arg(long, value_name = "SPEED", value_parser = crate::units::speed_arg)]
+    pub omega: f64,
+    /// Which steady state at that speed (of those on the sweep path
+    /// 0..1500 rad/s, sorted by r_h).
+    #[arg(long, value_enum, default_value_t = BranchArg::Lower)]
+    pub branch: BranchArg,
+    /// Sample rate in Hz.
+    #[arg(long, value_name = "HZ", value_parser = parse_positive)]
+    pub fs: f64,
+    /// Samples per channel.
+    #[arg(long, value_name = "N", default_value_t = 1024,
+          value_parser = clap::value_parser!(u32).range(64..=1_000_000))]
+    pub samples: u32,
+    /// Time of the first sample in s (phases refer to t = 0).
+    #[arg(long, value_name = "S", default_value_t = 0.0, value_parser = parse_finite)]
+    pub t0: f64,
+    /// Output file (binary probe record, `dualrub_core::measure::record`).
+    #[arg(short = 'o', long = "out", value_name = "FILE.bin")]
+    pub out: PathBuf,
+    /// The rotor model.
+    #[command(flatten)]
+    pub model: ModelArgs,
 }
 
 /// Rotor selection of `export`.
@@ -116,6 +158,10 @@ pub struct ExportArgs {
     /// exponents, as `dualrub sweep` reports them).
     #[arg(long, requires = "from_sweep")]
     pub include_unstable: bool,
+    /// With --from-sweep: do not store the predicted rub-indicator table
+    /// (format v2) — the file is then format v1.
+    #[arg(long, requires = "from_sweep")]
+    pub no_indicator: bool,
     /// Relative half-width of the band with --from-sweep: `5%` or `0.05`.
     #[arg(long, default_value = "5%", value_parser = parse_fraction)]
     pub margin: f64,
@@ -173,6 +219,13 @@ pub struct CheckArgs {
     /// (the run-up over the envelope).
     #[arg(long, value_name = "DIR", requires = "csv")]
     pub out: Option<PathBuf>,
+    /// Measured rub indicator (`dualrub measure`'s `rub_indicator`; HP
+    /// rotor): adds the spectral check (keys `indicator`, `diagnosis`,
+    /// `diagnosis_text`): `rub_spectral` where the amplitude looks healthy
+    /// but the spectrum shows rub.
+    #[arg(long, value_name = "I", allow_negative_numbers = true,
+          value_parser = parse_finite, conflicts_with = "csv")]
+    pub indicator: Option<f64>,
     /// Whose amplitude.
     #[arg(long, value_enum, default_value_t = RotorArg::Hp)]
     pub rotor: RotorArg,
@@ -186,7 +239,9 @@ pub struct CheckArgs {
     pub model: ModelArgs,
     /// Print one JSON object (keys: omega1, amplitude, rotor, rub, healthy,
     /// condition, condition_text; rub/healthy: verdict, above, below,
-    /// sector, alpha).
+    /// sector, alpha; indicator {value, threshold, spectrum, predicted
+    /// {verdict, above, below}}, diagnosis, diagnosis_text: null without
+    /// --indicator).
     #[arg(long)]
     pub json: bool,
     /// For scripts: exit with status 3 (after the report) when the
@@ -247,7 +302,60 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
         Action::Export(a) => export(a, out),
         Action::Check(a) => check(a, out),
         Action::Info(a) => info(a, out),
+        Action::ProbeRecord(a) => probe_record(a, out),
     }
+}
+
+fn probe_record(args: &ProbeRecordArgs, out: &mut dyn Write) -> Result<(), HostError> {
+    crate::output::check_output_file(&args.out)?;
+    let model = args.model.load()?;
+    let all = crate::measure::solutions_at(&model, args.omega, 0.0, 1500.0)?;
+    let n = all.len();
+    let pick = match args.branch {
+        BranchArg::Lower => all.first(),
+        BranchArg::Upper => all.last(),
+        BranchArg::Middle if n % 2 == 1 => all.get(n / 2),
+        BranchArg::Middle => None,
+    };
+    let Some(s) = pick else {
+        return Err(HostError::InvalidOption {
+            option: "--branch",
+            message: format!(
+                "{n} steady state(s) at {} rad/s: `middle` needs an odd number (> 0)",
+                args.omega
+            ),
+        });
+    };
+    let sol = &s.solution;
+    let bytes = crate::measure::synthesized_record_bytes(
+        &s.coefficients,
+        sol.omega1,
+        sol.omega2,
+        args.fs,
+        args.samples as usize,
+        args.t0,
+        crate::measure::RECORD_SCALE,
+    )
+    .map_err(|message| HostError::InvalidOption {
+        option: "--samples",
+        message,
+    })?;
+    crate::output::write_atomic(&args.out, &bytes)?;
+    writeln!(
+        out,
+        "wrote {} ({} bytes): harmonic-balance steady state {} of {n} at {} rad/s (r_h = {:e} m, r_l = {:e} m, {}, max exponent {:e} 1/s), {} samples at {} Hz",
+        args.out.display(),
+        bytes.len(),
+        all.iter().position(|x| std::ptr::eq(x, s)).unwrap_or(0) + 1,
+        sol.omega1,
+        sol.r_h,
+        sol.r_l,
+        if s.stable { "stable" } else { "unstable" },
+        s.max_exponent,
+        args.samples,
+        args.fs
+    )
+    .map_err(HostError::Output)
 }
 
 fn export(args: &ExportArgs, out: &mut dyn Write) -> Result<(), HostError> {
@@ -278,6 +386,8 @@ fn export(args: &ExportArgs, out: &mut dyn Write) -> Result<(), HostError> {
             from: args.from,
             to: args.to,
             include_unstable: args.include_unstable,
+            indicator: !args.no_indicator,
+            ..SweepEnvelopeOptions::default()
         };
         from_sweep(&model, &opts)?
     };
@@ -323,7 +433,16 @@ fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
     let (Some(omega), Some(amp)) = (args.omega, args.amp) else {
         return super::runup::run(args.csv.as_deref(), args.out.as_deref(), &set, delta, out);
     };
-    let report = set.check_with_clearance(rotor, omega, amp, delta);
+    let mut report = set.check_with_clearance(rotor, omega, amp, delta);
+    if let Some(i) = args.indicator {
+        if rotor != Rotor::Hp {
+            return Err(HostError::InvalidOption {
+                option: "--indicator",
+                message: "the rub indicator is an HP quantity: use it with --rotor hp".into(),
+            });
+        }
+        report = set.with_indicator(report, i);
+    }
     let verdict = || match args.fail_on {
         Some(f) if f.fails(&report.condition) => Err(HostError::CheckFailed {
             condition: report.condition.clone(),
@@ -374,6 +493,25 @@ fn check(args: &CheckArgs, out: &mut dyn Write) -> Result<(), HostError> {
         )?;
     }
     w(out, format!("  condition: {}", report.condition_text))?;
+    if let (Some(i), Some(d)) = (&report.indicator, &report.diagnosis_text) {
+        let pred = i
+            .predicted
+            .as_ref()
+            .map_or("no predicted table in the file".into(), |p| {
+                format!(
+                    "{} the predicted interval (above by {:e}, below by {:e})",
+                    p.verdict, p.above, p.below
+                )
+            });
+        w(
+            out,
+            format!(
+                "  rub indicator {:e}: spectrum {} (threshold {:e}); {pred}",
+                i.value, i.spectrum, i.threshold
+            ),
+        )?;
+        w(out, format!("  diagnosis: {d}"))?;
+    }
     verdict()
 }
 
@@ -394,6 +532,20 @@ struct BandInfo {
     samples: usize,
     omega_min: Option<f64>,
     omega_max: Option<f64>,
+    /// Guard band \[m\] (format v2; 0 if none).
+    guard_band: f64,
+}
+
+#[derive(Serialize)]
+struct IndicatorInfo {
+    threshold: f64,
+    cells: usize,
+    omega_min: f64,
+    omega_max: f64,
+    max_hi: f64,
+    edges: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
 }
 
 #[derive(Serialize)]
@@ -403,6 +555,8 @@ struct FileInfo {
     precision: &'static str,
     crc32: String,
     bands: Vec<BandInfo>,
+    /// The predicted rub-indicator table (format v2), `null` if none.
+    indicator: Option<IndicatorInfo>,
 }
 
 fn info(args: &InfoArgs, out: &mut dyn Write) -> Result<(), HostError> {
@@ -411,7 +565,7 @@ fn info(args: &InfoArgs, out: &mut dyn Write) -> Result<(), HostError> {
     let crc = u32::from_le_bytes(bytes[bytes.len() - 4..].try_into().unwrap_or([0; 4]));
     let info = FileInfo {
         bytes: bytes.len(),
-        version: env::format::VERSION,
+        version: u16::from_le_bytes([bytes[4], bytes[5]]),
         precision: set.precision.name(),
         crc32: format!("{crc:#010x}"),
         bands: set
@@ -435,9 +589,20 @@ fn info(args: &InfoArgs, out: &mut dyn Write) -> Result<(), HostError> {
                     samples: b.sample_count(),
                     omega_min: range.map(|r| r.0),
                     omega_max: range.map(|r| r.1),
+                    guard_band: set.guard_band(b.id),
                 }
             })
             .collect(),
+        indicator: set.indicator.as_ref().map(|t| IndicatorInfo {
+            threshold: t.threshold,
+            cells: t.lo.len(),
+            omega_min: t.edges.first().copied().unwrap_or(f64::NAN),
+            omega_max: t.edges.last().copied().unwrap_or(f64::NAN),
+            max_hi: t.hi.iter().copied().fold(0.0, f64::max),
+            edges: t.edges.clone(),
+            lo: t.lo.clone(),
+            hi: t.hi.clone(),
+        }),
     };
     if args.json {
         let text = serde_json::to_string_pretty(&info).map_err(HostError::Json)?;
@@ -453,12 +618,13 @@ fn info(args: &InfoArgs, out: &mut dyn Write) -> Result<(), HostError> {
     );
     for b in &info.bands {
         s += &format!(
-            "band {}: {} sectors, {} samples, omega1 {:.3} .. {:.3} rad/s\n",
+            "band {}: {} sectors, {} samples, omega1 {:.3} .. {:.3} rad/s, guard band {:.4e} m\n",
             b.id,
             b.sectors.len(),
             b.samples,
             b.omega_min.unwrap_or(f64::NAN),
-            b.omega_max.unwrap_or(f64::NAN)
+            b.omega_max.unwrap_or(f64::NAN),
+            b.guard_band
         );
         for (k, sec) in b.sectors.iter().enumerate() {
             s += &format!(
@@ -466,6 +632,15 @@ fn info(args: &InfoArgs, out: &mut dyn Write) -> Result<(), HostError> {
                 sec.omega0, sec.r0, sec.a_scale, sec.samples, sec.alpha_first, sec.alpha_last
             );
         }
+    }
+    match &info.indicator {
+        Some(t) => {
+            s += &format!(
+                "rub indicator: {} cells over omega1 {:.3} .. {:.3} rad/s, largest predicted {:e}, healthy threshold {:e}\n",
+                t.cells, t.omega_min, t.omega_max, t.max_hi, t.threshold
+            );
+        }
+        None => s += "rub indicator: no predicted table\n",
     }
     write!(out, "{s}").map_err(HostError::Output)
 }

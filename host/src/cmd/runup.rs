@@ -12,9 +12,6 @@ use crate::envelope::EnvelopeSet;
 use crate::error::HostError;
 use crate::plot::{Color, LinePlot, RefLine, Series};
 
-/// Rub-indicator threshold of the spectral verdict (README, `measure`).
-pub const RUB_INDICATOR_THRESHOLD: f64 = 3e-7;
-
 /// One row of a run-up.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunRow {
@@ -56,22 +53,15 @@ pub fn parse_runup_csv(text: &str) -> Result<Vec<RunRow>, String> {
     Ok(rows)
 }
 
-/// The spectral verdict of a rub indicator: `rub` above the threshold,
-/// else `healthy`.
-pub fn spectrum_verdict(indicator: f64) -> &'static str {
-    if indicator > RUB_INDICATOR_THRESHOLD {
-        "rub"
-    } else {
-        "healthy"
-    }
-}
-
 /// The per-row verdict CSV: `row,omega1,r_h,rub_h,healthy_h,condition_h,
-/// r_l,rub_l,healthy_l,condition_l,rub_indicator,spectrum` (empty fields
-/// where a column was not given).
+/// r_l,rub_l,healthy_l,condition_l,rub_indicator,spectrum,diagnosis_h,
+/// indicator_predicted` (empty fields where a column was not given;
+/// `spectrum` against the file's threshold, `diagnosis_h` the combined
+/// amplitude + spectrum verdict, `indicator_predicted` the indicator
+/// against the file's predicted interval, `none` without a table).
 pub fn runup_csv(set: &EnvelopeSet, rows: &[RunRow], delta: f64) -> String {
     let mut s = String::from(
-        "row,omega1,r_h,rub_h,healthy_h,condition_h,r_l,rub_l,healthy_l,condition_l,rub_indicator,spectrum\n",
+        "row,omega1,r_h,rub_h,healthy_h,condition_h,r_l,rub_l,healthy_l,condition_l,rub_indicator,spectrum,diagnosis_h,indicator_predicted\n",
     );
     for (i, r) in rows.iter().enumerate() {
         let h = set.check_with_clearance(Rotor::Hp, r.omega1, r.r_h, delta);
@@ -86,8 +76,18 @@ pub fn runup_csv(set: &EnvelopeSet, rows: &[RunRow], delta: f64) -> String {
             None => ",,,".to_string(),
         };
         let sp = match r.rub_indicator {
-            Some(x) => format!("{x:e},{}", spectrum_verdict(x)),
-            None => ",".to_string(),
+            Some(x) => {
+                let d = set.with_indicator(h.clone(), x);
+                let i = d.indicator.as_ref();
+                format!(
+                    "{x:e},{},{},{}",
+                    i.map_or("none", |i| i.spectrum.as_str()),
+                    d.diagnosis.as_deref().unwrap_or("none"),
+                    i.and_then(|i| i.predicted.as_ref())
+                        .map_or("none", |p| p.verdict.as_str())
+                )
+            }
+            None => ",,,".to_string(),
         };
         s.push_str(&format!(
             "{},{},{:e},{},{},{},{lp},{sp}\n",

@@ -1,6 +1,7 @@
 //! The host's verdicts of a measured point against an [`EnvelopeSet`]
 //! (`dualrub envelope check`).
 
+use dualrub_core::envelope::spectrum::{check_indicator, diagnose};
 use dualrub_core::envelope::{self as env, BandId, Condition, Kind, Rotor, Verdict};
 use serde::{Deserialize, Serialize};
 
@@ -34,6 +35,40 @@ impl EnvelopeSet {
         report
     }
 
+    /// Adds the spectral side to a report of the HP rotor (the indicator
+    /// is the HP combination-tone energy): the measured rub `indicator`
+    /// against the threshold ([`EnvelopeSet::indicator_threshold`]) and the
+    /// predicted interval (v2 table, if any), and the combined
+    /// [`env::Diagnosis`] ([`diagnose`]).
+    pub fn with_indicator(&self, mut report: CheckReport, indicator: f64) -> CheckReport {
+        let threshold = self.indicator_threshold();
+        let predicted = self.indicator.as_ref().map(|t| {
+            let v = check_indicator(t, report.omega1, indicator);
+            let (above, below) = v.distances();
+            PredictedRecord {
+                verdict: v.code().to_string(),
+                above,
+                below,
+            }
+        });
+        let condition = parse_condition(&report.condition).unwrap_or(Condition::InvalidInput);
+        let d = diagnose(condition, indicator, threshold);
+        report.indicator = Some(IndicatorReport {
+            value: indicator,
+            threshold,
+            spectrum: if indicator > threshold {
+                "rub"
+            } else {
+                "healthy"
+            }
+            .to_string(),
+            predicted,
+        });
+        report.diagnosis = Some(d.code().to_string());
+        report.diagnosis_text = Some(d.to_string());
+        report
+    }
+
     /// The host's check of (ω1, amplitude) against the rub envelope and the
     /// healthy band of `rotor` (a missing band counts as `OutOfRange`),
     /// without the clearance (see [`EnvelopeSet::check_with_clearance`]).
@@ -60,8 +95,37 @@ impl EnvelopeSet {
             healthy: healthy.map(|(v, l)| VerdictRecord::new(v, l)),
             condition: condition.code().to_string(),
             condition_text: condition.to_string(),
+            indicator: None,
+            diagnosis: None,
+            diagnosis_text: None,
         }
     }
+}
+
+/// The measured rub indicator in `dualrub envelope check --indicator I
+/// --json` (key `indicator`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IndicatorReport {
+    /// The measured indicator \[-\].
+    pub value: f64,
+    /// The healthy-spectrum threshold used (the file's, or the default).
+    pub threshold: f64,
+    /// `rub` (value > threshold) or `healthy`.
+    pub spectrum: String,
+    /// Against the predicted interval of the file's indicator table
+    /// (`null` without one).
+    pub predicted: Option<PredictedRecord>,
+}
+
+/// The indicator against the predicted interval at the measured speed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PredictedRecord {
+    /// `inside`, `above`, `below`, `between`, `out_of_range`, `invalid_input`.
+    pub verdict: String,
+    /// Indicator − the nearest predicted value below it (0 if none) \[-\].
+    pub above: f64,
+    /// The nearest predicted value above it − indicator (0 if none) \[-\].
+    pub below: f64,
 }
 
 /// One band's verdict, as in `dualrub envelope check --json`.
@@ -111,6 +175,17 @@ pub struct CheckReport {
     pub condition: String,
     /// The condition in words.
     pub condition_text: String,
+    /// With `--indicator`: the spectral check (`null` without).
+    #[serde(default)]
+    pub indicator: Option<IndicatorReport>,
+    /// With `--indicator`: [`env::Diagnosis::code`] — the condition, or
+    /// `rub_spectral` where the amplitude looks healthy but the spectrum
+    /// shows rub (`null` without).
+    #[serde(default)]
+    pub diagnosis: Option<String>,
+    /// The diagnosis in words.
+    #[serde(default)]
+    pub diagnosis_text: Option<String>,
 }
 
 /// Parses a [`Condition::code`].

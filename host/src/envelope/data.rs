@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use dualrub_core::envelope::{
-    self as env, format, BandId, BandSource, EnvelopeFile, Kind, Precision, Rotor, SamplePoint,
-    SectorParams, SectorSource, Verdict,
+    self as env, format, BandId, BandSource, EnvelopeFile, Extension, IndicatorSlices,
+    IndicatorSource, Kind, Precision, Rotor, SamplePoint, SectorParams, SectorSource, Verdict,
 };
 use serde::{Deserialize, Serialize};
 
@@ -147,6 +147,69 @@ pub struct EnvelopeSet {
     pub precision: Precision,
     /// The bands (at most 16, ids unique).
     pub bands: Vec<BandData>,
+    /// Guard bands \[m\] (format v2): how much a band was widened beyond
+    /// the computed response band (e.g. by a UQ run's verified error),
+    /// in band order, only the non-zero ones. Set them with
+    /// [`EnvelopeSet::set_guard_band`].
+    #[serde(default)]
+    pub guard_bands: Vec<GuardBand>,
+    /// The predicted rub-indicator table (format v2), if any.
+    #[serde(default)]
+    pub indicator: Option<IndicatorTable>,
+}
+
+/// The guard band of one band (format v2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GuardBand {
+    /// The band.
+    #[serde(with = "band_id_serde")]
+    pub id: BandId,
+    /// Guard band \[m\], > 0.
+    pub metres: f64,
+}
+
+/// The predicted rub indicator per speed cell (format v2; see
+/// [`dualrub_core::envelope::spectrum`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IndicatorTable {
+    /// Rub-indicator threshold of a healthy spectrum \[-\] (> 0).
+    pub threshold: f64,
+    /// Cell edges ω_0 < … < ω_M \[rad/s\].
+    pub edges: Vec<f64>,
+    /// Smallest predicted indicator per cell.
+    pub lo: Vec<f64>,
+    /// Largest predicted indicator per cell.
+    pub hi: Vec<f64>,
+}
+
+impl IndicatorTable {
+    /// The table as the core's slices view.
+    pub fn slices(&self) -> IndicatorSlices<'_> {
+        IndicatorSlices {
+            edges: &self.edges,
+            lo: &self.lo,
+            hi: &self.hi,
+        }
+    }
+
+    fn rounded(&self, p: Precision) -> IndicatorTable {
+        let r = |v: &Vec<f64>| v.iter().map(|&x| p.round(x)).collect();
+        IndicatorTable {
+            threshold: p.round(self.threshold),
+            edges: r(&self.edges),
+            lo: r(&self.lo),
+            hi: r(&self.hi),
+        }
+    }
+}
+
+impl IndicatorSource for IndicatorTable {
+    fn cell_count(&self) -> usize {
+        self.lo.len()
+    }
+    fn cell(&self, j: usize) -> Option<env::IndicatorCell> {
+        self.slices().cell(j)
+    }
 }
 
 mod precision_serde {
@@ -182,12 +245,84 @@ impl EnvelopeSet {
                 sectors: b.sectors.iter().map(|s| s.rounded(precision)).collect(),
             })
             .collect();
-        let set = EnvelopeSet { precision, bands };
+        let set = EnvelopeSet {
+            precision,
+            bands,
+            guard_bands: Vec::new(),
+            indicator: None,
+        };
         set.to_bytes()?;
         Ok(set)
     }
 
-    /// The version-1 file (spec: [`dualrub_core::envelope::format`]).
+    /// Sets the guard band of band `id` to `metres` (≥ 0, rounded to the
+    /// file precision; 0 removes it). The file becomes format v2. The band
+    /// itself is not changed: widen it first, then record by how much.
+    pub fn set_guard_band(&mut self, id: BandId, metres: f64) -> Result<(), HostError> {
+        if !(metres.is_finite() && metres >= 0.0) {
+            return Err(HostError::EnvelopeBuild {
+                message: format!("guard band of {id}: {metres} m is not finite and >= 0"),
+            });
+        }
+        let Some(order) = self.bands.iter().position(|b| b.id == id) else {
+            return Err(HostError::EnvelopeBuild {
+                message: format!("guard band of {id}: no such band"),
+            });
+        };
+        self.guard_bands.retain(|g| g.id != id);
+        let metres = self.precision.round(metres);
+        if metres > 0.0 {
+            let at = self
+                .guard_bands
+                .iter()
+                .position(|g| self.bands.iter().position(|b| b.id == g.id) > Some(order))
+                .unwrap_or(self.guard_bands.len());
+            self.guard_bands.insert(at, GuardBand { id, metres });
+        }
+        Ok(())
+    }
+
+    /// The guard band of band `id` \[m\] (0 if none).
+    pub fn guard_band(&self, id: BandId) -> f64 {
+        self.guard_bands
+            .iter()
+            .find(|g| g.id == id)
+            .map_or(0.0, |g| g.metres)
+    }
+
+    /// Sets the predicted rub-indicator table (rounded to the file
+    /// precision, validated by encoding); the file becomes format v2.
+    pub fn set_indicator(&mut self, table: IndicatorTable) -> Result<(), HostError> {
+        let old = self.indicator.replace(table.rounded(self.precision));
+        if let Err(e) = self.to_bytes() {
+            self.indicator = old;
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    /// The rub-indicator threshold of a healthy spectrum: the file's (v2),
+    /// else [`super::DEFAULT_INDICATOR_THRESHOLD`].
+    pub fn indicator_threshold(&self) -> f64 {
+        self.indicator
+            .as_ref()
+            .map(|t| t.threshold)
+            .filter(|&t| t > 0.0)
+            .unwrap_or(super::DEFAULT_INDICATOR_THRESHOLD)
+    }
+
+    /// The format version [`EnvelopeSet::to_bytes`] writes: 2 with guard
+    /// bands or an indicator table, else 1 (readable by v1 readers).
+    pub fn version(&self) -> u16 {
+        if self.guard_bands.is_empty() && self.indicator.is_none() {
+            1
+        } else {
+            2
+        }
+    }
+
+    /// The file (spec: [`dualrub_core::envelope::format`]), version
+    /// [`EnvelopeSet::version`].
     pub fn to_bytes(&self) -> Result<Vec<u8>, HostError> {
         for s in self.bands.iter().flat_map(|b| &b.sectors) {
             if s.rho_lo.len() != s.alpha.len() || s.rho_hi.len() != s.alpha.len() {
@@ -202,10 +337,23 @@ impl EnvelopeSet {
                 });
             }
         }
-        let len = format::encoded_len(self.precision, &self.bands)
-            .ok_or_else(|| format_error(env::FormatError::TooLarge { len: u32::MAX }))?;
+        let too_large = || format_error(env::FormatError::TooLarge { len: u32::MAX });
+        if self.version() == 1 {
+            let len = format::encoded_len(self.precision, &self.bands).ok_or_else(too_large)?;
+            let mut out = vec![0u8; len];
+            format::encode(self.precision, &self.bands, &mut out).map_err(format_error)?;
+            return Ok(out);
+        }
+        let guards: Vec<f64> = self.bands.iter().map(|b| self.guard_band(b.id)).collect();
+        let ext = Extension {
+            guard_bands: &guards,
+            threshold: self.indicator.as_ref().map_or(0.0, |t| t.threshold),
+            indicator: self.indicator.as_ref().map(|t| t.slices()),
+        };
+        let len =
+            format::encoded_len_v2(self.precision, &self.bands, &ext).ok_or_else(too_large)?;
         let mut out = vec![0u8; len];
-        format::encode(self.precision, &self.bands, &mut out).map_err(format_error)?;
+        format::encode_v2(self.precision, &self.bands, &ext, &mut out).map_err(format_error)?;
         Ok(out)
     }
 
@@ -234,9 +382,30 @@ impl EnvelopeSet {
                     .collect(),
             })
             .collect();
+        let guard_bands = (0..file.band_count())
+            .filter_map(|i| {
+                let id = file.band(i)?.id();
+                let metres = file.guard_band(i);
+                (metres > 0.0).then_some(GuardBand { id, metres })
+            })
+            .collect();
+        let indicator = file.indicator().map(|t| {
+            let cells: Vec<env::IndicatorCell> =
+                (0..t.cell_count()).filter_map(|j| t.cell(j)).collect();
+            let mut edges: Vec<f64> = cells.iter().map(|c| c.omega_lo).collect();
+            edges.extend(cells.last().map(|c| c.omega_hi));
+            IndicatorTable {
+                threshold: file.indicator_threshold().unwrap_or(0.0),
+                edges,
+                lo: cells.iter().map(|c| c.lo).collect(),
+                hi: cells.iter().map(|c| c.hi).collect(),
+            }
+        });
         Ok(EnvelopeSet {
             precision: file.precision(),
             bands,
+            guard_bands,
+            indicator,
         })
     }
 

@@ -30,12 +30,13 @@
 
 mod check;
 mod data;
+pub mod spectrum;
 mod sweep;
 mod uq;
 mod uq_dir;
 
-pub use check::{parse_condition, CheckReport, VerdictRecord};
-pub use data::{parse_band_id, BandData, EnvelopeSet, SectorData};
+pub use check::{parse_condition, CheckReport, IndicatorReport, PredictedRecord, VerdictRecord};
+pub use data::{parse_band_id, BandData, EnvelopeSet, GuardBand, IndicatorTable, SectorData};
 pub use sweep::{
     from_sweep, polar_sectors, stable_runs, sweep_curves, ResponsePoint, SweepCurves,
     SweepEnvelopeOptions,
@@ -44,6 +45,10 @@ pub use uq::{band_from_uq, from_uq_case, from_uq_result, healthy_band_for_uq, Uq
 pub use uq_dir::from_uq_dir;
 
 pub use crate::pai::polyline::{origin_speeds, split_at_level, Part};
+
+/// Rub-indicator threshold of a healthy spectrum when a file stores none
+/// (README, `measure`: white noise and leakage stay below it).
+pub const DEFAULT_INDICATOR_THRESHOLD: f64 = 3e-7;
 
 /// The paper's amplitude factor: 500 rad/s per mm = 5e5 rad/s per m.
 pub const DEFAULT_A_SCALE: f64 = 5e5;

@@ -46,6 +46,13 @@ pub struct SweepEnvelopeOptions {
     /// rub envelope covers the stable stretches only, each closed at its
     /// located stability change ([`stable_runs`]).
     pub include_unstable: bool,
+    /// Also store the predicted rub-indicator table (format v2,
+    /// [`super::spectrum::indicator_table`]) of the rub model's steady
+    /// states (the stable ones unless `include_unstable`), widened by
+    /// `margin`. Default `true`.
+    pub indicator: bool,
+    /// Cell width of the indicator table \[rad/s\] (default 5).
+    pub indicator_cell: f64,
 }
 
 impl Default for SweepEnvelopeOptions {
@@ -59,6 +66,8 @@ impl Default for SweepEnvelopeOptions {
             from: 0.0,
             to: 1500.0,
             include_unstable: false,
+            indicator: true,
+            indicator_cell: 5.0,
         }
     }
 }
@@ -357,7 +366,36 @@ pub fn from_sweep(
             bands.push(BandData { id, sectors });
         }
     }
-    EnvelopeSet::new(opts.precision, bands)
+    let mut set = EnvelopeSet::new(opts.precision, bands)?;
+    if opts.indicator {
+        let kept: Vec<bool> = if opts.include_unstable {
+            vec![true; rub_branch.points.len()]
+        } else {
+            crate::stability::assess_path(model, &rub_branch.points)?
+                .iter()
+                .map(|s| s.stable)
+                .collect()
+        };
+        let pts: Vec<super::spectrum::IndicatorPoint> = rub_branch
+            .points
+            .iter()
+            .zip(&kept)
+            .map(|(p, &k)| (p.omega1, crate::uq::indicator::of_condensed(&p.u), k))
+            .collect();
+        let table = super::spectrum::indicator_table(
+            &pts,
+            opts.from,
+            opts.to,
+            opts.indicator_cell,
+            opts.margin,
+            super::DEFAULT_INDICATOR_THRESHOLD,
+        )
+        .map_err(|message| HostError::EnvelopeBuild {
+            message: format!("rub-indicator table: {message}"),
+        })?;
+        set.set_indicator(table)?;
+    }
+    Ok(set)
 }
 
 // ---------------------------------------------------------------------------

@@ -24,6 +24,7 @@
 pub mod chebyshev;
 pub mod checkpoint;
 pub mod exact;
+pub mod indicator;
 pub mod interval;
 pub mod ism;
 pub mod output;

@@ -15,6 +15,8 @@ pub enum Count {
     Sectors,
     /// Samples (of a sector, or in all).
     Samples,
+    /// Cells of the rub-indicator table (version 2).
+    Cells,
 }
 
 impl Count {
@@ -23,6 +25,7 @@ impl Count {
             Count::Bands => "band",
             Count::Sectors => "sector",
             Count::Samples => "sample",
+            Count::Cells => "indicator cell",
         }
     }
 }
@@ -51,6 +54,18 @@ pub enum ValueError {
     RhoHi,
     /// Fewer values than samples (in-memory arrays of unequal length).
     Missing,
+    /// A guard band not finite or < 0 (version 2).
+    GuardBand,
+    /// The indicator threshold not finite or < 0 (version 2).
+    Threshold,
+    /// An indicator cell edge not finite (version 2).
+    CellOmega,
+    /// Indicator cell edges not strictly increasing (version 2).
+    CellNotIncreasing,
+    /// I_lo not finite or < 0 (version 2).
+    IndicatorLo,
+    /// I_hi not finite or < I_lo (version 2).
+    IndicatorHi,
 }
 
 impl ValueError {
@@ -66,6 +81,12 @@ impl ValueError {
             ValueError::RhoLo => "rho_lo is not finite and >= 0",
             ValueError::RhoHi => "rho_hi is not finite and >= rho_lo",
             ValueError::Missing => "value arrays of unequal length",
+            ValueError::GuardBand => "guard band is not finite and >= 0",
+            ValueError::Threshold => "indicator threshold is not finite and >= 0",
+            ValueError::CellOmega => "indicator cell edge is not finite",
+            ValueError::CellNotIncreasing => "indicator cell edges are not strictly increasing",
+            ValueError::IndicatorLo => "indicator_lo is not finite and >= 0",
+            ValueError::IndicatorHi => "indicator_hi is not finite and >= indicator_lo",
         }
     }
 }
@@ -181,6 +202,13 @@ pub enum FormatError {
     /// An f64 file cannot be loaded into f32 storage (verdicts would differ
     /// from the host's).
     PrecisionLoss,
+    /// An invalid value of the version-2 extension.
+    BadExtension {
+        /// Band index (guard bands) or cell index (indicator table).
+        index: u32,
+        /// What is wrong.
+        what: ValueError,
+    },
     /// The output buffer of `encode` has the wrong size.
     BufferSize {
         /// Needed \[bytes\].
@@ -203,7 +231,7 @@ impl fmt::Display for FormatError {
             FormatError::UnsupportedVersion { found } => {
                 write!(
                     f,
-                    "unsupported format version {found} (this reader: {VERSION})"
+                    "unsupported format version {found} (this reader: 1 ..= {VERSION})"
                 )
             }
             FormatError::TrailingBytes { declared, found } => {
@@ -258,6 +286,9 @@ impl fmt::Display for FormatError {
             ),
             FormatError::PrecisionLoss => {
                 f.write_str("an f64 envelope cannot be loaded into f32 storage")
+            }
+            FormatError::BadExtension { index, what } => {
+                write!(f, "extension entry {index}: {}", what.text())
             }
             FormatError::BufferSize { needed, found } => {
                 write!(f, "output buffer has {found} bytes, needs {needed}")

@@ -1,5 +1,5 @@
-//! The binary envelope format, version 1: parser (full validation, no
-//! copy), read-in-place views, and a writer into a caller buffer.
+//! The binary envelope format, versions 1 and 2: parser (full validation,
+//! no copy), read-in-place views, and a writer into a caller buffer.
 //!
 //! All integers and values are **little-endian**; values are IEEE-754 f32
 //! or f64 (one width per file, `W` = 4 or 8 bytes). Offsets in bytes.
@@ -7,7 +7,7 @@
 //! ```text
 //! header (24 bytes)
 //!   0  [u8; 4] magic "DREV"
-//!   4  u16     version = 1
+//!   4  u16     version = 1 or 2
 //!   6  u8      W: value width, 4 (f32) or 8 (f64)
 //!   7  u8      B: band count, 1 ..= 16
 //!   8  u32     L: file length in bytes, CRC included
@@ -28,29 +28,50 @@
 //!   +3W  W × n   α_j \[rad\]: strictly increasing, |α| ≤ 4π, steps < π, span ≤ 2π
 //!        W × n   ρ_lo,j \[rad/s\]: ≥ 0
 //!        W × n   ρ_hi,j \[rad/s\]: ≥ ρ_lo,j
+//! extension (version 2 only), right after the last band
+//!   W × B       guard band g_b \[m\] of band b (file order): finite, ≥ 0, 0 = none
+//!   W           I_thr: rub-indicator threshold of a healthy spectrum: finite, ≥ 0, 0 = none
+//!   u32         M: rub-indicator cells, 0 ..= 4096 (0 = no table; then nothing follows)
+//!   u32         reserved, 0
+//!   W × (M+1)   cell edges ω_0 < ω_1 < … < ω_M \[rad/s\], finite
+//!   W × M       I_lo,j ≥ 0: smallest predicted rub indicator in cell j = [ω_j, ω_j+1]
+//!   W × M       I_hi,j ≥ I_lo,j: largest
 //! trailer
 //!  L−4 u32     CRC-32/ISO-HDLC of bytes 0 .. L−4
 //! ```
 //!
 //! A sector takes 8 + (3 + 3n)·W bytes, a band 8 + Σ sectors; the bands
+//! (and in version 2 the extension, (B + 1 + 3M + [M > 0])·W + 8 bytes)
 //! must end exactly at L − 4, (rotor, kind) is unique, all values finite.
 //! Validation order: length ≥ 28, magic, version, L vs the slice length
 //! (and ≤ 64 MiB), CRC, then header fields and the structure with every
 //! value. Any violation is a [`FormatError`]; parsing never panics and never
 //! reads outside the slice (every read is a checked `get`).
+//!
+//! **Version 2** keeps version 1's layout up to the last band and adds the
+//! extension: a **guard band** per band (how much the band was widened
+//! beyond the computed response band, e.g. by the verified error of a UQ
+//! surrogate — information for the reader; the checks use the stored band
+//! as it is) and the predicted **rub indicator** per speed cell with the
+//! healthy-spectrum threshold ([`crate::envelope::spectrum`]). The parser
+//! reads both versions (a version-1 file has no guard bands, threshold or
+//! table); [`encode`] writes version 1, [`encode_v2`] version 2.
 
 mod error;
+mod ext;
 mod read;
 mod write;
 
 pub use error::{Count, FormatError, ValueError};
+pub use ext::{Extension, FileIndicator};
 pub use read::{EnvelopeFile, FileBand, FileSector};
-pub use write::{encode, encoded_len};
+pub use write::{encode, encode_v2, encoded_len, encoded_len_v2};
 
 /// The magic bytes.
 pub const MAGIC: [u8; 4] = *b"DREV";
-/// The format version this parser reads and the writer writes.
-pub const VERSION: u16 = 1;
+/// The newest format version: the parser reads 1 ..= `VERSION`;
+/// [`encode`] writes 1, [`encode_v2`] writes 2.
+pub const VERSION: u16 = 2;
 /// File header length.
 pub const HEADER_LEN: usize = 24;
 /// Band header length.

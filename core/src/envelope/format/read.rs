@@ -1,6 +1,7 @@
 //! The parser ([`EnvelopeFile::parse`], full validation, no copy) and the
 //! read-in-place views of a file, its bands and sectors.
 
+use super::ext::{parse_ext, ExtInfo, FileIndicator};
 use super::*;
 use crate::crc::crc32;
 use crate::envelope::{
@@ -13,6 +14,9 @@ use crate::envelope::{
 pub struct EnvelopeFile<'a> {
     /// Header and bands (CRC excluded).
     body: &'a [u8],
+    version: u16,
+    /// The version-2 extension (`None` in version 1).
+    ext: Option<ExtInfo>,
     width: u8,
     bands: u8,
     sectors: u32,
@@ -61,7 +65,7 @@ impl<'a> EnvelopeFile<'a> {
             return Err(FormatError::BadMagic);
         }
         let version = u16_at(bytes, 4).unwrap_or(0);
-        if version != VERSION {
+        if !(1..=VERSION).contains(&version) {
             return Err(FormatError::UnsupportedVersion { found: version });
         }
         let declared = u32_at(bytes, 8).unwrap_or(0) as usize;
@@ -196,7 +200,12 @@ impl<'a> EnvelopeFile<'a> {
                 at = end;
             }
         }
-        if at != crc_at {
+        let ext = if version >= 2 {
+            Some(parse_ext(body, at, width, bands as usize, len)?)
+        } else {
+            None
+        };
+        if ext.is_none() && at != crc_at {
             return Err(FormatError::LengthMismatch {
                 end: at as u32,
                 crc_at: crc_at as u32,
@@ -218,6 +227,8 @@ impl<'a> EnvelopeFile<'a> {
         }
         Ok(EnvelopeFile {
             body,
+            version,
+            ext,
             width,
             bands,
             sectors: sectors_declared,
@@ -228,6 +239,34 @@ impl<'a> EnvelopeFile<'a> {
     /// Value precision of the file.
     pub fn precision(&self) -> Precision {
         Precision::from_width(self.width).unwrap_or(Precision::F64)
+    }
+
+    /// The file's format version (1 or 2).
+    pub fn version(&self) -> u16 {
+        self.version
+    }
+
+    /// Guard band of band `i` \[m\] (0 in version 1 and past the end).
+    pub fn guard_band(&self, i: usize) -> f64 {
+        let (Some(e), true) = (self.ext, i < self.band_count()) else {
+            return 0.0;
+        };
+        let w = self.width as usize;
+        value_at(self.body, e.at as usize + i * w, w).unwrap_or(0.0)
+    }
+
+    /// The stored rub-indicator threshold of a healthy spectrum (`None` in
+    /// version 1 or when 0 = none is stored).
+    pub fn indicator_threshold(&self) -> Option<f64> {
+        let e = self.ext?;
+        let w = self.width as usize;
+        let t = value_at(self.body, e.at as usize + self.band_count() * w, w)?;
+        (t > 0.0).then_some(t)
+    }
+
+    /// The rub-indicator table (`None` in version 1 or without one).
+    pub fn indicator(&self) -> Option<FileIndicator<'a>> {
+        FileIndicator::at(self.body, self.ext?, self.width, self.band_count())
     }
 
     /// Number of bands.

@@ -1,7 +1,9 @@
 //! The writer: [`encoded_len`] and [`encode`] into a caller buffer.
 
+use super::ext::{ext_len, Extension};
 use super::*;
 use crate::crc::Crc32;
+use crate::envelope::spectrum::IndicatorSource;
 use crate::envelope::{BandSource, Precision, SectorSource};
 
 // Writer
@@ -41,6 +43,36 @@ impl Out<'_> {
             Precision::F64 => self.put(&v.to_le_bytes()),
         }
     }
+    /// The version-2 extension (layout in the module docs).
+    fn ext(&mut self, p: Precision, e: &Extension<'_>, bands: usize) {
+        for b in 0..bands {
+            self.value(p, e.guard_bands.get(b).copied().unwrap_or(f64::NAN));
+        }
+        self.value(p, e.threshold);
+        let cells = e.indicator.map_or(0, |t| t.cell_count());
+        self.put(&(cells as u32).to_le_bytes());
+        self.put(&0u32.to_le_bytes());
+        if let Some(t) = e.indicator {
+            for v in t.edges.iter().chain(t.lo).chain(t.hi) {
+                self.value(p, *v);
+            }
+        }
+    }
+}
+
+/// Bytes of the version-2 file holding `bands` and `ext` (`None` on
+/// overflow).
+pub fn encoded_len_v2<B: BandSource>(
+    precision: Precision,
+    bands: &[B],
+    ext: &Extension<'_>,
+) -> Option<usize> {
+    let cells = ext.indicator.map_or(0, |t| t.cell_count());
+    encoded_len(precision, bands)?.checked_add(ext_len(
+        bands.len(),
+        cells,
+        precision.width() as usize,
+    )?)
 }
 
 /// Writes `bands` as a version-1 file into `out`, which must be exactly
@@ -52,13 +84,59 @@ pub fn encode<B: BandSource>(
     bands: &[B],
     out: &mut [u8],
 ) -> Result<usize, FormatError> {
+    encode_impl(precision, bands, None, out)
+}
+
+/// Writes `bands` and the extension `ext` as a version-2 file into `out`,
+/// which must be exactly [`encoded_len_v2`] bytes (`ext.guard_bands` one
+/// per band); values are rounded to `precision`, then the file is parsed
+/// back (every value validated); returns the length.
+pub fn encode_v2<B: BandSource>(
+    precision: Precision,
+    bands: &[B],
+    ext: &Extension<'_>,
+    out: &mut [u8],
+) -> Result<usize, FormatError> {
+    if ext.guard_bands.len() != bands.len() {
+        return Err(FormatError::BadExtension {
+            index: sat32(ext.guard_bands.len()),
+            what: ValueError::Missing,
+        });
+    }
+    if let Some(t) = ext.indicator {
+        if t.edges.len() != t.lo.len() + 1 || t.hi.len() != t.lo.len() {
+            return Err(FormatError::BadExtension {
+                index: sat32(t.lo.len()),
+                what: ValueError::Missing,
+            });
+        }
+        if t.lo.is_empty() || t.lo.len() > crate::envelope::spectrum::MAX_CELLS {
+            return Err(FormatError::BadCount {
+                what: Count::Cells,
+                found: sat32(t.lo.len()),
+            });
+        }
+    }
+    encode_impl(precision, bands, Some(ext), out)
+}
+
+fn encode_impl<B: BandSource>(
+    precision: Precision,
+    bands: &[B],
+    ext: Option<&Extension<'_>>,
+    out: &mut [u8],
+) -> Result<usize, FormatError> {
     if bands.is_empty() || bands.len() > MAX_BANDS {
         return Err(FormatError::BadCount {
             what: Count::Bands,
             found: sat32(bands.len()),
         });
     }
-    let needed = encoded_len(precision, bands).ok_or(FormatError::TooLarge { len: u32::MAX })?;
+    let needed = match ext {
+        None => encoded_len(precision, bands),
+        Some(e) => encoded_len_v2(precision, bands, e),
+    }
+    .ok_or(FormatError::TooLarge { len: u32::MAX })?;
     if needed > MAX_FILE_LEN {
         return Err(FormatError::TooLarge { len: sat32(needed) });
     }
@@ -92,7 +170,8 @@ pub fn encode<B: BandSource>(
     }
     let mut o = Out { buf: out, at: 0 };
     o.put(&MAGIC);
-    o.put(&VERSION.to_le_bytes());
+    let version: u16 = if ext.is_some() { 2 } else { 1 };
+    o.put(&version.to_le_bytes());
     o.put(&[precision.width(), bands.len() as u8]);
     o.put(&(needed as u32).to_le_bytes());
     o.put(&(sectors as u32).to_le_bytes());
@@ -122,6 +201,9 @@ pub fn encode<B: BandSource>(
                 o.value(precision, s.sample(j).map_or(f64::NAN, |q| q.rho_hi));
             }
         }
+    }
+    if let Some(e) = ext {
+        o.ext(precision, e, bands.len());
     }
     let body_len = o.at;
     let mut crc = Crc32::new();

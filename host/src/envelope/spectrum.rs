@@ -1,0 +1,136 @@
+//! The predicted rub-indicator table of an envelope (format v2) from a
+//! response path: per speed cell the range of the indicator of the
+//! harmonic-balance steady states in it ([`crate::uq::indicator`], the
+//! core's definition, so that it is the quantity `measure` finds), widened
+//! by a margin.
+
+use super::IndicatorTable;
+
+/// One steady state of a path: (ω1 \[rad/s\], rub indicator \[-\], kept).
+/// `kept` = it counts (e.g. stable); a segment between two kept points
+/// counts in every cell it crosses.
+pub type IndicatorPoint = (f64, f64, bool);
+
+/// The table over `from..=to` in cells of `cell` rad/s (the last one
+/// shorter) from the path `points` (path order): cell j holds the smallest
+/// and the largest indicator of every kept point in it and of both ends of
+/// every kept segment that meets it (so a cell between two path points is
+/// covered conservatively), then widened by the relative amplitude margin
+/// m: [I_lo·((1 − m)/(1 + m))², I_hi·((1 + m)/(1 − m))²] — the indicator is
+/// a ratio of squared amplitudes, each allowed ±m. A cell no kept point or
+/// segment meets gets [0, 0]. Neighbouring cells with equal intervals are
+/// merged (e.g. the contact-free stretches, where the indicator is 0).
+pub fn indicator_table(
+    points: &[IndicatorPoint],
+    from: f64,
+    to: f64,
+    cell: f64,
+    margin: f64,
+    threshold: f64,
+) -> Result<IndicatorTable, String> {
+    if !(from.is_finite() && to.is_finite() && to > from) {
+        return Err(format!("speed range {from}..{to} is empty"));
+    }
+    if !(cell.is_finite() && cell > 0.0) {
+        return Err(format!("cell width {cell} must be > 0"));
+    }
+    if !(margin.is_finite() && (0.0..1.0).contains(&margin)) {
+        return Err(format!("margin {margin} must be in [0, 1)"));
+    }
+    let n = ((to - from) / cell).ceil().max(1.0) as usize;
+    if n > dualrub_core::envelope::spectrum::MAX_CELLS {
+        return Err(format!(
+            "{n} cells of {cell} rad/s over {from}..{to}: at most {}",
+            dualrub_core::envelope::spectrum::MAX_CELLS
+        ));
+    }
+    let edge = |j: usize| if j >= n { to } else { from + j as f64 * cell };
+    let mut lo = vec![f64::INFINITY; n];
+    let mut hi = vec![f64::NEG_INFINITY; n];
+    let mut take = |w0: f64, w1: f64, vals: &[f64]| {
+        for j in 0..n {
+            if w1 >= edge(j) && w0 <= edge(j + 1) {
+                for &v in vals {
+                    lo[j] = lo[j].min(v);
+                    hi[j] = hi[j].max(v);
+                }
+            }
+        }
+    };
+    for &(w, i, kept) in points {
+        if kept {
+            take(w, w, &[i]);
+        }
+    }
+    for s in points.windows(2) {
+        let ((w0, i0, k0), (w1, i1, k1)) = (s[0], s[1]);
+        if k0 && k1 {
+            take(w0.min(w1), w0.max(w1), &[i0, i1]);
+        }
+    }
+    let widen = ((1.0 + margin) / (1.0 - margin)).powi(2);
+    let mut t = IndicatorTable {
+        threshold,
+        edges: vec![from],
+        lo: Vec::new(),
+        hi: Vec::new(),
+    };
+    for j in 0..n {
+        let (l, h) = if lo[j] <= hi[j] {
+            (lo[j] / widen, hi[j] * widen)
+        } else {
+            (0.0, 0.0)
+        };
+        if t.lo.last() == Some(&l) && t.hi.last() == Some(&h) {
+            *t.edges.last_mut().unwrap_or(&mut 0.0) = edge(j + 1);
+        } else {
+            t.lo.push(l);
+            t.hi.push(h);
+            t.edges.push(edge(j + 1));
+        }
+    }
+    Ok(t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cells_cover_the_path_and_merge() {
+        // A path 0..100 rad/s: indicator 0 up to 40, then rising linearly
+        // to 1e-3 at 100; an unkept point in the middle does not count.
+        let pts: Vec<IndicatorPoint> = (0..=20)
+            .map(|k| {
+                let w = 5.0 * k as f64;
+                let i = if w <= 40.0 {
+                    0.0
+                } else {
+                    1e-3 * (w - 40.0) / 60.0
+                };
+                (w, i, k != 15)
+            })
+            .collect();
+        let t = indicator_table(&pts, 0.0, 100.0, 10.0, 0.05, 3e-7).unwrap();
+        // 0..40 merged into one zero cell, then one cell per 10 rad/s.
+        assert_eq!(t.edges[0], 0.0);
+        assert_eq!(t.edges[1], 40.0);
+        assert_eq!(*t.edges.last().unwrap(), 100.0);
+        assert_eq!(t.lo.len(), t.edges.len() - 1);
+        assert_eq!((t.lo[0], t.hi[0]), (0.0, 0.0));
+        let widen = (1.05f64 / 0.95).powi(2);
+        // Every kept path value lies in its cell (the margin aside).
+        for &(w, i, kept) in &pts {
+            if !kept {
+                continue;
+            }
+            let j = t.edges.partition_point(|&e| e <= w).clamp(1, t.lo.len()) - 1;
+            assert!(t.lo[j] <= i && i <= t.hi[j], "{w}: {i} not in cell {j}");
+        }
+        // The cell 70..80 without the unkept point 75 still holds the
+        // segments' ends 70 and 80 (not 75: those segments are dropped).
+        let j = t.edges.iter().position(|&e| e == 70.0).unwrap();
+        assert!((t.hi[j] - 1e-3 * 40.0 / 60.0 * widen).abs() < 1e-15);
+        assert!(indicator_table(&pts, 0.0, 100.0, 0.0, 0.05, 3e-7).is_err());
+    }
+}
