@@ -112,9 +112,11 @@ mod tests {
             })
             .collect();
         let t = indicator_table(&pts, 0.0, 100.0, 10.0, 0.05, 3e-7).unwrap();
-        // 0..40 merged into one zero cell, then one cell per 10 rad/s.
+        // 0..30 merged into one zero cell (the cell 30..40 touches the
+        // segment 40..45 at its edge, so it holds I(45) > 0: conservative),
+        // then one cell per 10 rad/s.
         assert_eq!(t.edges[0], 0.0);
-        assert_eq!(t.edges[1], 40.0);
+        assert_eq!(t.edges[1], 30.0);
         assert_eq!(*t.edges.last().unwrap(), 100.0);
         assert_eq!(t.lo.len(), t.edges.len() - 1);
         assert_eq!((t.lo[0], t.hi[0]), (0.0, 0.0));
@@ -127,10 +129,12 @@ mod tests {
             let j = t.edges.partition_point(|&e| e <= w).clamp(1, t.lo.len()) - 1;
             assert!(t.lo[j] <= i && i <= t.hi[j], "{w}: {i} not in cell {j}");
         }
-        // The cell 70..80 without the unkept point 75 still holds the
-        // segments' ends 70 and 80 (not 75: those segments are dropped).
+        // The cell 70..80 (unkept point 75 and its two segments dropped)
+        // holds the ends of the segments touching its edges: 65..70 and
+        // 80..85, so [I(65), I(85)] widened by the margin.
         let j = t.edges.iter().position(|&e| e == 70.0).unwrap();
-        assert!((t.hi[j] - 1e-3 * 40.0 / 60.0 * widen).abs() < 1e-15);
+        assert!((t.hi[j] - 1e-3 * 45.0 / 60.0 * widen).abs() < 1e-15);
+        assert!((t.lo[j] - 1e-3 * 25.0 / 60.0 / widen).abs() < 1e-15);
         assert!(indicator_table(&pts, 0.0, 100.0, 0.0, 0.05, 3e-7).is_err());
     }
 }
