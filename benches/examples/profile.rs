@@ -4,7 +4,9 @@
 //!
 //! Modes: `newton64`, `newton32` (one Newton solve at 1100 rad/s from the
 //! linear guess, repeated), `sweep` (the default 0–1500 rad/s sweep),
-//! `periodic` (the periodic sub-problem: e2 = 0, δ = 2.6e-4, 300–1500 rad/s).
+//! `periodic` (the periodic sub-problem: e2 = 0, δ = 2.6e-4, 300–1500 rad/s),
+//! `uq` (the sweep of one UQ / ISM sample: the reference rotor with the UQ
+//! step cap, `dualrub::uq::uq_sweep_settings`).
 
 use dualrub::continuation::{sweep, Silent, SweepSettings};
 use dualrub_benches::periodic_model;
@@ -57,6 +59,19 @@ fn main() {
                     "{} points ({} continuation), {} factorisations",
                     b.points.len(),
                     b.stats.continuation_points,
+                    b.stats.factorisations
+                );
+            }
+        }
+        "uq" => {
+            let settings = dualrub::uq::uq_sweep_settings();
+            for _ in 0..reps {
+                let b = sweep(&model, &settings, &mut Silent);
+                eprintln!(
+                    "{} points ({} continuation), {} Newton iterations, {} factorisations",
+                    b.points.len(),
+                    b.stats.continuation_points,
+                    b.stats.newton_iterations,
                     b.stats.factorisations
                 );
             }
