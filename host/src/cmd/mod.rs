@@ -17,6 +17,7 @@ pub(crate) mod cases;
 pub(crate) mod envelope;
 pub(crate) mod ism;
 pub(crate) mod measure;
+pub(crate) mod probe_record;
 pub(crate) mod runup;
 pub(crate) mod simulate;
 pub(crate) mod solve;
