@@ -58,7 +58,7 @@ pub fn sample_rho_assessed(
 
 /// The sample's sweep and curve only (ρ left empty), with the unstable
 /// stretches of its path ([`stable::unstable_stretches`], carried by
-/// [`ism::encode`]) for bounds over stable solutions.
+/// [`super::ism::encode`]) for bounds over stable solutions.
 pub fn sample_sweep(
     space: &IntervalModel,
     nom: &Nominal,

@@ -41,7 +41,7 @@
 //! ```
 //!
 //! A sector takes 8 + (3 + 3n)·W bytes, a band 8 + Σ sectors; the bands
-//! (and in version 2 the extension, (B + 1 + 3M + [M > 0])·W + 8 bytes)
+//! (and in version 2 the extension, `(B + 1 + 3M + [M > 0])·W + 8` bytes)
 //! must end exactly at L − 4, (rotor, kind) is unique, all values finite.
 //! Validation order: length ≥ 28, magic, version, L vs the slice length
 //! (and ≤ 64 MiB), CRC, then header fields and the structure with every
