@@ -168,6 +168,7 @@ fn decode(space: &IntervalModel, bytes: &[u8]) -> Result<Nominal, HostError> {
         rho_solve: [Vec::new(), Vec::new()],
         solve_residual: [0.0; 2],
         solve_unsolved: [0; 2],
+        unstable: None,
         shared_linear,
         origins_note: String::new(),
     })
