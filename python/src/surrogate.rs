@@ -177,7 +177,10 @@ pub(crate) fn uq_with(
     let rotor = rotor.clone();
     let py_error: Mutex<Option<PyErr>> = Mutex::new(None);
     let out = py.detach(|| -> Result<PyUq, HostError> {
-        let (space, settings) = load_space(&rotor, &args, false)?;
+        let (space, mut settings) = load_space(&rotor, &args, false)?;
+        // As the CLI's `ism`: its envelope is over every solution, so the
+        // surrogate it is compared with (η) is too.
+        settings.include_unstable = true;
         let hook = |nom: &Nominal, points: &[Vec<f64>]| -> Result<Vec<SampleResult>, HostError> {
             let auto = settings.pai.origins == OriginChoice::Auto;
             let key = ism::run_key(&space, nom, &settings.sweep, 0);
