@@ -348,7 +348,8 @@ def ism(
     ism``), in this process on all cores. Resumable through ``checkpoint``
     (default ``out/ism.checkpoint`` when ``out`` is given, else none).
     With ``out`` writes ``ism.json`` (and the plots) there."""
-    res = UqResult(_core.uq(rotor, **_spec(case, uncertain, order, seed, origins)))
+    # Over all solutions, as the CLI's `ism`: its envelope is over all.
+    res = UqResult(_core.uq(rotor, include_unstable=True, **_spec(case, uncertain, order, seed, origins)))
     if checkpoint is None and out is not None:
         checkpoint = os.path.join(os.fspath(out), "ism.checkpoint")
     if out is not None:

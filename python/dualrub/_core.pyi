@@ -86,6 +86,7 @@ def uq(
     order: Optional[int] = None,
     seed: int = 0,
     origins: Optional[str] = None,
+    include_unstable: bool = False,
 ) -> UqRun: ...
 def uq_with(
     rotor: Rotor,
@@ -95,6 +96,7 @@ def uq_with(
     order: Optional[int] = None,
     seed: int = 0,
     origins: Optional[str] = None,
+    include_unstable: bool = False,
 ) -> UqRun: ...
 def sample_payloads(
     rotor: Rotor,

@@ -119,7 +119,7 @@ def _ship(client, nominal: bytes, tag: str):
     return client.submit(_nominal, nominal, pure=False, key=f"dualrub-nominal-{tag}")
 
 
-def _surrogate(client, rotor: Rotor, spec: Dict[str, Any], batch_size: Optional[int]) -> "_core.UqRun":
+def _surrogate(client, rotor: Rotor, spec: Dict[str, Any], batch_size: Optional[int], include_unstable: bool = False) -> "_core.UqRun":
     tag = uuid.uuid4().hex[:8]
     # The workers load the extension while the client sweeps the nominal.
     client.run(_warm, wait=False)
@@ -137,7 +137,7 @@ def _surrogate(client, rotor: Rotor, spec: Dict[str, Any], batch_size: Optional[
             payloads.extend(part)
         return payloads
 
-    return _core.uq_with(rotor, sweeper, **spec)
+    return _core.uq_with(rotor, sweeper, include_unstable=include_unstable, **spec)
 
 
 def uq(
@@ -192,7 +192,8 @@ def ism(
     t0 = time.perf_counter()
     client = _client(client)
     spec = _spec(case, uncertain, order, seed, origins)
-    run = _surrogate(client, rotor, spec, batch_size)
+    # Over all solutions, as the CLI's `ism` (its envelope is over all).
+    run = _surrogate(client, rotor, spec, batch_size, include_unstable=True)
     res = UqResult(run)
     key, total = _core.ism_key(run, int(samples))
     auto = run.auto_origins()

@@ -129,7 +129,8 @@ pub(crate) fn load_space(
 
 /// Interval UQ by the Chebyshev surrogate (the CLI's `uq`), in process.
 #[pyfunction]
-#[pyo3(signature = (rotor, case = None, uncertain = Vec::new(), order = None, seed = 0, origins = None))]
+#[pyo3(signature = (rotor, case = None, uncertain = Vec::new(), order = None, seed = 0, origins = None, include_unstable = false))]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn uq(
     py: Python<'_>,
     rotor: &PyRotor,
@@ -138,11 +139,13 @@ pub(crate) fn uq(
     order: Option<i64>,
     seed: u64,
     origins: Option<String>,
+    include_unstable: bool,
 ) -> PyResult<PyUq> {
     let args = uq_args(case, uncertain, order, seed, origins)?;
     let rotor = rotor.clone();
     py.detach(move || {
-        let (space, settings) = load_space(&rotor, &args, false)?;
+        let (space, mut settings) = load_space(&rotor, &args, false)?;
+        settings.include_unstable = include_unstable;
         let res = dualrub::uq::run_uq(&space, &settings, &|_, _| {})?;
         Ok(PyUq {
             res: Arc::new(res),
@@ -161,7 +164,7 @@ pub(crate) fn uq(
 /// must have used; `nominal` the nominal as bytes ([`ship`]) for
 /// [`sample_payloads`], so that no worker sweeps the nominal again.
 #[pyfunction]
-#[pyo3(signature = (rotor, sweeper, case = None, uncertain = Vec::new(), order = None, seed = 0, origins = None))]
+#[pyo3(signature = (rotor, sweeper, case = None, uncertain = Vec::new(), order = None, seed = 0, origins = None, include_unstable = false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn uq_with(
     py: Python<'_>,
@@ -172,15 +175,16 @@ pub(crate) fn uq_with(
     order: Option<i64>,
     seed: u64,
     origins: Option<String>,
+    include_unstable: bool,
 ) -> PyResult<PyUq> {
     let args = uq_args(case, uncertain, order, seed, origins)?;
     let rotor = rotor.clone();
     let py_error: Mutex<Option<PyErr>> = Mutex::new(None);
     let out = py.detach(|| -> Result<PyUq, HostError> {
         let (space, mut settings) = load_space(&rotor, &args, false)?;
-        // As the CLI's `ism`: its envelope is over every solution, so the
-        // surrogate it is compared with (η) is too.
-        settings.include_unstable = true;
+        // `ism` passes true, as the CLI's `ism`: its envelope is over
+        // every solution, so the surrogate it is compared with (η) is too.
+        settings.include_unstable = include_unstable;
         let hook = |nom: &Nominal, points: &[Vec<f64>]| -> Result<Vec<SampleResult>, HostError> {
             let auto = settings.pai.origins == OriginChoice::Auto;
             let key = ism::run_key(&space, nom, &settings.sweep, 0);
