@@ -177,7 +177,7 @@ impl Scan<'_> {
 /// Fine scan (`k` sub-points per segment) of every path segment touching
 /// contact: each sign change of dω/ds found must be a reported fold on that
 /// segment; each fold is the extreme speed of its segment
-/// (no scanned point beyond it); smooth folds have |dω1/ds| ≤ 1e-8.
+/// (no scanned point beyond it); every fold has |dω1/ds| ≤ 1e-8.
 fn check_folds(model: &RotorModel, b: &Branch, k: usize) -> usize {
     let delta = model.params().delta;
     let mut scan = Scan {
@@ -251,14 +251,10 @@ fn check_folds(model: &RotorModel, b: &Branch, k: usize) -> usize {
                 FoldKind::TurnsBack => assert!(f.omega1 >= hi - 1e-9, "{} < {hi}", f.omega1),
                 FoldKind::TurnsForward => assert!(f.omega1 <= lo + 1e-9, "{} > {lo}", f.omega1),
             }
-            // A smooth fold is a zero of dω1/ds (issue bound 1e-8); a corner
-            // (AFT grid point entering contact at the fold) changes sign by
-            // a jump: its one-sided slopes have opposite signs.
-            if f.corner {
-                assert!(f.slope_before * f.slope_after < 0.0, "{f:?}");
-            } else {
-                assert!(f.residual_slope <= 1e-8, "{f:?}");
-            }
+            // Every fold is a zero of dω1/ds (issue bound 1e-8): with the
+            // C¹ contact onset (core `rub`) no grid point entering contact
+            // puts a corner into the path, so no fold is a corner.
+            assert!(!f.corner && f.residual_slope <= 1e-8, "{f:?}");
             println!(
                 "fold {:?} {:.9} rad/s: |dω/ds| {:.1e}{}",
                 f.kind,
@@ -289,8 +285,7 @@ fn every_fold_is_found_v26_and_v25() {
         assert_eq!(check_folds(&model, &b, 40), 2);
         for (f, w) in b.folds.iter().zip(want) {
             // The issue's independent continuation gives these to ~0.05 rad/s
-            // (the turning-forward folds are corners of the discrete AFT
-            // system, whose position depends on the AFT grid).
+            // (its AFT grid differs; the fold positions depend on the grid).
             assert!(
                 (f.omega1 - w).abs() < 0.06,
                 "δ = {delta}: {} vs {w}",

@@ -114,11 +114,12 @@ pub struct Fold {
     pub kind: FoldKind,
     /// |dω1/ds| at the located fold.
     pub residual_slope: f64,
-    /// `true` when dω1/ds changes sign by a jump rather than through zero:
-    /// the discrete AFT system is piecewise smooth (its Jacobian jumps where
-    /// a grid point enters contact) and the fold sits on such a corner. The
-    /// fold is then located to the bracket width (≤ 1e-12 in scaled arc
-    /// length) and `residual_slope` is the smaller one-sided |dω1/ds|.
+    /// `true` when dω1/ds changes sign by a jump rather than through zero
+    /// (a corner of the path). The core's rub force is C¹ at contact onset
+    /// ([`dualrub_core::rub`]), so the residual and its path are C¹ and no
+    /// fold measured is a corner; the flag stays as a guard: a corner would
+    /// be located to the bracket width (≤ 1e-12 in scaled arc length), with
+    /// `residual_slope` the smaller one-sided |dω1/ds|.
     pub corner: bool,
     /// dω1/ds just before the fold (path order).
     pub slope_before: f64,
