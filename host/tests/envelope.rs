@@ -539,18 +539,11 @@ fn uq_case_envelope_round_trip_and_nominal_inside() {
         2 * c.rub.len()
     );
     // The same from the files of a `dualrub uq --case 2` run (--from-uq).
-    let dir = std::env::temp_dir().join(format!("dualrub-env-uq-{}", std::process::id()));
-    let (r, _) = run_cli(&[
-        "dualrub",
-        "uq",
-        "--case",
-        "2",
-        "--no-plots",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    r.unwrap();
-    let from_dir = dualrub::envelope::from_uq_dir(&dir, &opts).unwrap();
+    let from_dir = dualrub::envelope::from_uq_dir(case2_uq_dir(), &opts).unwrap();
+    // Guard bands and the indicator table too (both from the same run's
+    // numbers, written exactly).
+    assert_eq!(host.guard_bands, from_dir.guard_bands);
+    assert_eq!(host.indicator, from_dir.indicator);
     let mut differ = 0;
     for (a, b) in host.bands.iter().zip(&from_dir.bands) {
         assert_eq!(a.id, b.id);
@@ -568,7 +561,6 @@ fn uq_case_envelope_round_trip_and_nominal_inside() {
     // instead of the layout's α_end: margins agree to ~1e-19 m, verdicts
     // (all but possibly a point on an edge) are the same.
     assert!(differ <= 2, "{differ}");
-    std::fs::remove_dir_all(&dir).ok();
     eprintln!(
         "UQ case 2 envelope: {} bytes; nominal path points outside the rub band: {outside} of {}",
         bytes.len(),
@@ -663,4 +655,266 @@ fn stable_envelope_excludes_the_unstable_middle_branch() {
         }
     }
     assert!(compared > 100, "{compared}");
+}
+
+/// `dualrub uq --case 2 --no-plots` once for the tests of this binary: its
+/// output directory.
+fn case2_uq_dir() -> &'static std::path::Path {
+    static D: OnceLock<std::path::PathBuf> = OnceLock::new();
+    D.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("dualrub-env-uq-{}", std::process::id()));
+        let (r, _) = run_cli(&[
+            "dualrub",
+            "uq",
+            "--case",
+            "2",
+            "--no-plots",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        r.unwrap();
+        dir
+    })
+}
+
+/// `envelope export --from-uq` of [`case2_uq_dir`] (both rotors): the file
+/// and what it holds.
+fn case2_export() -> &'static (std::path::PathBuf, EnvelopeSet) {
+    static E: OnceLock<(std::path::PathBuf, EnvelopeSet)> = OnceLock::new();
+    E.get_or_init(|| {
+        let dir = case2_uq_dir();
+        let path = dir.join("env-from-uq.bin");
+        let (r, out) = run_cli(&[
+            "dualrub",
+            "envelope",
+            "export",
+            "--from-uq",
+            dir.to_str().unwrap(),
+            "--samples",
+            "64",
+            "-o",
+            path.to_str().unwrap(),
+        ]);
+        r.unwrap();
+        assert!(out.contains("4 bands"), "{out}");
+        let set = EnvelopeSet::read(&path).unwrap();
+        (path, set)
+    })
+}
+
+fn uq_json() -> serde_json::Value {
+    let text = std::fs::read_to_string(case2_uq_dir().join("uq.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+/// Issue #13: `envelope info` of an export `--from-uq` shows each rub
+/// band's guard band: the verified one of the UQ run, `guard_band_rho` / A
+/// of uq.json (by which the sectors were widened), at least the verified
+/// amplitude error `guard_band_m`; the healthy bands have none.
+#[test]
+fn uq_export_shows_the_verified_guard_band() {
+    let (path, set) = case2_export();
+    assert_eq!(set.version(), 2);
+    let doc = uq_json();
+    let info: serde_json::Value = serde_json::from_str(
+        &run_cli(&[
+            "dualrub",
+            "envelope",
+            "info",
+            path.to_str().unwrap(),
+            "--json",
+        ])
+        .1,
+    )
+    .unwrap();
+    let text = run_cli(&["dualrub", "envelope", "info", path.to_str().unwrap()]).1;
+    for (curve, rotor) in [("r_h", "hp"), ("r_l", "lp")] {
+        let rho = doc["guard_band_rho"][curve].as_f64().unwrap();
+        let amp = doc["guard_band_m"][curve].as_f64().unwrap();
+        let a = doc["layouts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["rotor"] == curve)
+            .unwrap()["a_scale"]
+            .as_f64()
+            .unwrap();
+        let band = |id: &str| {
+            info["bands"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|b| b["id"] == id)
+                .unwrap_or_else(|| panic!("no band {id}"))["guard_band"]
+                .as_f64()
+                .unwrap()
+        };
+        let g = band(&format!("{rotor}_rub"));
+        // The same division of the same two f64 (file precision f64).
+        assert_eq!(g, rho / a, "{curve}");
+        assert!(
+            g > 0.0 && g >= amp,
+            "{curve}: {g:e} vs amplitude error {amp:e}"
+        );
+        assert_eq!(band(&format!("{rotor}_healthy")), 0.0);
+        assert!(
+            text.contains(&format!("band {rotor}_rub: "))
+                && text.contains(&format!("guard band {g:.4e} m")),
+            "{text}"
+        );
+        eprintln!("{curve}: guard band {g:e} m (guard_band_rho {rho:e} rad/s, A {a:e}; amplitude error {amp:e} m)");
+    }
+    // The indicator table is the run's: uq.json describes it.
+    let ind = &doc["indicator"];
+    assert_eq!(ind["file"], "indicator.csv");
+    assert_eq!(ind["over"], doc["bounds_over"]);
+    assert_eq!(
+        info["indicator"]["max_hi"].as_f64().unwrap(),
+        ind["max_hi"].as_f64().unwrap()
+    );
+}
+
+/// The contact runs of an indicator table: maximal runs of cells with a
+/// predicted indicator above the threshold, (ω_from, ω_to).
+fn contact_runs(t: &dualrub::envelope::IndicatorTable) -> Vec<(f64, f64)> {
+    let mut runs: Vec<(f64, f64)> = Vec::new();
+    let mut open = false;
+    for j in 0..t.lo.len() {
+        if t.hi[j] > t.threshold {
+            if open {
+                runs.last_mut().unwrap().1 = t.edges[j + 1];
+            } else {
+                runs.push((t.edges[j], t.edges[j + 1]));
+            }
+            open = true;
+        } else {
+            open = false;
+        }
+    }
+    runs
+}
+
+/// Issue #14: the predicted rub-indicator interval exported from the UQ
+/// run (`indicator.csv`, `--from-uq`) holds the indicator of independent
+/// steady states: direct harmonic-balance solves (`dualrub_core::solve`,
+/// marched in speed, not the continuation the UQ samples use) at parameter
+/// points inside the box that are neither collocation nor verification
+/// points, at speeds across both rub bands (the hysteresis loop's three-
+/// solution window 1095–1130 rad/s left out: which branch a direct solve
+/// lands on there is not controlled). Checked with the core's own
+/// `check_indicator`, the firmware's check.
+#[test]
+fn uq_indicator_interval_holds_direct_steady_states() {
+    use dualrub_core::envelope::spectrum::check_indicator;
+    let (_, set) = case2_export();
+    let t = set
+        .indicator
+        .as_ref()
+        .expect("indicator table from the UQ run");
+    let doc = uq_json();
+    let runs = contact_runs(t);
+    assert_eq!(runs.len(), 2, "two rub bands: {runs:?}");
+    let nodes: Vec<f64> = doc["collocation_points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain(doc["verification"]["points"].as_array().unwrap())
+        .map(|g| g[0].as_f64().unwrap())
+        .collect();
+    let space = dualrub::uq::IntervalModel::new(
+        dualrub_core::RotorParams::REFERENCE,
+        dualrub::uq::case(2).unwrap(),
+    )
+    .unwrap();
+    let opts = dualrub_core::NewtonOptions::default_for::<f64>();
+    let mut checked = [0usize; 2];
+    for gamma in [0.37, -0.61, 0.83] {
+        assert!(
+            nodes.iter().all(|g| (g - gamma).abs() > 0.02),
+            "{gamma} is a node: {nodes:?}"
+        );
+        let model = space.model(&[gamma]).unwrap();
+        let mut ws = Box::new(dualrub_core::Workspace64::new());
+        for (b, &(a, e)) in runs.iter().enumerate() {
+            let mut guess = dualrub_core::Guess::Linear;
+            for k in 0..=12 {
+                let w = a + 10.0 + (e - a - 20.0) * k as f64 / 12.0;
+                if (1095.0..=1130.0).contains(&w) {
+                    guess = dualrub_core::Guess::Linear;
+                    continue;
+                }
+                dualrub_core::solve(&model, &mut ws, w, guess, &opts)
+                    .unwrap_or_else(|e| panic!("gamma {gamma}, {w} rad/s: {e:?}"));
+                guess = dualrub_core::Guess::Current;
+                let i = dualrub::uq::indicator::of_condensed(ws.condensed());
+                let v = check_indicator(t, w, i);
+                assert!(
+                    v.is_inside(),
+                    "gamma {gamma}, {w:.2} rad/s: indicator {i:e} {v:?}"
+                );
+                if i > t.threshold {
+                    checked[b] += 1;
+                }
+            }
+        }
+    }
+    // Most of the speeds rub (the band edges of the box differ from those
+    // of these points by a few rad/s at most).
+    assert!(checked.iter().all(|&c| c >= 20), "{checked:?}");
+}
+
+/// Issue #14 with the UQ export: an HP amplitude inside the healthy band
+/// at a speed where the run predicts rub for part of the box, with an
+/// indicator inside the predicted interval and above the healthy
+/// threshold, is `rub_spectral`; the same amplitude with a healthy
+/// spectrum stays healthy.
+#[test]
+fn uq_export_gives_rub_spectral_inside_the_healthy_band() {
+    use dualrub_core::envelope::spectrum::check_indicator;
+    let (_, set) = case2_export();
+    let t = set.indicator.as_ref().unwrap();
+    let delta = RotorModel::reference().params().delta;
+    let mut found = 0;
+    for j in 0..t.lo.len() {
+        if t.hi[j] <= 10.0 * t.threshold {
+            continue;
+        }
+        let w = 0.5 * (t.edges[j] + t.edges[j + 1]);
+        // An amplitude in the (clipped) healthy band at w, if any.
+        let Some(r) = (0..200)
+            .map(|k| delta * (0.5 + 0.5 * k as f64 / 200.0))
+            .find(|&r| {
+                let c = set.check_with_clearance(Rotor::Hp, w, r, delta).condition;
+                c == "healthy" || c == "both"
+            })
+        else {
+            continue;
+        };
+        let i = 0.5 * (t.lo[j].max(t.threshold) + t.hi[j]);
+        assert!(check_indicator(t, w, i).is_inside());
+        let rep = set.with_indicator(set.check_with_clearance(Rotor::Hp, w, r, delta), i);
+        assert_eq!(
+            rep.diagnosis.as_deref(),
+            Some("rub_spectral"),
+            "{w} {r:e} {i:e}"
+        );
+        assert_eq!(
+            rep.indicator
+                .as_ref()
+                .unwrap()
+                .predicted
+                .as_ref()
+                .unwrap()
+                .verdict,
+            "inside"
+        );
+        let calm = set.with_indicator(set.check_with_clearance(Rotor::Hp, w, r, delta), 0.0);
+        assert_ne!(calm.diagnosis.as_deref(), Some("rub_spectral"));
+        found += 1;
+    }
+    assert!(
+        found >= 1,
+        "no speed with a healthy amplitude and a predicted rub spectrum"
+    );
+    eprintln!("{found} cells with a healthy HP amplitude and a predicted rub spectrum");
 }

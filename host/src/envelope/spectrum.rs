@@ -2,7 +2,9 @@
 //! response path: per speed cell the range of the indicator of the
 //! harmonic-balance steady states in it ([`crate::uq::indicator`], the
 //! core's definition, so that it is the quantity `measure` finds), widened
-//! by a margin.
+//! by a margin; and the cell machinery ([`CellGrid`], [`CellRanges`],
+//! [`table_of_cells`]) the UQ run's indicator intervals
+//! ([`crate::uq::indicator::IndicatorBounds`]) are built with.
 
 use super::IndicatorTable;
 
@@ -11,15 +13,159 @@ use super::IndicatorTable;
 /// counts in every cell it crosses.
 pub type IndicatorPoint = (f64, f64, bool);
 
+/// A uniform grid of speed cells over `from..=to`, `cell` rad/s wide (the
+/// last one shorter).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellGrid {
+    /// First edge \[rad/s\].
+    pub from: f64,
+    /// Last edge \[rad/s\].
+    pub to: f64,
+    /// Cell width \[rad/s\].
+    pub cell: f64,
+    /// Number of cells.
+    pub n: usize,
+}
+
+impl CellGrid {
+    /// The grid, checked: a non-empty finite range, a width > 0, at most
+    /// [`dualrub_core::envelope::spectrum::MAX_CELLS`] cells.
+    pub fn new(from: f64, to: f64, cell: f64) -> Result<CellGrid, String> {
+        if !(from.is_finite() && to.is_finite() && to > from) {
+            return Err(format!("speed range {from}..{to} is empty"));
+        }
+        if !(cell.is_finite() && cell > 0.0) {
+            return Err(format!("cell width {cell} must be > 0"));
+        }
+        let n = ((to - from) / cell).ceil().max(1.0) as usize;
+        if n > dualrub_core::envelope::spectrum::MAX_CELLS {
+            return Err(format!(
+                "{n} cells of {cell} rad/s over {from}..{to}: at most {}",
+                dualrub_core::envelope::spectrum::MAX_CELLS
+            ));
+        }
+        Ok(CellGrid { from, to, cell, n })
+    }
+
+    /// Edge `j` (0 ..= n).
+    pub fn edge(&self, j: usize) -> f64 {
+        if j >= self.n {
+            self.to
+        } else {
+            self.from + j as f64 * self.cell
+        }
+    }
+
+    /// All n + 1 edges.
+    pub fn edges(&self) -> Vec<f64> {
+        (0..=self.n).map(|j| self.edge(j)).collect()
+    }
+}
+
+/// Per cell the smallest and the largest value met (`+∞`/`−∞` where none).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellRanges {
+    /// Smallest value per cell.
+    pub lo: Vec<f64>,
+    /// Largest value per cell.
+    pub hi: Vec<f64>,
+}
+
+impl CellRanges {
+    /// No value in any of `n` cells.
+    pub fn empty(n: usize) -> CellRanges {
+        CellRanges {
+            lo: vec![f64::INFINITY; n],
+            hi: vec![f64::NEG_INFINITY; n],
+        }
+    }
+
+    /// Whether cell `j` holds a value.
+    pub fn met(&self, j: usize) -> bool {
+        self.lo[j] <= self.hi[j]
+    }
+
+    /// The union with `other` (same grid), cell by cell.
+    pub fn union(&mut self, other: &CellRanges) {
+        for j in 0..self.lo.len() {
+            self.lo[j] = self.lo[j].min(other.lo[j]);
+            self.hi[j] = self.hi[j].max(other.hi[j]);
+        }
+    }
+
+    /// Adds the path `points` (path order): cell j takes every kept point
+    /// in it and both ends of every kept segment (two consecutive kept
+    /// points) that meets it, edges included, so a cell between two path
+    /// points is covered conservatively.
+    pub fn add_path(&mut self, grid: &CellGrid, points: &[IndicatorPoint]) {
+        let mut take = |w0: f64, w1: f64, vals: &[f64]| {
+            // Cells j with edge(j) <= w1 and w0 <= edge(j + 1).
+            let guess = |w: f64| ((w - grid.from) / grid.cell).floor().max(0.0) as usize;
+            let a = guess(w0).saturating_sub(1);
+            let b = (guess(w1) + 1).min(grid.n.saturating_sub(1));
+            for j in a..=b {
+                if j < grid.n && w1 >= grid.edge(j) && w0 <= grid.edge(j + 1) {
+                    for &v in vals {
+                        self.lo[j] = self.lo[j].min(v);
+                        self.hi[j] = self.hi[j].max(v);
+                    }
+                }
+            }
+        };
+        for &(w, i, kept) in points {
+            if kept {
+                take(w, w, &[i]);
+            }
+        }
+        for s in points.windows(2) {
+            let ((w0, i0, k0), (w1, i1, k1)) = (s[0], s[1]);
+            if k0 && k1 {
+                take(w0.min(w1), w0.max(w1), &[i0, i1]);
+            }
+        }
+    }
+}
+
+/// The envelope table of per-cell intervals `lo`, `hi` between `edges`
+/// (one more than cells; a cell with `lo > hi`, i.e. no value, gets
+/// [0, 0]); neighbouring cells with equal intervals are merged (e.g. the
+/// contact-free stretches, where the indicator is 0).
+pub fn table_of_cells(edges: &[f64], lo: &[f64], hi: &[f64], threshold: f64) -> IndicatorTable {
+    let n = lo.len().min(hi.len()).min(edges.len().saturating_sub(1));
+    let mut t = IndicatorTable {
+        threshold,
+        edges: edges.first().copied().into_iter().collect(),
+        lo: Vec::new(),
+        hi: Vec::new(),
+    };
+    for j in 0..n {
+        let (l, h) = if lo[j] <= hi[j] {
+            (lo[j], hi[j])
+        } else {
+            (0.0, 0.0)
+        };
+        if t.lo.last() == Some(&l) && t.hi.last() == Some(&h) {
+            if let Some(e) = t.edges.last_mut() {
+                *e = edges[j + 1];
+            }
+        } else {
+            t.lo.push(l);
+            t.hi.push(h);
+            t.edges.push(edges[j + 1]);
+        }
+    }
+    t
+}
+
 /// The table over `from..=to` in cells of `cell` rad/s (the last one
 /// shorter) from the path `points` (path order): cell j holds the smallest
 /// and the largest indicator of every kept point in it and of both ends of
-/// every kept segment that meets it (so a cell between two path points is
-/// covered conservatively), then widened by the relative amplitude margin
-/// m: [I_lo·((1 − m)/(1 + m))², I_hi·((1 + m)/(1 − m))²] — the indicator is
+/// every kept segment that meets it ([`CellRanges::add_path`]), then
+/// widened by the relative amplitude margin m:
+/// [I_lo·((1 − m)/(1 + m))², I_hi·((1 + m)/(1 − m))²] — the indicator is
 /// a ratio of squared amplitudes, each allowed ±m. A cell no kept point or
 /// segment meets gets [0, 0]. Neighbouring cells with equal intervals are
-/// merged (e.g. the contact-free stretches, where the indicator is 0).
+/// merged ([`table_of_cells`]).
 pub fn indicator_table(
     points: &[IndicatorPoint],
     from: f64,
@@ -28,68 +174,16 @@ pub fn indicator_table(
     margin: f64,
     threshold: f64,
 ) -> Result<IndicatorTable, String> {
-    if !(from.is_finite() && to.is_finite() && to > from) {
-        return Err(format!("speed range {from}..{to} is empty"));
-    }
-    if !(cell.is_finite() && cell > 0.0) {
-        return Err(format!("cell width {cell} must be > 0"));
-    }
+    let grid = CellGrid::new(from, to, cell)?;
     if !(margin.is_finite() && (0.0..1.0).contains(&margin)) {
         return Err(format!("margin {margin} must be in [0, 1)"));
     }
-    let n = ((to - from) / cell).ceil().max(1.0) as usize;
-    if n > dualrub_core::envelope::spectrum::MAX_CELLS {
-        return Err(format!(
-            "{n} cells of {cell} rad/s over {from}..{to}: at most {}",
-            dualrub_core::envelope::spectrum::MAX_CELLS
-        ));
-    }
-    let edge = |j: usize| if j >= n { to } else { from + j as f64 * cell };
-    let mut lo = vec![f64::INFINITY; n];
-    let mut hi = vec![f64::NEG_INFINITY; n];
-    let mut take = |w0: f64, w1: f64, vals: &[f64]| {
-        for j in 0..n {
-            if w1 >= edge(j) && w0 <= edge(j + 1) {
-                for &v in vals {
-                    lo[j] = lo[j].min(v);
-                    hi[j] = hi[j].max(v);
-                }
-            }
-        }
-    };
-    for &(w, i, kept) in points {
-        if kept {
-            take(w, w, &[i]);
-        }
-    }
-    for s in points.windows(2) {
-        let ((w0, i0, k0), (w1, i1, k1)) = (s[0], s[1]);
-        if k0 && k1 {
-            take(w0.min(w1), w0.max(w1), &[i0, i1]);
-        }
-    }
+    let mut r = CellRanges::empty(grid.n);
+    r.add_path(&grid, points);
     let widen = ((1.0 + margin) / (1.0 - margin)).powi(2);
-    let mut t = IndicatorTable {
-        threshold,
-        edges: vec![from],
-        lo: Vec::new(),
-        hi: Vec::new(),
-    };
-    for j in 0..n {
-        let (l, h) = if lo[j] <= hi[j] {
-            (lo[j] / widen, hi[j] * widen)
-        } else {
-            (0.0, 0.0)
-        };
-        if t.lo.last() == Some(&l) && t.hi.last() == Some(&h) {
-            *t.edges.last_mut().unwrap_or(&mut 0.0) = edge(j + 1);
-        } else {
-            t.lo.push(l);
-            t.hi.push(h);
-            t.edges.push(edge(j + 1));
-        }
-    }
-    Ok(t)
+    let lo: Vec<f64> = r.lo.iter().map(|v| v / widen).collect();
+    let hi: Vec<f64> = r.hi.iter().map(|v| v * widen).collect();
+    Ok(table_of_cells(&grid.edges(), &lo, &hi, threshold))
 }
 
 #[cfg(test)]

@@ -271,7 +271,12 @@ pub fn from_uq_case(
 /// Envelopes of a finished UQ run: per rotor the rub envelope from its
 /// surrogate bounds ([`band_from_uq`]) and the healthy band
 /// ([`healthy_band_for_uq`]) of its interval model (what [`from_uq_case`]
-/// does after running the case).
+/// does after running the case). Format v2 when the run was verified or
+/// has the indicator interval: each rub band's guard band is the verified
+/// guard band by which it was widened
+/// ([`crate::uq::guard_band_rho`] / A, metres), and, with the HP rotor, the
+/// predicted rub-indicator table is the run's
+/// ([`crate::uq::indicator::IndicatorBounds::table`]).
 pub fn from_uq_result(
     res: &crate::uq::UqResult,
     opts: &UqEnvelopeOptions,
@@ -290,5 +295,20 @@ pub fn from_uq_result(
         bands.push(rub);
         bands.push(healthy_band_for_uq(space, rotor, r0, a, opts.samples)?);
     }
-    EnvelopeSet::new(opts.precision, bands)
+    let mut set = EnvelopeSet::new(opts.precision, bands)?;
+    if let Some(g) = crate::uq::guard_band_rho(res) {
+        for &rotor in &opts.rotors {
+            let k = crate::pai::curve_index(rotor);
+            let a = res.nominal.layouts[k].a_scale;
+            set.set_guard_band(BandId::new(rotor, Kind::Rub), g[k] / a)?;
+        }
+    }
+    if let Some(t) = res
+        .indicator
+        .as_ref()
+        .filter(|_| opts.rotors.contains(&Rotor::Hp))
+    {
+        set.set_indicator(t.table(super::DEFAULT_INDICATOR_THRESHOLD))?;
+    }
+    Ok(set)
 }

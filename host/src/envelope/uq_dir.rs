@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use dualrub_core::envelope::{BandId, Kind};
+use dualrub_core::envelope::{BandId, Kind, Rotor};
 use dualrub_core::Field;
 use serde::Deserialize;
 
@@ -108,6 +108,12 @@ pub fn read_bounds_csv(text: &str) -> Result<BoundsByPart, String> {
 /// verified guard band (`guard_band_rho` of uq.json) and without the angle
 /// samples whose `stable` is false (`rub_sectors`); the healthy band is
 /// rebuilt from the interval model as for `--case` ([`healthy_band_for_uq`]).
+///
+/// As [`super::from_uq_result`]: each rub band's guard band (format v2) is
+/// `guard_band_rho` / A of its rotor, and with the HP rotor the predicted
+/// rub-indicator table is `DIR/indicator.csv` when uq.json has an
+/// `indicator` object ([`crate::uq::indicator::read_csv`]); an older run
+/// without it gives no table.
 pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, HostError> {
     let read = |name: &str| {
         let path = dir.join(name);
@@ -136,6 +142,7 @@ pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, 
         .collect::<Result<Vec<_>, _>>()?;
     let space = crate::uq::IntervalModel::new(params, vars)?;
     let mut bands = Vec::new();
+    let mut guards = Vec::new();
     for &rotor in &opts.rotors {
         let name = curve_name(rotor);
         let layout = doc
@@ -185,8 +192,24 @@ pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, 
             a_scale,
             opts.samples,
         )?);
+        if let Some(g) = doc.guard_band_rho.as_ref().and_then(|g| g.get(name)) {
+            guards.push((rotor, g / a_scale));
+        }
     }
-    EnvelopeSet::new(opts.precision, bands)
+    let mut set = EnvelopeSet::new(opts.precision, bands)?;
+    for (rotor, metres) in guards {
+        set.set_guard_band(BandId::new(rotor, Kind::Rub), metres)
+            .map_err(|e| bad(format!("uq.json guard_band_rho: {e}")))?;
+    }
+    if doc.indicator.is_some() && opts.rotors.contains(&Rotor::Hp) {
+        let file = crate::uq::indicator::FILE;
+        let table =
+            crate::uq::indicator::read_csv(&read(file)?, super::DEFAULT_INDICATOR_THRESHOLD)
+                .map_err(bad)?;
+        set.set_indicator(table)
+            .map_err(|e| bad(format!("{file}: {e}")))?;
+    }
+    Ok(set)
 }
 
 #[cfg(test)]

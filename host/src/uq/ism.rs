@@ -252,6 +252,7 @@ pub fn decode_sample(nom: &Nominal, payload: &[f64]) -> Result<SampleResult, Hos
         rub_bands: bands,
         curve,
         unstable,
+        indicator: Vec::new(),
     })
 }
 

@@ -327,6 +327,9 @@ pub struct UqResult {
     /// Empty, or why the bounds are over all solutions although stable
     /// ones were asked for (or that no sample has an unstable stretch).
     pub stability_note: String,
+    /// The predicted rub-indicator interval over the same solutions
+    /// ([`indicator::bounds`]); `None` when a sample has no indicator path.
+    pub indicator: Option<indicator::IndicatorBounds>,
     /// Timings.
     pub timings: Timings,
 }
@@ -480,6 +483,7 @@ pub fn run_uq_with(
     }
     let t_exact = t4.elapsed().as_secs_f64();
     let t5 = Instant::now();
+    let mut verification_samples = Vec::new();
     let verification = match settings.verify {
         Some(interior) => {
             let (v, vs) = verify::verify(
@@ -498,7 +502,7 @@ pub fn run_uq_with(
             // separate sweep's curve differs from the shared linear
             // response of the collocation samples by the PAI
             // interpolation (~1e-6) where nothing uncertain acts.
-            drop(vs);
+            verification_samples = vs;
             Some(v)
         }
         None => None,
@@ -508,6 +512,8 @@ pub fn run_uq_with(
         widen_where(&mut bounds, &nom.rho_solve, &nominal_unstable);
     }
     let t_verify = t5.elapsed().as_secs_f64();
+    let indicator = indicator::bounds(&nom, &samples, &verification_samples, mask.is_some());
+    drop(verification_samples);
     Ok(UqResult {
         space: space.clone(),
         nominal: nom,
@@ -519,6 +525,7 @@ pub fn run_uq_with(
         verification,
         stable: mask,
         stability_note,
+        indicator,
         timings: Timings {
             nominal_s: t_nom,
             samples_s: t_samples,

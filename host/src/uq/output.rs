@@ -171,6 +171,11 @@ pub struct UqDoc {
     /// ones were asked for.
     #[serde(default)]
     pub stability_note: String,
+    /// The predicted rub-indicator interval per speed cell over the same
+    /// solutions as the bounds (`indicator.csv`, [`super::indicator`]);
+    /// `null` when not computed. Absent in older files.
+    #[serde(default)]
+    pub indicator: Option<super::indicator::IndicatorDoc>,
 }
 
 /// Largest band width per sector of rotor `k` \[m\].
@@ -284,6 +289,7 @@ pub fn uq_doc(res: &UqResult, case: Option<u32>, seed: u64) -> UqDoc {
         .to_string(),
         stability: res.stable.clone(),
         stability_note: res.stability_note.clone(),
+        indicator: res.indicator.as_ref().map(|b| b.doc()),
     }
 }
 

@@ -104,7 +104,7 @@ pub fn report(res: &UqResult) -> String {
 }
 
 /// The names a `uq` output set owns (replaced as a whole by the next run).
-pub const UQ_FILES: &[&str] = &["bounds.csv", "uq.json", "uq_*"];
+pub const UQ_FILES: &[&str] = &["bounds.csv", "uq.json", "indicator.csv", "uq_*"];
 
 /// The plot title of a run: the case and its variables.
 fn title(res: &UqResult, case: Option<u32>) -> String {
@@ -114,7 +114,8 @@ fn title(res: &UqResult, case: Option<u32>) -> String {
     }
 }
 
-/// Stages `bounds.csv`, `uq.json` and the plots.
+/// Stages `bounds.csv`, `uq.json`, `indicator.csv` (when the run has the
+/// indicator interval) and the plots.
 pub fn stage_uq(
     files: &mut OutputSet,
     res: &UqResult,
@@ -123,6 +124,9 @@ pub fn stage_uq(
     plots: bool,
 ) -> Result<Vec<String>, HostError> {
     files.stage("bounds.csv", output::bounds_csv(res).as_bytes())?;
+    if let Some(t) = &res.indicator {
+        files.stage(super::indicator::FILE, t.csv().as_bytes())?;
+    }
     let doc = output::uq_doc(res, case, seed);
     files.stage(
         "uq.json",

@@ -24,6 +24,9 @@ pub struct SampleResult {
     /// The unstable stretches of the sample's path ([`stable`]); `None`
     /// when not assessed.
     pub unstable: Option<Vec<stable::Stretch>>,
+    /// The rub indicator along the sample's path ([`super::indicator::path`],
+    /// kept by `unstable`); empty when not computed (e.g. decoded).
+    pub indicator: Vec<crate::envelope::spectrum::IndicatorPoint>,
 }
 
 /// One sample at `gamma`: model, sweep, curve, ρ for both rotors. Any
@@ -46,9 +49,13 @@ pub fn sample_rho_assessed(
     stability: bool,
 ) -> Result<SampleResult, HostError> {
     let s = sample_sweep_assessed(space, nom, sweep_settings, gamma, stability)?;
-    let unstable = s.unstable;
+    let (unstable, indicator) = (s.unstable, s.indicator);
     sample_curve(nom, s.curve, s.rub_bands)
-        .map(|r| SampleResult { unstable, ..r })
+        .map(|r| SampleResult {
+            unstable,
+            indicator,
+            ..r
+        })
         .map_err(|e| HostError::UqSample {
             gamma: gamma.to_vec(),
             params: space.describe_at(gamma),
@@ -95,11 +102,13 @@ pub fn sample_sweep_assessed(
     } else {
         None
     };
+    let indicator = super::indicator::path(&branch, unstable.as_deref());
     Ok(SampleResult {
         rho: [Vec::new(), Vec::new()],
         rub_bands: curve.contact_ranges(),
         curve,
         unstable,
+        indicator,
     })
 }
 
@@ -116,6 +125,7 @@ pub fn sample_curve(
         rub_bands,
         curve,
         unstable: None,
+        indicator: Vec::new(),
     })
 }
 
@@ -164,9 +174,13 @@ pub fn resample(
         .into_par_iter()
         .zip(points.par_iter())
         .map(|(s, g)| {
-            let unstable = s.unstable;
+            let (unstable, indicator) = (s.unstable, s.indicator);
             sample_curve(nom, s.curve, s.rub_bands)
-                .map(|r| SampleResult { unstable, ..r })
+                .map(|r| SampleResult {
+                    unstable,
+                    indicator,
+                    ..r
+                })
                 .map_err(|e| HostError::UqSample {
                     gamma: g.clone(),
                     params: space.describe_at(g),
