@@ -343,13 +343,16 @@ def ism(
     out: Optional[PathLike] = None,
     checkpoint: Optional[PathLike] = None,
     plots: bool = True,
+    include_unstable: bool = False,
 ) -> IsmResult:
     """ISM on the tensor grid of ``samples`` per variable (``dualrub
     ism``), in this process on all cores. Resumable through ``checkpoint``
     (default ``out/ism.checkpoint`` when ``out`` is given, else none).
-    With ``out`` writes ``ism.json`` (and the plots) there."""
-    # Over all solutions, as the CLI's `ism`: its envelope is over all.
-    res = UqResult(_core.uq(rotor, include_unstable=True, **_spec(case, uncertain, order, seed, origins)))
+    With ``out`` writes ``ism.json`` (and the plots) there. The envelope
+    and the surrogate bounds are over stable solutions, or over all with
+    ``include_unstable`` (``dualrub ism --include-unstable``)."""
+    # The ISM follows its surrogate run (the library's `ism::over_stable`).
+    res = UqResult(_core.uq(rotor, include_unstable=include_unstable, **_spec(case, uncertain, order, seed, origins)))
     if checkpoint is None and out is not None:
         checkpoint = os.path.join(os.fspath(out), "ism.checkpoint")
     if out is not None:

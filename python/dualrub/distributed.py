@@ -179,6 +179,7 @@ def ism(
     origins: Optional[str] = None,
     plots: bool = True,
     batch_size: Optional[int] = None,
+    include_unstable: bool = False,
 ) -> IsmResult:
     """ISM on the tensor grid of ``samples`` per variable (as ``dualrub
     ism``) with the sample sweeps as batched tasks on the Dask ``client``'s
@@ -188,12 +189,15 @@ def ism(
     ``checkpoint`` (default ``out/ism.checkpoint``, the CLI's format: a CLI
     run can resume a distributed one and vice versa). ``ism.json`` equals the
     CLI's except for the counts and timings (``computed``, ``resumed``,
-    ``ism_elapsed_s``, ``surrogate_elapsed_s``) and ``checkpoint``."""
+    ``ism_elapsed_s``, ``surrogate_elapsed_s``) and ``checkpoint``. Over
+    stable solutions, or over all with ``include_unstable`` (``dualrub ism
+    --include-unstable``)."""
     t0 = time.perf_counter()
     client = _client(client)
     spec = _spec(case, uncertain, order, seed, origins)
-    # Over all solutions, as the CLI's `ism` (its envelope is over all).
-    run = _surrogate(client, rotor, spec, batch_size, include_unstable=True)
+    # The ISM follows its surrogate run (the library's `ism::over_stable`;
+    # the workers learn it from the shipped nominal).
+    run = _surrogate(client, rotor, spec, batch_size, include_unstable=include_unstable)
     res = UqResult(run)
     key, total = _core.ism_key(run, int(samples))
     auto = run.auto_origins()

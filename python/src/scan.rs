@@ -35,7 +35,10 @@ type Records = Vec<(u64, Vec<f64>)>;
 /// Worker side of the distributed ISM: the records of grid samples
 /// `indices` (index, payload), with the run key of the nominal used
 /// (`nominal`: the client's nominal bytes, [`crate::ship`]; none: the
-/// worker sweeps the nominal itself, once per process).
+/// worker sweeps the nominal itself, once per process). The records are
+/// over stable solutions when the client's nominal was assessed
+/// (`ism::over_stable`, carried by the bytes; a worker's own nominal is
+/// not: records of an ISM over all solutions).
 #[pyfunction]
 #[pyo3(signature = (rotor, auto, samples, indices, nominal = None, case = None, uncertain = Vec::new(), order = None, seed = 0, origins = None))]
 #[allow(clippy::too_many_arguments)]
@@ -167,6 +170,8 @@ pub(crate) fn ism_run(
     py.detach(move || -> Result<String, HostError> {
         let t0 = Instant::now();
         let mut files = out.as_deref().map(OutputSet::new).transpose()?;
+        // Over what the surrogate run's bounds were asked over
+        // (`ism::over_stable` of its nominal).
         let settings = IsmSettings {
             samples: m,
             checkpoint: checkpoint.clone(),

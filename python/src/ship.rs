@@ -19,7 +19,7 @@ use super::*;
 use crate::surrogate::{load_space, Prepared};
 
 /// Format tag of the bytes (first f64).
-const TAG: f64 = 0x5d0a_0001 as f64;
+const TAG: f64 = 0x5d0a_0002 as f64;
 
 fn rotor_code(r: PaiRotor) -> f64 {
     match r {
@@ -31,6 +31,9 @@ fn rotor_code(r: PaiRotor) -> f64 {
 /// The flat encoding: TAG, per layout (r_h then r_l) [rotor, a_scale, r0,
 /// parts, per part (ω0, α_start, α_end, N_k, offset, above)], then the
 /// shared linear knots [count, (ω, r_h, r_l)…] (count 0: none), then the
+/// nominal path's unstable stretches [0: not assessed, else 1 + count,
+/// (ω1, r_l, r_h) of both ends…] (they decide whether the workers' ISM
+/// samples are over stable solutions, `ism::over_stable`), then the
 /// nominal curve ([`Curve::encode`], without the linear part when shared).
 pub(crate) fn encode(nom: &Nominal) -> Vec<u8> {
     let mut v = vec![TAG];
@@ -53,6 +56,15 @@ pub(crate) fn encode(nom: &Nominal) -> Vec<u8> {
             v.push(pts.len() as f64);
             for (w, h, l) in pts {
                 v.extend([w, h, l]);
+            }
+        }
+        None => v.push(0.0),
+    }
+    match &nom.unstable {
+        Some(st) => {
+            v.push(1.0 + st.len() as f64);
+            for s in st {
+                v.extend([s.from.0, s.from.1, s.from.2, s.to.0, s.to.1, s.to.2]);
             }
         }
         None => v.push(0.0),
@@ -151,6 +163,20 @@ fn decode(space: &IntervalModel, bytes: &[u8]) -> Result<Nominal, HostError> {
         let pts = k.chunks_exact(3).map(|p| (p[0], p[1], p[2])).collect();
         Some(Arc::new(LinearResponse::from_points(pts)?))
     };
+    let unstable = match r.count()? {
+        0 => None,
+        n => {
+            let k = r.take((n - 1).checked_mul(6).ok_or_else(malformed)?)?;
+            Some(
+                k.chunks_exact(6)
+                    .map(|c| dualrub::uq::stable::Stretch {
+                        from: (c[0], c[1], c[2]),
+                        to: (c[3], c[4], c[5]),
+                    })
+                    .collect(),
+            )
+        }
+    };
     let curve = Curve::decode(r.0, shared_linear.as_ref())?;
     let model = RotorModel::new(space.nominal).map_err(HostError::InvalidParams)?;
     Ok(Nominal {
@@ -168,7 +194,7 @@ fn decode(space: &IntervalModel, bytes: &[u8]) -> Result<Nominal, HostError> {
         rho_solve: [Vec::new(), Vec::new()],
         solve_residual: [0.0; 2],
         solve_unsolved: [0; 2],
-        unstable: None,
+        unstable,
         shared_linear,
         origins_note: String::new(),
     })

@@ -182,8 +182,7 @@ pub(crate) fn uq_with(
     let py_error: Mutex<Option<PyErr>> = Mutex::new(None);
     let out = py.detach(|| -> Result<PyUq, HostError> {
         let (space, mut settings) = load_space(&rotor, &args, false)?;
-        // `ism` passes true, as the CLI's `ism`: its envelope is over
-        // every solution, so the surrogate it is compared with (η) is too.
+        // The ISM run on this result follows it (`ism::over_stable`).
         settings.include_unstable = include_unstable;
         let hook = |nom: &Nominal, points: &[Vec<f64>]| -> Result<Vec<SampleResult>, HostError> {
             let auto = settings.pai.origins == OriginChoice::Auto;

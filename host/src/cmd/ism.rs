@@ -11,7 +11,9 @@
 //! Writes, all-or-nothing, into DIR:
 //! * `ism.json` — `max_eta_percent` (lower/upper bound, r_h and r_l, with the
 //!   angle-sample index where each maximum occurs), `max_outside_percent`,
-//!   sample counts (computed, resumed), timings;
+//!   sample counts (computed, resumed), timings, and what the bounds and
+//!   the envelope are over (`bounds_over`, `envelope_over`: `"stable"` by
+//!   default, `"all"` with `--include-unstable`);
 //! * `ism_r_h`, `ism_r_l` (.svg, .png) — ISM sample curves overlaid on the
 //!   surrogate bounds (Figs. 11/22; for n > 1 the samples whose every γ is
 //!   −1, 0 or 1);
@@ -53,15 +55,19 @@ pub struct Args {
     /// Skip the SVG/PNG plots.
     #[arg(long)]
     pub no_plots: bool,
+    /// Take the ISM envelope and the surrogate bounds over every steady
+    /// state, stable or unstable (default: both over stable solutions
+    /// only, so that eta compares like with like; see README).
+    #[arg(long)]
+    pub include_unstable: bool,
 }
 
 /// Runs `dualrub ism`.
 pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     let (space, mut settings) = args.uq.load()?;
-    // The ISM envelope is over every solution of its sweeps (stability is
-    // not assessed there yet): the surrogate it is compared with (η) is
-    // taken over all solutions too.
-    settings.include_unstable = true;
+    // The ISM run follows its surrogate run (`ism::over_stable`): both over
+    // stable solutions unless --include-unstable.
+    settings.include_unstable = args.include_unstable;
     if !(2..=1001).contains(&args.samples) {
         return Err(HostError::InvalidOption {
             option: "--samples",
@@ -159,8 +165,14 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     };
     writeln!(
         out,
-        "ism: {} samples per variable, {} of {} done ({} computed now, {} resumed) in {:.2} s",
-        ir.samples, ir.envelope.count, ir.total, ir.computed, ir.resumed, ir.elapsed_s
+        "ism: {} samples per variable, {} of {} done ({} computed now, {} resumed) in {:.2} s, over {} solutions",
+        ir.samples,
+        ir.envelope.count,
+        ir.total,
+        ir.computed,
+        ir.resumed,
+        ir.elapsed_s,
+        ism::envelope_over(&res.nominal)
     )
     .map_err(HostError::Output)?;
     if !ir.complete {

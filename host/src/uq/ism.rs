@@ -3,6 +3,16 @@
 //! (min/max of ρ over the samples) at every angle sample; the error ratio η
 //! of surrogate bounds against it (paper Eq. 53).
 //!
+//! **Stable solutions.** An ISM run over the nominal of a surrogate run
+//! whose bounds are over stable solutions (the default of `uq` and `ism`)
+//! is over stable solutions too ([`over_stable`]), so that η compares like
+//! with like: every sample's path is assessed as the surrogate's
+//! collocation samples are ([`super::stable::unstable_stretches`]), and the
+//! angle samples inside its unstable stretches (placed in the layout by
+//! [`super::stable::intervals`], the rule of the surrogate's bounds) are
+//! left out of the envelope. An angle sample that no ISM sample is stable
+//! at has no envelope there (±∞) and no η.
+//!
 //! Large grids run with a [`Checkpoint`]: every finished sample is appended
 //! (its curve, not its 16 000 radii: ~6 KB) and made durable before it
 //! counts; a rerun reads the file back, recomputes ρ of the stored curves
@@ -17,7 +27,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::checkpoint::{Checkpoint, Record};
-use super::{sample_curve, sample_rho, Bounds, IntervalModel, Nominal, SampleResult};
+use super::{sample_curve, sample_rho_assessed, Bounds, IntervalModel, Nominal, SampleResult};
 use crate::continuation::SweepSettings;
 use crate::error::HostError;
 use crate::pai::Curve;
@@ -40,15 +50,42 @@ pub fn gamma_of(mut index: usize, n: usize, m: usize) -> Vec<f64> {
     g
 }
 
+/// Whether an ISM run over `nom` is over stable solutions only: exactly
+/// when `nom` is the nominal of a surrogate run whose bounds were asked
+/// over stable solutions ([`super::UqSettings::include_unstable`] false,
+/// which assesses the nominal path: [`Nominal::unstable`]). This is the one
+/// place that decides it for [`run_ism`], [`run_key`] and
+/// [`sample_record`] (and so for `dualrub ism` and the Python package's
+/// `ism` wrappers, which pass their `include_unstable` to the surrogate
+/// run): the ISM envelope and the bounds it is compared with (η) are over
+/// the same solutions.
+pub fn over_stable(nom: &Nominal) -> bool {
+    nom.unstable.is_some()
+}
+
+/// `"stable"` or `"all"`: what an ISM run over `nom` is over
+/// ([`over_stable`]; `ism.json` key `envelope_over`).
+pub fn envelope_over(nom: &Nominal) -> &'static str {
+    if over_stable(nom) {
+        "stable"
+    } else {
+        "all"
+    }
+}
+
 /// Running min/max of ρ over samples, both rotors.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Envelope {
-    /// Minimum ρ per angle sample, r_h then r_l.
+    /// Minimum ρ per angle sample, r_h then r_l (+∞ where no sample was
+    /// added).
     pub lo: [Vec<f64>; 2],
-    /// Maximum ρ per angle sample, r_h then r_l.
+    /// Maximum ρ per angle sample, r_h then r_l (−∞ where no sample was
+    /// added).
     pub hi: [Vec<f64>; 2],
     /// Samples added.
     pub count: usize,
+    /// Per rotor: sample points left out as unstable ([`Envelope::add_stable`]).
+    pub excluded: [usize; 2],
 }
 
 impl Envelope {
@@ -61,18 +98,42 @@ impl Envelope {
                 vec![f64::NEG_INFINITY; len_l],
             ],
             count: 0,
+            excluded: [0; 2],
         }
     }
 
     /// Adds one sample's radii.
     pub fn add(&mut self, rho: &[Vec<f64>; 2]) {
+        self.add_stable(rho, &[None, None]);
+    }
+
+    /// Adds one sample's radii except where `unstable[r][j]` is set (the
+    /// sample is unstable at angle sample j of rotor r; `None`: stable
+    /// everywhere).
+    pub fn add_stable(&mut self, rho: &[Vec<f64>; 2], unstable: &[Option<Vec<bool>>; 2]) {
         for r in 0..2 {
             for (j, &v) in rho[r].iter().enumerate() {
+                if unstable[r].as_ref().is_some_and(|u| u[j]) {
+                    self.excluded[r] += 1;
+                    continue;
+                }
                 self.lo[r][j] = self.lo[r][j].min(v);
                 self.hi[r][j] = self.hi[r][j].max(v);
             }
         }
         self.count += 1;
+    }
+
+    /// Per rotor: angle samples without any sample in the envelope (with
+    /// [`Envelope::add_stable`]: no stable ISM sample there).
+    pub fn empty_angles(&self) -> [usize; 2] {
+        [0, 1].map(|r| {
+            self.lo[r]
+                .iter()
+                .zip(&self.hi[r])
+                .filter(|(l, h)| l > h)
+                .count()
+        })
     }
 
     /// As [`Bounds`] of rotor `r`.
@@ -134,11 +195,19 @@ pub struct IsmResult {
     pub kept: Vec<KeptSample>,
     /// Union of the samples' rub bands (ω_min, ω_max), merged.
     pub rub_bands: Vec<(f64, f64)>,
+    /// The envelope is over stable solutions ([`over_stable`]).
+    pub over_stable: bool,
+    /// Samples with an unstable stretch whose change points could not be
+    /// placed in a layout ([`super::stable::intervals`]): all their points
+    /// are in the envelope (as the surrogate's rule counts such a sample
+    /// stable everywhere).
+    pub unplaced: usize,
     /// Wall time \[s\].
     pub elapsed_s: f64,
 }
 
-/// The checkpoint key of a run: everything that determines its samples.
+/// The checkpoint key of a run: everything that determines its samples
+/// (including [`over_stable`]).
 pub fn run_key(space: &IntervalModel, nom: &Nominal, sweep: &SweepSettings, m: usize) -> String {
     let vars: Vec<(String, f64)> = space
         .vars
@@ -159,7 +228,7 @@ pub fn run_key(space: &IntervalModel, nom: &Nominal, sweep: &SweepSettings, m: u
         .iter()
         .map(|l| (l.a_scale, l.r0, l.len()))
         .collect();
-    serde_json::json!({
+    let mut key = serde_json::json!({
         "kind": "ism",
         "samples_per_variable": m,
         "variables": vars,
@@ -168,8 +237,14 @@ pub fn run_key(space: &IntervalModel, nom: &Nominal, sweep: &SweepSettings, m: u
         "layouts": lay,
         "sweep": format!("{sweep:?}"),
         "shared_linear": nom.shared_linear.is_some(),
-    })
-    .to_string()
+    });
+    // Over stable solutions the records carry the samples' unstable
+    // stretches; the key of a run over all solutions is the one of the
+    // runs before stability was assessed (their checkpoints resume).
+    if over_stable(nom) {
+        key["bounds_over"] = "stable".into();
+    }
+    key.to_string()
 }
 
 /// The checkpoint payload of a sample: its rub bands and its curve
@@ -259,7 +334,9 @@ pub fn decode_sample(nom: &Nominal, payload: &[f64]) -> Result<SampleResult, Hos
 /// and returns it as the checkpoint record [`run_ism`] would append. This is
 /// the unit of work for running the grid elsewhere (another process or
 /// machine, e.g. the Python package's Dask driver): records appended to the
-/// run's checkpoint (key [`run_key`]) count as done for [`run_ism`].
+/// run's checkpoint (key [`run_key`]) count as done for [`run_ism`]. Over
+/// stable solutions ([`over_stable`]) the record carries the sample's
+/// unstable stretches.
 pub fn sample_record(
     space: &IntervalModel,
     nom: &Nominal,
@@ -268,7 +345,7 @@ pub fn sample_record(
     index: usize,
 ) -> Result<Record, HostError> {
     let g = gamma_of(index, space.dim(), m);
-    let res = sample_rho(space, nom, sweep, &g)?;
+    let res = sample_rho_assessed(space, nom, sweep, &g, over_stable(nom))?;
     Ok(Record {
         index: index as u64,
         payload: encode(&res, nom.shared_linear.is_some()),
@@ -292,7 +369,8 @@ pub fn grid_total(m: usize, n: usize) -> Result<usize, HostError> {
         })
 }
 
-/// Runs the ISM grid (resuming from the checkpoint when given).
+/// Runs the ISM grid (resuming from the checkpoint when given), over
+/// stable solutions when [`over_stable`]`(nom)` (module docs).
 /// `progress(done, total)` counts resumed and new samples.
 pub fn run_ism(
     space: &IntervalModel,
@@ -312,14 +390,27 @@ pub fn run_ism(
     let n = space.dim();
     let total = grid_total(m, n)?;
     let shared = nom.shared_linear.is_some();
+    let stable = over_stable(nom);
     let state = Mutex::new((
         Envelope::new(nom.layouts[0].len(), nom.layouts[1].len()),
         Vec::<KeptSample>::new(),
         Vec::<(f64, f64)>::new(),
+        0usize,
     ));
-    let absorb = |idx: usize, res: &SampleResult| {
+    let absorb = |idx: usize, res: &SampleResult| -> Result<(), HostError> {
+        let (unstable, unplaced) = if stable {
+            unstable_angles(nom, res).ok_or_else(|| HostError::Pai {
+                message: format!(
+                    "ISM sample {idx} has no stability verdicts (an ISM over stable solutions \
+                     needs them)"
+                ),
+            })?
+        } else {
+            ([None, None], false)
+        };
         if let Ok(mut st) = state.lock() {
-            st.0.add(&res.rho);
+            st.0.add_stable(&res.rho, &unstable);
+            st.3 += usize::from(unplaced);
             let g = gamma_of(idx, n, m);
             if n == 1 || keep(&g) {
                 st.1.push(KeptSample {
@@ -329,6 +420,7 @@ pub fn run_ism(
             }
             st.2.extend(res.rub_bands.iter().copied());
         }
+        Ok(())
     };
     let (ckpt, records) = match &settings.checkpoint {
         Some(p) => {
@@ -357,7 +449,10 @@ pub fn run_ism(
                 path: settings.checkpoint.clone().unwrap_or_default(),
                 message: format!("record of sample {}: {e}", r.index),
             })?;
-            absorb(r.index as usize, &res);
+            absorb(r.index as usize, &res).map_err(|e| HostError::Checkpoint {
+                path: settings.checkpoint.clone().unwrap_or_default(),
+                message: e.to_string(),
+            })?;
             progress(counter.fetch_add(1, Ordering::Relaxed) + 1, total);
             Ok(())
         })?;
@@ -370,19 +465,19 @@ pub fn run_ism(
     todo.par_iter()
         .try_for_each(|&idx| -> Result<(), HostError> {
             let g = gamma_of(idx, n, m);
-            let res = sample_rho(space, nom, sweep, &g)?;
+            let res = sample_rho_assessed(space, nom, sweep, &g, stable)?;
             if let Some(c) = &ckpt {
                 c.append(&Record {
                     index: idx as u64,
                     payload: encode(&res, shared),
                 })?;
             }
-            absorb(idx, &res);
+            absorb(idx, &res)?;
             computed.fetch_add(1, Ordering::Relaxed);
             progress(counter.fetch_add(1, Ordering::Relaxed) + 1, total);
             Ok(())
         })?;
-    let (envelope, mut kept, bands) = state.into_inner().map_err(|_| HostError::Pai {
+    let (envelope, mut kept, bands, unplaced) = state.into_inner().map_err(|_| HostError::Pai {
         message: "a worker panicked".into(),
     })?;
     kept.sort_by(|a, b| {
@@ -402,8 +497,32 @@ pub fn run_ism(
         complete,
         kept,
         rub_bands: merge_bands(bands),
+        over_stable: stable,
+        unplaced,
         elapsed_s: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// Per rotor, the angle samples where sample `res` is unstable (`None`:
+/// stable everywhere), and whether a change point could not be placed (then
+/// that rotor's mask is `None`); `None` if the sample was not assessed.
+fn unstable_angles(nom: &Nominal, res: &SampleResult) -> Option<([Option<Vec<bool>>; 2], bool)> {
+    let st = res.unstable.as_ref()?;
+    if st.is_empty() {
+        return Some(([None, None], false));
+    }
+    let mut unplaced = false;
+    let mask = [0, 1].map(|k| {
+        let l = &nom.layouts[k];
+        match super::stable::intervals(l, k, st, &res.rho[k]) {
+            Some(iv) => Some(super::stable::unstable_samples(l, &iv)),
+            None => {
+                unplaced = true;
+                None
+            }
+        }
+    });
+    Some((mask, unplaced))
 }
 
 /// Merges overlapping (ω_min, ω_max) intervals.
@@ -444,11 +563,19 @@ pub struct EtaReport {
 }
 
 /// η = |ρ_surrogate − ρ_ISM| / ρ_ISM × 100 % (Eq. 53) for both bounds.
+/// Where the ISM envelope is empty (no stable ISM sample at that angle,
+/// [`Envelope::empty_angles`]) η is NaN and left out of the maxima.
 pub fn eta(rotor: &'static str, sur: &Bounds, ism_lo: &[f64], ism_hi: &[f64]) -> EtaReport {
     let e = |a: &[f64], b: &[f64]| -> Vec<f64> {
         a.iter()
             .zip(b)
-            .map(|(s, i)| (s - i).abs() / i.abs() * 100.0)
+            .map(|(s, i)| {
+                if i.is_finite() {
+                    (s - i).abs() / i.abs() * 100.0
+                } else {
+                    f64::NAN
+                }
+            })
             .collect()
     };
     let eta_lo = e(&sur.rho_lo, ism_lo);
@@ -463,6 +590,9 @@ pub fn eta(rotor: &'static str, sur: &Bounds, ism_lo: &[f64], ism_hi: &[f64]) ->
     let (ui, um) = arg(&eta_hi);
     let mut out = 0.0f64;
     for j in 0..ism_lo.len() {
+        if !(ism_lo[j].is_finite() && ism_hi[j].is_finite()) {
+            continue;
+        }
         out = out.max((sur.rho_lo[j] - ism_lo[j]) / ism_lo[j].abs() * 100.0);
         out = out.max((ism_hi[j] - sur.rho_hi[j]) / ism_hi[j].abs() * 100.0);
     }

@@ -332,6 +332,20 @@ pub struct IsmDoc {
     /// Largest relative amount by which an ISM sample lies outside the
     /// surrogate bounds, per rotor [%].
     pub max_outside_percent: BTreeMap<&'static str, f64>,
+    /// What the surrogate bounds are over: `"stable"` (default) or `"all"`
+    /// (as `uq.json`'s `bounds_over`).
+    pub bounds_over: &'static str,
+    /// What the ISM envelope is over (`ism::over_stable`): `"stable"`
+    /// (default) or `"all"` (`--include-unstable`).
+    pub envelope_over: &'static str,
+    /// Per rotor: ISM sample points left out of the envelope as unstable.
+    pub excluded_unstable_points: BTreeMap<&'static str, usize>,
+    /// Per rotor: angle samples where no ISM sample is stable (no envelope,
+    /// no η there).
+    pub no_stable_sample_angles: BTreeMap<&'static str, usize>,
+    /// ISM samples whose change points could not be placed in a layout
+    /// (all their points kept).
+    pub unplaced_samples: usize,
 }
 
 /// Builds `ism.json`.
@@ -374,6 +388,23 @@ pub fn ism_doc(
             .iter()
             .map(|e| (e.rotor, e.max_outside_percent))
             .collect(),
+        bounds_over: if res.stable.is_some() {
+            "stable"
+        } else {
+            "all"
+        },
+        envelope_over: if ism.over_stable { "stable" } else { "all" },
+        excluded_unstable_points: eta
+            .iter()
+            .zip(ism.envelope.excluded)
+            .map(|(e, n)| (e.rotor, n))
+            .collect(),
+        no_stable_sample_angles: eta
+            .iter()
+            .zip(ism.envelope.empty_angles())
+            .map(|(e, n)| (e.rotor, n))
+            .collect(),
+        unplaced_samples: ism.unplaced,
     }
 }
 
