@@ -103,8 +103,10 @@ pub struct ExportArgs {
     #[arg(long)]
     pub from_sweep: bool,
     /// Build the bands from the output directory of a `dualrub uq` run
-    /// (`bounds.csv`, `uq.json`): the rub envelope from its bounds, the
-    /// healthy band as for `--case` (`--samples` per sector).
+    /// (`bounds.csv`, `uq.json`): the rub envelope from its bounds widened
+    /// by the verified guard band (stored per band), the healthy band as
+    /// for `--case` (`--samples` per sector), and the predicted
+    /// rub-indicator table from `indicator.csv` when the run wrote one.
     #[arg(long, value_name = "DIR")]
     pub from_uq: Option<PathBuf>,
     /// Build the bands from the UQ case N (1..=9) of the paper: the rub

@@ -350,6 +350,15 @@ impl IndicatorBounds {
         }
     }
 
+    /// One line for the `uq` report.
+    pub fn summary(&self) -> String {
+        let d = self.doc();
+        format!(
+            "rub indicator: predicted interval over {} solutions of {} sweeps ({} verification) in {} cells of {} rad/s ({FILE}): largest {:.3e}, widened by up to {:.3e}",
+            self.over, d.paths, d.verification_paths, d.cells, d.cell_width, d.max_hi, d.verified_gap_max
+        )
+    }
+
     /// The envelope's v2 indicator table (equal neighbouring cells merged).
     pub fn table(&self, threshold: f64) -> IndicatorTable {
         table_of_cells(&self.grid.edges(), &self.lo, &self.hi, threshold)

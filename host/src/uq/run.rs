@@ -97,6 +97,9 @@ pub fn report(res: &UqResult) -> String {
             }
         )),
     }
+    if let Some(t) = &res.indicator {
+        s.push_str(&format!("{}\n", t.summary()));
+    }
     if !res.nominal.origins_note.is_empty() {
         s.push_str(&format!("note: {}\n", res.nominal.origins_note));
     }
