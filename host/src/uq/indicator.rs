@@ -8,10 +8,14 @@
 //!
 //! ## The predicted interval of a UQ run ([`bounds`])
 //!
-//! Every sweep a `uq` run performs (the nominal, the collocation samples,
-//! the verification samples) carries its indicator path ([`path`]: the
-//! indicator at every path point, the located folds inserted, each point
-//! kept or not by the sample's unstable stretches). Over the same
+//! Every real sweep a `uq` run performs carries its indicator path
+//! ([`path`]: the indicator at every path point, the located folds
+//! inserted, each point kept or not by the sample's unstable stretches).
+//! The interval is built from the sweeps the run makes itself in every
+//! mode — the nominal and the verification set (all 2^n box corners and
+//! the interior Halton points, [`super::verify`]) — so that a run whose
+//! collocation sweeps were computed elsewhere ([`super::run_uq_with`], the
+//! Dask `uq_with`) gives the same interval as the CLI. Over the same
 //! solutions as the amplitude bounds (stable ones by default, all with
 //! `--include-unstable`: `bounds_over`), per speed cell of [`CELL`] rad/s:
 //!
@@ -19,18 +23,17 @@
 //!    kept path point in the cell and of both ends of every kept segment
 //!    meeting it, over all those sweeps
 //!    ([`crate::envelope::spectrum::CellRanges`]);
-//! 2. the **verified gap**: the same hull over the nominal and the
-//!    collocation samples alone, against each verification sample (real
-//!    sweeps at the box corners and interior Halton points, independent
-//!    of the collocation set): per cell how far a verification sample's
-//!    range lies outside it (indicator units);
+//! 2. the **verified gap**: the same hull over the nominal and the corners
+//!    alone (exact for an indicator monotone in each parameter), against
+//!    each interior verification sweep: per cell how far its range lies
+//!    outside that hull (indicator units);
 //! 3. the **interval**: the sampled hull, widened on each contact run
 //!    (maximal run of cells where some sweep rubs) and one cell either side
 //!    by the largest verified gap of that run: [max(0, I_lo − G), I_hi + G].
 //!
 //! No surrogate is fitted to the indicator: the interval rests on the
-//! sweeps themselves, and the widening is what one independent set of
-//! sweeps showed a hull of the other misses.
+//! sweeps themselves, and the widening is what the interior sweeps showed
+//! the corners' hull misses.
 
 use dualrub_core::layout::{cond_index, cos_coef, sin_coef, Dims, Nh5};
 use dualrub_core::measure::indicator::rub_indicator;
@@ -161,9 +164,9 @@ pub struct IndicatorBounds {
     /// The widening G applied per cell (the largest verified gap of its
     /// contact run; 0 elsewhere).
     pub guard: Vec<f64>,
-    /// Sweeps in the hull (nominal + collocation + verification).
+    /// Sweeps in the hull (the nominal + the verification set).
     pub paths: usize,
-    /// Of which verification sweeps.
+    /// Of which verification sweeps (corners and interior points).
     pub verification_paths: usize,
 }
 
@@ -178,9 +181,10 @@ pub struct IndicatorDoc {
     pub cell_width: f64,
     /// Number of cells (rows of the file).
     pub cells: usize,
-    /// Sweeps in the hull (nominal + collocation + verification).
+    /// Sweeps in the hull (the nominal + the verification set).
     pub paths: usize,
-    /// Of which verification sweeps (0: no widening was verified).
+    /// Of which verification sweeps (0: the nominal's range alone, no
+    /// widening).
     pub verification_paths: usize,
     /// Largest predicted indicator.
     pub max_hi: f64,
@@ -191,28 +195,27 @@ pub struct IndicatorDoc {
 }
 
 /// The rule of [`bounds`] in words (`uq.json` `indicator.rule`).
-pub const RULE: &str = "per 5 rad/s cell: hull of the kept (stable unless --include-unstable) steady states of the nominal, collocation and verification sweeps, widened on each contact run (and one cell either side) by the largest amount a verification sweep lies outside the hull of the nominal and collocation sweeps in that run";
+pub const RULE: &str = "per 5 rad/s cell: hull of the kept (stable unless --include-unstable) steady states of the nominal and verification sweeps (box corners and interior points), widened on each contact run (and one cell either side) by the largest amount an interior verification sweep lies outside the hull of the nominal and the corners in that run";
 
-/// The predicted interval over the nominal sweep `nom`, the collocation
-/// samples and the verification samples (module docs); over the kept
+/// The predicted interval over the nominal sweep `nom` and the
+/// verification samples `verification`, whose first `corners` are the box
+/// corners and the rest interior points (module docs); over the kept
 /// (stable) solutions when `over_stable`, else over all. `None` when a
 /// sample carries no indicator path (e.g. decoded from a checkpoint) or
 /// the nominal sweep has no speed range.
 pub fn bounds(
     nom: &Nominal,
-    collocation: &[SampleResult],
     verification: &[SampleResult],
+    corners: usize,
     over_stable: bool,
 ) -> Option<IndicatorBounds> {
     let pts = &nom.branch.points;
     let grid = CellGrid::new(pts.first()?.omega1, pts.last()?.omega1, CELL).ok()?;
-    if collocation
-        .iter()
-        .chain(verification)
-        .any(|s| s.indicator.is_empty())
-    {
+    if verification.iter().any(|s| s.indicator.is_empty()) {
         return None;
     }
+    let corners = corners.min(verification.len());
+    let (corner_set, interior) = verification.split_at(corners);
     let ranges = |p: &[IndicatorPoint]| {
         let mut r = CellRanges::empty(grid.n);
         if over_stable {
@@ -231,13 +234,14 @@ pub fn bounds(
             None
         },
     ));
+    // The hull the interior points check: the nominal and the corners.
     let mut col = nominal.clone();
-    for s in collocation {
+    for s in corner_set {
         col.union(&ranges(&s.indicator));
     }
     let mut hull = col.clone();
     let mut gap = vec![0.0f64; grid.n];
-    for s in verification {
+    for s in interior {
         let v = ranges(&s.indicator);
         for j in 0..grid.n {
             if !v.met(j) {
@@ -304,7 +308,7 @@ pub fn bounds(
         nominal_lo: pick(&nominal, true),
         nominal_hi: pick(&nominal, false),
         guard,
-        paths: 1 + collocation.len() + verification.len(),
+        paths: 1 + verification.len(),
         verification_paths: verification.len(),
     })
 }

@@ -512,7 +512,7 @@ pub fn run_uq_with(
         widen_where(&mut bounds, &nom.rho_solve, &nominal_unstable);
     }
     let t_verify = t5.elapsed().as_secs_f64();
-    let indicator = indicator::bounds(&nom, &samples, &verification_samples, mask.is_some());
+    let indicator = indicator::bounds(&nom, &verification_samples, 1 << n, mask.is_some());
     drop(verification_samples);
     Ok(UqResult {
         space: space.clone(),
