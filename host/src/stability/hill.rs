@@ -32,9 +32,12 @@
 //! is what stability needs.
 //!
 //! This module provides T(s), T'(s), a complex LU with log-determinant,
-//! and Newton's method for the nonlinear eigenproblem (inverse iteration
-//! with the update `y = T(s)⁻¹ T'(s) x`, `s ← s − 1/(xᴴ y)`, quadratic
-//! convergence; Ruhe, SIAM J. Numer. Anal. 10 (1973)).
+//! and two solvers for the nonlinear eigenproblem: Newton's method
+//! ([`HillOperator::refine_newton`], inverse iteration with the update
+//! `y = T(s)⁻¹ T'(s) x`, `s ← s − 1/(xᴴ y)`, quadratic convergence; Ruhe,
+//! SIAM J. Numer. Anal. 10 (1973)), for far starts, and residual inverse
+//! iteration ([`HillOperator::refine`]), one factorisation per solve from
+//! a nearby start (the previous path point's exponent).
 
 use dualrub_core::aft::Aft;
 use dualrub_core::dft::SparseDft;
@@ -55,6 +58,10 @@ pub const HILL_HARMONICS: usize = 1 + 2 * <Nh5 as Dims>::NC;
 pub const HILL_LEN: usize = NC * HILL_HARMONICS;
 
 type CMat2 = SMatrix<C64, 2, 2>;
+
+/// Residual-inverse-iteration steps per factorisation
+/// ([`HillOperator::refine`]).
+const RII_STEPS: usize = 16;
 
 /// The full-diamond harmonic list (k1, k2), |k1| + |k2| ≤ `nh`: (0, 0)
 /// first, then by order, each harmonic with k1 + λ k2 > 0 followed by its
@@ -287,17 +294,194 @@ impl HillOperator {
 
     /// Sign of det T(σ) for real σ (det is real there: the operator is real
     /// in the cos/sin basis), and log |det|. `None` if singular.
+    ///
+    /// Computed in that real basis: with the unitary Q that maps each pair
+    /// of harmonics (k, −k) to its cos/sin pair (x_k = (c + i s)/√2,
+    /// x_{−k} = (c − i s)/√2), Qᴴ T(σ) Q is real and has the determinant of
+    /// T(σ), so one real LU (a quarter of the complex one's work) gives
+    /// it. A harmonic list without that pairing falls back to the complex
+    /// LU.
     pub fn det_sign(&self, sigma: f64, eps: f64) -> Option<(f64, f64)> {
         let (mut t, _) = self.matrix(C64::new(sigma, 0.0), eps, false)?;
-        let lu = ComplexLu::factor(&mut t, self.len())?;
-        let (log_abs, phase) = lu.log_det(&t);
-        Some((phase.cos().signum(), log_abs))
+        let n = self.len();
+        match self.real_form(&t) {
+            Some(mut r) => super::lu::real_det(&mut r, n),
+            None => {
+                let lu = ComplexLu::factor(&mut t, n)?;
+                let (log_abs, phase) = lu.log_det(&t);
+                Some((phase.cos().signum(), log_abs))
+            }
+        }
     }
 
-    /// Newton's method for `T(s) x = 0` from (s0, x0). Returns the exponent,
-    /// the unit eigenvector and the iterations, or `None` if it does not
-    /// converge to |Δs| ≤ `tol` within `max_iter`.
+    /// Qᴴ t Q (see [`HillOperator::det_sign`]), real part, or `None` if the
+    /// harmonics are not (0, 0) followed by adjacent pairs (k, −k).
+    fn real_form(&self, t: &[C64]) -> Option<Vec<f64>> {
+        let hs = &self.harmonics;
+        if hs.first() != Some(&(0, 0)) || hs.len() % 2 != 1 {
+            return None;
+        }
+        if (1..hs.len())
+            .step_by(2)
+            .any(|h| hs[h + 1] != (-hs[h].0, -hs[h].1))
+        {
+            return None;
+        }
+        let n = self.len();
+        let q = std::f64::consts::FRAC_1_SQRT_2;
+        let i = C64::new(0.0, 1.0);
+        // Index of the partner row/column of a pair's first index (the
+        // constant harmonic's rows are their own).
+        let first = |idx: usize| {
+            let h = idx / NC;
+            h > 0 && h % 2 == 1
+        };
+        // W = t Q (columns).
+        let mut w = t.to_vec();
+        for r in 0..n {
+            let row = &mut w[r * n..(r + 1) * n];
+            for a in (NC..n).filter(|&a| first(a)) {
+                let b = a + NC;
+                let (ta, tb) = (row[a], row[b]);
+                row[a] = (ta + tb) * q;
+                row[b] = i * (ta - tb) * q;
+            }
+        }
+        // R = Qᴴ W (rows), real part.
+        let mut out: Vec<f64> = w.iter().map(|z| z.re).collect();
+        for a in (NC..n).filter(|&a| first(a)) {
+            let b = a + NC;
+            for c in 0..n {
+                let (wa, wb) = (w[a * n + c], w[b * n + c]);
+                out[a * n + c] = ((wa + wb) * q).re;
+                out[b * n + c] = (-i * (wa - wb) * q).re;
+            }
+        }
+        Some(out)
+    }
+
+    /// D(s) x and, if `derivative`, D'(s) x (both scaled by 1/K_c, as
+    /// [`HillOperator::matrix`]), harmonic by harmonic; `None` if a pencil
+    /// is singular at s.
+    fn apply_d(&self, s: C64, x: &[C64], derivative: bool) -> Option<(Vec<C64>, Vec<C64>)> {
+        let n = self.len();
+        let inv = 1.0 / self.scale;
+        let zero = C64::new(0.0, 0.0);
+        let (mut dx, mut ddx) = (vec![zero; n], vec![zero; if derivative { n } else { 0 }]);
+        for h in 0..self.harmonics.len() {
+            let (d, dd) = self.block(s, h, derivative)?;
+            for i in 0..NC {
+                let mut a = zero;
+                let mut b = zero;
+                for j in 0..NC {
+                    a += d[(i, j)] * x[NC * h + j];
+                    if derivative {
+                        b += dd[(i, j)] * x[NC * h + j];
+                    }
+                }
+                dx[NC * h + i] = a * inv;
+                if derivative {
+                    ddx[NC * h + i] = b * inv;
+                }
+            }
+        }
+        Some((dx, ddx))
+    }
+
+    /// ε Ĵ x (scaled by 1/K_c, as [`HillOperator::matrix`]).
+    fn apply_jhat(&self, x: &[C64], eps: f64) -> Vec<C64> {
+        let n = self.len();
+        let f = eps / self.scale;
+        (0..n)
+            .map(|r| {
+                let row = &self.jhat[r * n..(r + 1) * n];
+                row.iter().zip(x).map(|(a, b)| a * b).sum::<C64>() * f
+            })
+            .collect()
+    }
+
+    /// Solves `T(s) x = 0` from (s0, x0) by residual inverse iteration
+    /// (Neumaier, SIAM J. Numer. Anal. 22 (1985)): with T(σ) factorised once
+    /// at the shift σ = s0, each step takes s_{k+1} by one Newton step on
+    /// the scalar equation vᴴ T(s) x_k = 0 (vᴴ = x0ᴴ T(σ)⁻¹; no
+    /// factorisation) and x_{k+1} = x_k − T(σ)⁻¹ T(s_{k+1}) x_k, the
+    /// residual T(s_{k+1}) x_k to first order in s_{k+1} − s_k (one pass
+    /// over the harmonics' 8 × 8 pencils per step). Its first
+    /// step is the Newton step of the inverse iteration (`s ← s − 1/(xᴴ
+    /// y)`, `y = T(σ)⁻¹ T'(σ) x`); it converges linearly at a rate of the
+    /// order of |σ − s*|, so a shift near the exponent (the previous path
+    /// point's, or a recentred copy) needs one factorisation where Newton
+    /// needs one per step. When the steps stop contracting (by half), T is
+    /// factorised again at the current s. The fixed point is an exact
+    /// eigenpair, T(s) x = 0, as Newton's. Returns the exponent, the unit
+    /// eigenvector and the steps taken, or `None` if |Δs| ≤ `tol` is not
+    /// reached within `max_iter` factorisations.
     pub fn refine(
+        &self,
+        s0: C64,
+        x0: &[C64],
+        eps: f64,
+        tol: f64,
+        max_iter: usize,
+    ) -> Option<(C64, Vec<C64>, usize)> {
+        let n = self.len();
+        let mut s = s0;
+        let mut x = x0.to_vec();
+        normalise(&mut x);
+        let mut it = 0;
+        for _ in 0..max_iter {
+            let (mut t, _) = self.matrix(s, eps, false)?;
+            let lu = ComplexLu::factor(&mut t, n)?;
+            let mut v = x.clone();
+            lu.solve_adjoint(&t, &mut v);
+            let mut prev = f64::INFINITY;
+            for _ in 0..RII_STEPS {
+                it += 1;
+                // One pass over the harmonics per step: D(s) x and D'(s) x.
+                let (dx, ddx) = self.apply_d(s, &x, true)?;
+                let jx = self.apply_jhat(&x, eps);
+                let mut r: Vec<C64> = dx.iter().zip(&jx).map(|(a, b)| a + b).collect();
+                // One scalar Newton step on g(s') = vᴴ T(s') x.
+                let g: C64 = v.iter().zip(&r).map(|(a, b)| a.conj() * b).sum();
+                let gp: C64 = v.iter().zip(&ddx).map(|(a, b)| a.conj() * b).sum();
+                let ds = -g / gp;
+                if !(ds.re.is_finite() && ds.im.is_finite()) {
+                    return None;
+                }
+                let sn = s + ds;
+                // Residual T(s') x to first order in Δs (exact at the fixed
+                // point, where Δs = 0 and T(s) x = 0).
+                r.iter_mut().zip(&ddx).for_each(|(a, b)| *a += ds * b);
+                lu.solve(&t, &mut r);
+                x.iter_mut().zip(&r).for_each(|(a, b)| *a -= b);
+                normalise(&mut x);
+                let d = (sn - s).norm();
+                s = sn;
+                if !(s.re.is_finite()
+                    && s.im.is_finite()
+                    && x.iter().all(|z| z.re.is_finite() && z.im.is_finite()))
+                {
+                    return None;
+                }
+                if d <= tol {
+                    return Some((s, x, it));
+                }
+                if d > 0.5 * prev {
+                    break;
+                }
+                prev = d;
+            }
+        }
+        None
+    }
+
+    /// Newton's method for `T(s) x = 0` from (s0, x0), one factorisation
+    /// per step (the contact homotopy's solver, whose ε steps move the
+    /// exponents far from the start; also the independent check of
+    /// [`HillOperator::refine`] in the tests). Returns the exponent, the unit
+    /// eigenvector and the iterations, or `None` if it does not converge to
+    /// |Δs| ≤ `tol` within `max_iter`.
+    pub fn refine_newton(
         &self,
         s0: C64,
         x0: &[C64],
@@ -450,5 +634,94 @@ fn normalise(x: &mut [C64]) {
     let n = x.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
     if n > 0.0 {
         x.iter_mut().for_each(|z| *z /= n);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The real-basis determinant of [`HillOperator::det_sign`] against the
+    /// complex LU of the same T(σ), on the reference rotor's operator with
+    /// a synthetic contact kernel Ĵ_m (conjugate-symmetric, Ĵ_{−m} =
+    /// conj Ĵ_m, as the kernel of a real force): sign equal, log |det| to
+    /// rounding (1e-9 relative: 122 pivots).
+    #[test]
+    fn real_basis_determinant_equals_the_complex_one() {
+        let model = RotorModel::reference();
+        let kc = model.params().kc;
+        let kernel = |m1: i32, m2: i32, e: usize| {
+            let ph = 0.7 * m1 as f64 - 0.3 * m2 as f64 + e as f64;
+            let mag = kc * 0.4 / (1.0 + (m1.abs() + m2.abs()) as f64);
+            let z = C64::from_polar(mag, ph);
+            // Symmetric in (m, −m) up to conjugation.
+            if (m1, m2) == (0, 0) {
+                C64::new(mag * (1.0 + e as f64), 0.0)
+            } else if (m1, m2) > (0, 0) {
+                z
+            } else {
+                C64::from_polar(
+                    kc * 0.4 / (1.0 + (m1.abs() + m2.abs()) as f64),
+                    0.7 * (-m1) as f64 - 0.3 * (-m2) as f64 + e as f64,
+                )
+                .conj()
+            }
+        };
+        let op = HillOperator::torus(&model, 1100.0, <Nh5 as Dims>::NH, kernel);
+        let mut signs = Vec::new();
+        for sigma in [-40.0, -5.0, 0.0, 3.0, 60.0] {
+            let (sg, la) = op.det_sign(sigma, 1.0).unwrap();
+            let (mut t, _) = op.matrix(C64::new(sigma, 0.0), 1.0, false).unwrap();
+            let lu = ComplexLu::factor(&mut t, op.len()).unwrap();
+            let (lc, ph) = lu.log_det(&t);
+            assert_eq!(sg, ph.cos().signum(), "sigma {sigma}");
+            assert!(ph.sin().abs() < 1e-6, "det T(σ) real: phase {ph}");
+            assert!((la - lc).abs() <= 1e-9 * lc.abs(), "{la} vs {lc}");
+            signs.push(sg);
+        }
+        eprintln!("signs {signs:?}");
+    }
+
+    /// Residual inverse iteration ([`HillOperator::refine`]) against
+    /// Newton's method ([`HillOperator::refine_newton`]) from the same
+    /// starts at a contact point (2700 rad/s, in contact): the same
+    /// exponents (|Δs| ≤ 10 tol, both converge to tol) with fewer
+    /// factorisations.
+    #[test]
+    fn residual_inverse_iteration_matches_newton() {
+        use dualrub_core::{solve, Guess, NewtonOptions, Workspace64};
+        let model = RotorModel::reference();
+        let mut ws = Box::new(Workspace64::new());
+        let omega1 = 2700.0;
+        solve(
+            &model,
+            &mut ws,
+            omega1,
+            Guess::Linear,
+            &NewtonOptions::default_for::<f64>(),
+        )
+        .unwrap();
+        let op = super::super::operator_at(&model, omega1, ws.condensed()).unwrap();
+        assert!(op.kernel_norm() > 0.0, "in contact");
+        let t = super::super::Tracker::homotopy(&model, &op).unwrap();
+        let tol = 1e-9 * omega1;
+        let mut compared = 0;
+        for (s0, x0) in t.starts() {
+            // Start off the converged pair, as a neighbouring path point.
+            let start = s0 + C64::new(0.5, 0.3);
+            let a = op.refine(start, &x0, 1.0, tol, 20);
+            let b = op.refine_newton(start, &x0, 1.0, tol, 20);
+            let (ok_a, ok_b) = (a.is_some(), b.is_some());
+            let (Some(a), Some(b)) = (a, b) else {
+                panic!("start {start}: RII converged {ok_a}, Newton converged {ok_b}");
+            };
+            assert!((a.0 - b.0).norm() <= 10.0 * tol, "{} vs {}", a.0, b.0);
+            eprintln!(
+                "RII {} in {} steps, Newton {} in {} steps",
+                a.0, a.2, b.0, b.2
+            );
+            compared += 1;
+        }
+        assert!(compared >= 2, "{compared} families");
     }
 }

@@ -141,6 +141,30 @@ impl ComplexLu {
         }
     }
 
+    /// Solves Aᴴ x = b in place given the factors `a` of A (A = Pᵀ L U, so
+    /// Aᴴ = Uᴴ Lᴴ P: forward with Uᴴ, back with Lᴴ, then the swaps in
+    /// reverse order).
+    pub fn solve_adjoint(&self, a: &[C64], b: &mut [C64]) {
+        let n = self.n;
+        for r in 0..n {
+            let mut acc = b[r];
+            for c in 0..r {
+                acc -= a[c * n + r].conj() * b[c];
+            }
+            b[r] = acc / a[r * n + r].conj();
+        }
+        for r in (0..n).rev() {
+            let mut acc = b[r];
+            for c in (r + 1)..n {
+                acc -= a[c * n + r].conj() * b[c];
+            }
+            b[r] = acc;
+        }
+        for k in (0..n).rev() {
+            b.swap(k, self.piv[k]);
+        }
+    }
+
     /// (log |det A|, arg det A) from the factors.
     pub fn log_det(&self, a: &[C64]) -> (f64, f64) {
         let n = self.n;
@@ -153,6 +177,48 @@ impl ComplexLu {
         }
         (log_abs, phase)
     }
+}
+
+/// Sign and log |det| of a real n × n matrix (row-major, overwritten) by
+/// LU with partial pivoting; `None` if a pivot is zero or not finite.
+pub(crate) fn real_det(a: &mut [f64], n: usize) -> Option<(f64, f64)> {
+    let mut sign = 1.0;
+    let mut log_abs = 0.0;
+    let mut pivot_row = vec![0.0; n];
+    for k in 0..n {
+        let (mut p, mut best) = (k, 0.0);
+        for r in k..n {
+            let v = a[r * n + k].abs();
+            if v > best {
+                best = v;
+                p = r;
+            }
+        }
+        if !(best > 0.0 && best.is_finite()) {
+            return None;
+        }
+        if p != k {
+            sign = -sign;
+            for c in k..n {
+                a.swap(k * n + c, p * n + c);
+            }
+        }
+        let d = a[k * n + k];
+        sign *= d.signum();
+        log_abs += d.abs().ln();
+        pivot_row[k + 1..].copy_from_slice(&a[k * n + k + 1..(k + 1) * n]);
+        let pr = &pivot_row[k + 1..];
+        for r in (k + 1)..n {
+            let f = a[r * n + k] / d;
+            if f == 0.0 {
+                continue;
+            }
+            for (x, &y) in a[r * n + k + 1..(r + 1) * n].iter_mut().zip(pr) {
+                *x -= f * y;
+            }
+        }
+    }
+    Some((sign, log_abs))
 }
 
 #[cfg(test)]
@@ -225,5 +291,28 @@ mod tests {
         let (la, ph) = lu.log_det(&a);
         let d = C64::from_polar(la.exp(), ph);
         assert!((d - det).norm() < 1e-12 * det.norm());
+        // Adjoint solve against the conjugate transpose applied directly.
+        let mut w = [C64::new(0.0, 0.0); 3];
+        for r in 0..3 {
+            for c in 0..3 {
+                w[r] += a0[c * 3 + r].conj() * x_true[c];
+            }
+        }
+        lu.solve_adjoint(&a, &mut w);
+        // A real determinant (pivoting needed), against cofactors.
+        let r0 = [0.5, 2.0, -1.0, 3.0, 1.0, 2.0, 1.0, -1.0, 4.0];
+        let mr = |r: usize, c: usize| r0[r * 3 + c];
+        let det_re = mr(0, 0) * (mr(1, 1) * mr(2, 2) - mr(1, 2) * mr(2, 1))
+            - mr(0, 1) * (mr(1, 0) * mr(2, 2) - mr(1, 2) * mr(2, 0))
+            + mr(0, 2) * (mr(1, 0) * mr(2, 1) - mr(1, 1) * mr(2, 0));
+        let mut ar = r0.to_vec();
+        let (sg, l) = real_det(&mut ar, 3).unwrap();
+        assert!(
+            (sg * l.exp() - det_re).abs() < 1e-12 * det_re.abs(),
+            "{det_re}"
+        );
+        for i in 0..3 {
+            assert!((w[i] - x_true[i]).norm() < 1e-12, "{i}: {}", w[i]);
+        }
     }
 }

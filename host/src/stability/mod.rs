@@ -160,13 +160,33 @@ pub fn operator_at(model: &RotorModel, omega1: f64, u: &[f64]) -> Result<HillOpe
 /// Newton (T(s̄) is T(s) conjugated and permuted), so where two real
 /// exponents merge into a complex pair the iteration is restarted off the
 /// real axis.
-fn refine(op: &HillOperator, fam: &Family, eps: f64, tol: f64) -> Option<(C64, Vec<C64>, usize)> {
-    let first = op.refine(fam.s, &fam.x, eps, tol, NEWTON_MAX);
+///
+/// `newton` selects Newton's method ([`HillOperator::refine_newton`]: the
+/// contact homotopy, whose ε steps move the exponents far, and Newton
+/// follows them there as the published verdicts were computed) or residual
+/// inverse iteration ([`HillOperator::refine`]: from a nearby start, the
+/// previous path point's exponent, one factorisation instead of one per
+/// step).
+fn refine(
+    op: &HillOperator,
+    fam: &Family,
+    eps: f64,
+    tol: f64,
+    newton: bool,
+) -> Option<(C64, Vec<C64>, usize)> {
+    let solve = |s: C64| {
+        if newton {
+            op.refine_newton(s, &fam.x, eps, tol, NEWTON_MAX)
+        } else {
+            op.refine(s, &fam.x, eps, tol, NEWTON_MAX)
+        }
+    };
+    let first = solve(fam.s);
     let out = if first.is_some() || fam.s.im.abs() > 1e-6 * op.omega1().max(1.0) {
         first
     } else {
         let kick = C64::new(0.0, (0.1 * fam.s.norm()).max(1.0));
-        op.refine(fam.s + kick, &fam.x, eps, tol, NEWTON_MAX)
+        solve(fam.s + kick)
     }?;
     Some(out)
 }
@@ -178,7 +198,7 @@ fn refine(op: &HillOperator, fam: &Family, eps: f64, tol: f64) -> Option<(C64, V
 fn centred(op: &HillOperator, fam: &Family) -> C64 {
     let tol = NEWTON_TOL * op.omega1().max(1.0);
     op.recentre(fam.s, &fam.x)
-        .and_then(|(s, x)| op.refine(s, &x, 1.0, tol, NEWTON_MAX))
+        .and_then(|(s, x)| op.refine_newton(s, &x, 1.0, tol, NEWTON_MAX))
         .map(|r| r.0)
         .unwrap_or(fam.s)
 }
@@ -241,7 +261,7 @@ impl Tracker {
             let (mut eps, mut step) = (0.0f64, 1.0f64);
             while eps < 1.0 {
                 let next = (eps + step).min(1.0);
-                match refine(op, fam, next, tol) {
+                match refine(op, fam, next, tol, true) {
                     Some((s, x, _)) if (s - fam.s).norm() <= 0.05 * op.omega1().max(1.0) => {
                         fam.s = s;
                         fam.x = x;
@@ -265,13 +285,20 @@ impl Tracker {
         Ok(t)
     }
 
+    /// The followed families' exponents and eigenvectors (starts for
+    /// [`HillOperator::refine`] in the tests).
+    #[cfg(test)]
+    pub(crate) fn starts(&self) -> Vec<(C64, Vec<C64>)> {
+        self.families.iter().map(|f| (f.s, f.x.clone())).collect()
+    }
+
     /// Follows the families to the operator `op` (a nearby path point);
     /// `false` if one fails to converge or two merge (then re-seed with
     /// [`Tracker::homotopy`]).
     pub fn follow(&mut self, op: &HillOperator) -> bool {
         let tol = NEWTON_TOL * op.omega1().max(1.0);
         for fam in self.families.iter_mut() {
-            match refine(op, fam, 1.0, tol) {
+            match refine(op, fam, 1.0, tol, false) {
                 Some((s, x, _)) => {
                     fam.s = s;
                     fam.x = x;
