@@ -8,7 +8,9 @@
 //! default verification set, without the plots), one iteration per sample.
 //!
 //! Run: `cargo bench -p dualrub-benches --bench uq`
-//! (only the nine cases: `cargo bench -p dualrub-benches --bench uq -- nine_cases`)
+//! (only the nine cases: `cargo bench -p dualrub-benches --bench uq -- nine_cases`;
+//! one timed pass only, for a loaded machine:
+//! `UQ_BENCH_ONCE=1 cargo bench -p dualrub-benches --bench uq -- nine_cases`)
 //! The full ISM of case 9 (21³ = 9261 sweeps) is a separate command:
 //! `time dualrub ism --case 9 --samples 21 --out out/ism9` (resumable).
 
@@ -22,6 +24,10 @@ fn space(case: u32) -> IntervalModel {
 }
 
 fn end_to_end(c: &mut Criterion) {
+    if std::env::var_os("UQ_BENCH_ONCE").is_some() {
+        // Only the one-pass timing of `nine_cases`.
+        return;
+    }
     let settings = UqSettings::default();
     eprintln!("cores: {:?}", std::thread::available_parallelism());
     let mut g = c.benchmark_group("uq");
@@ -58,9 +64,29 @@ fn nine_cases(c: &mut Criterion) {
     let mut g = c.benchmark_group("uq");
     g.sample_size(10).measurement_time(Duration::from_secs(60));
     let spaces: Vec<IntervalModel> = (1..=9).map(space).collect();
+    // One timed pass first (the figure BENCHMARKS.md records on a loaded
+    // machine, where criterion's ten passes take too long: set
+    // UQ_BENCH_ONCE=1 to stop after it).
+    let t = std::time::Instant::now();
+    let mut sweeps = 0;
     for (n, sp) in spaces.iter().enumerate() {
         let r = uq::run_uq(sp, &settings, &|_, _| {}).expect("uq run");
-        eprintln!("case {}: timings {:?}", n + 1, r.timings);
+        let v = r.verification.as_ref().map_or(0, |v| v.sweeps);
+        sweeps += 1 + r.points.len() + v;
+        eprintln!(
+            "case {}: {} collocation + {v} verification sweeps; timings {:?}",
+            n + 1,
+            r.points.len(),
+            r.timings
+        );
+    }
+    eprintln!(
+        "nine cases, one pass: {:.2} s wall, {sweeps} sweeps (nominal, collocation, verification)",
+        t.elapsed().as_secs_f64()
+    );
+    if std::env::var_os("UQ_BENCH_ONCE").is_some() {
+        g.finish();
+        return;
     }
     g.bench_function("nine_cases", |b| {
         b.iter(|| {

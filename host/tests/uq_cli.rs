@@ -35,6 +35,13 @@ fn bad_input_fails_cleanly() {
     assert_fails_naming(&dualrub(&["uq", "--case", "10", "--out", out]), &["1 to 9"]);
     assert_fails_naming(&dualrub(&["ism", "--case", "0", "--out", out]), &["1 to 9"]);
     assert_fails_naming(&dualrub(&["uq", "--out", out]), &["--case"]);
+    for tol in ["0", "-1%", "abc", "100"] {
+        let arg = format!("--tol={tol}");
+        assert_fails_naming(
+            &dualrub(&["uq", "--case", "2", &arg, "--out", out]),
+            &["--tol", tol],
+        );
+    }
     assert_fails_naming(
         &dualrub(&["uq", "--case", "2", "--uncertain", "e1=1%", "--out", out]),
         &["cannot be used with"],
@@ -65,8 +72,24 @@ fn bad_input_fails_cleanly() {
 #[test]
 fn uq_writes_bounds_json_and_plots() {
     let d = scratch("uq");
-    let o = dualrub(&["uq", "--case", "2", "--out", d.to_str().unwrap()]);
+    // `--budget 0`: one round (q = 4, 10 sweeps); its verified error
+    // (0.87 %) exceeds the default --tol 0.1 %, so the budget runs out,
+    // which is reported, and the run succeeds.
+    let o = dualrub(&[
+        "uq",
+        "--case",
+        "2",
+        "--budget",
+        "0",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("budget exhausted"),
+        "{}",
+        text(&o.stdout)
+    );
     let csv = std::fs::read_to_string(d.join("bounds.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(
@@ -94,6 +117,40 @@ fn uq_writes_bounds_json_and_plots() {
     assert_eq!(j["sample_count"], 10);
     assert_eq!(j["order"], 4);
     assert_eq!(j["bounds_over"], "stable");
+    let a = &j["adaptivity"];
+    assert_eq!(a["tol_percent"], 0.1);
+    assert_eq!(a["budget_sweeps"], 0);
+    assert_eq!(a["budget_exhausted"], true);
+    assert_eq!(a["tolerance_met"], false);
+    assert_eq!(a["final_order"], 4);
+    assert_eq!(a["elements"], 1);
+    assert_eq!(a["rounds"].as_array().unwrap().len(), 1);
+    let r0 = &a["rounds"][0];
+    assert_eq!(
+        (r0["order"].as_u64(), r0["sweeps"].as_u64()),
+        (Some(4), Some(10))
+    );
+    // The round's error is the largest of both metrics of the verification.
+    let v = &j["verification"]["rotors"];
+    let worst = (0..2)
+        .flat_map(|k| {
+            [
+                v[k]["eta_max_percent"].as_f64().unwrap(),
+                v[k]["amplitude_rel_max_percent"].as_f64().unwrap(),
+            ]
+        })
+        .fold(0.0, f64::max);
+    assert_eq!(r0["error_percent"].as_f64(), Some(worst));
+    assert!(worst > 0.1, "{worst}");
+    for k in 0..2 {
+        for key in [
+            "eta_max_percent",
+            "amplitude_max_m",
+            "amplitude_rel_max_percent",
+        ] {
+            assert_eq!(r0["rotors"][k][key], v[k][key], "{key}");
+        }
+    }
     assert_eq!(j["uncertain"][0]["name"], "e1");
     assert!(j["timings"]["total_s"].as_f64().unwrap() > 0.0);
     assert_eq!(

@@ -18,6 +18,90 @@ fn run_case(n: u32) -> UqResult {
     run(uq::case(n).unwrap())
 }
 
+/// The tolerance of the shared case-2 run: between its first round's
+/// verified error (0.87 %, r_l amplitude at the second peak's fold, q = 4)
+/// and its second's (0.63 %, q = 5), so that one refinement is needed and
+/// suffices.
+const CASE2_TOL: f64 = 0.7;
+
+/// Case 2 with the default settings and `--tol 0.7 %`, computed once for
+/// the tests that look at it (the adaptive one and the qualitative ones).
+fn case2() -> &'static UqResult {
+    static C2: std::sync::OnceLock<UqResult> = std::sync::OnceLock::new();
+    C2.get_or_init(|| {
+        let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(2).unwrap()).unwrap();
+        let s = UqSettings {
+            tol: Some(CASE2_TOL),
+            ..UqSettings::default()
+        };
+        uq::run_uq(&space, &s, &|_, _| {}).unwrap()
+    })
+}
+
+/// Issue 13, "adaptivity": case 2's first round (q = 4) misses the
+/// tolerance, the second (q = 5, the 10 sweeps of q = 4 kept and 12 new
+/// ones) meets it, and the run stops there. The verified error is checked
+/// by fresh real sweeps at three points in neither the collocation nor the
+/// verification set.
+#[test]
+fn adaptivity_raises_the_order_until_the_tolerance_holds() {
+    let r = case2();
+    let a = &r.adaptivity;
+    eprintln!("{a:#?}");
+    assert_eq!(a.tol_percent, Some(CASE2_TOL));
+    assert!(a.rounds.len() >= 2, "{a:?}");
+    let first = a.rounds[0].error_percent.unwrap();
+    let last = a.rounds.last().unwrap().error_percent.unwrap();
+    assert!(
+        first > CASE2_TOL,
+        "the first round must need refining: {a:?}"
+    );
+    assert!(
+        last <= CASE2_TOL && a.tolerance_met && !a.budget_exhausted,
+        "{a:?}"
+    );
+    assert_eq!(a.chosen_round, a.rounds.len() - 1);
+    assert_eq!((a.rounds[0].order, a.rounds[0].sweeps), (4, 10));
+    assert_eq!(r.order, a.final_order);
+    assert_eq!(r.order, 4 + a.rounds.len() - 1);
+    // Every round keeps the earlier sweeps: the result is fitted to all.
+    assert_eq!(r.points.len(), a.rounds.last().unwrap().sweeps);
+    assert_eq!(
+        r.points.len(),
+        a.rounds.iter().map(|x| x.new_sweeps).sum::<usize>()
+    );
+    assert!(r.points.len() <= a.budget_sweeps);
+    // The reported verified error is the verification's.
+    let v = r.verification.as_ref().unwrap();
+    assert_eq!(uq::adapt::verified_error(v), last);
+    // Fresh sweeps: the surrogate's error there, both metrics, both
+    // rotors, within twice the tolerance (the verification set is a finite
+    // sample of the box, so its maximum estimates the error; 2x bounds how
+    // far that estimate may be off at a point it did not see).
+    let fresh = vec![vec![-0.9], vec![0.35], vec![0.8]];
+    let fs = uq::run_samples(
+        &r.space,
+        &r.nominal,
+        &UqSettings::default().sweep,
+        &fresh,
+        &|_| {},
+    )
+    .unwrap();
+    for k in 0..2 {
+        let rhos: Vec<&[f64]> = fs.iter().map(|s| s.rho[k].as_slice()).collect();
+        let l = &r.nominal.layouts[k];
+        let e = uq::verify::rotor_error(k, l, &r.surrogates[k], &r.bounds[k], &fresh, &rhos, &[]);
+        eprintln!(
+            "fresh {}: eta {:.4} % at {:?}, amplitude {:.4} % at {:?}",
+            e.rotor, e.eta_max_percent, e.eta_at, e.amplitude_rel_max_percent, e.amplitude_rel_at
+        );
+        assert!(
+            e.eta_max_percent <= 2.0 * CASE2_TOL && e.amplitude_rel_max_percent <= 2.0 * CASE2_TOL,
+            "{e:?}"
+        );
+    }
+}
+
 #[test]
 fn surrogate_recovers_a_known_polynomial_and_its_exact_extremes() {
     // ρ(γ) = 1 + γ1 γ2 + γ3³ (and a second output 2 − γ1² + 0.5 γ2).
@@ -120,8 +204,21 @@ fn case_2_surrogate_against_ism_21() {
 }
 
 #[test]
+#[ignore = "long (441 ISM sweeps); the CI runs the 7 x 7 grid (two_variable_case_against_ism_7_by_7): cargo test -p dualrub-tests --test uq -- --ignored two_variable_case_against_ism_21_by_21"]
 fn two_variable_case_against_ism_21_by_21() {
-    // e1 ± 5 %, e2 ± 5 % (case 9 without the clearance): 441 ISM sweeps.
+    two_variable_case_against_ism(21);
+}
+
+/// [`two_variable_case_against_ism_21_by_21`] on a 7 × 7 grid (49 sweeps
+/// instead of 441, for the CI's time budget): the same claim, η ≤ 1 %,
+/// against a coarser envelope.
+#[test]
+fn two_variable_case_against_ism_7_by_7() {
+    two_variable_case_against_ism(7);
+}
+
+fn two_variable_case_against_ism(m: usize) {
+    // e1 ± 5 %, e2 ± 5 % (case 9 without the clearance): m² ISM sweeps.
     let vars = vec![
         Uncertain::parse("e1=5%").unwrap(),
         Uncertain::parse("e2=5%").unwrap(),
@@ -138,11 +235,14 @@ fn two_variable_case_against_ism_21_by_21() {
         &space,
         &r.nominal,
         &s.sweep,
-        &IsmSettings::default(),
+        &IsmSettings {
+            samples: m,
+            ..IsmSettings::default()
+        },
         &|_, _| {},
     )
     .unwrap();
-    assert_eq!(i.total, 441);
+    assert_eq!(i.total, m * m);
     for (k, rotor) in CURVES.iter().enumerate() {
         let e = ism::eta(
             curve_name(*rotor),
@@ -151,7 +251,7 @@ fn two_variable_case_against_ism_21_by_21() {
             &i.envelope.hi[k],
         );
         eprintln!(
-            "e1, e2 ±5 % {}: max eta lower {:.4} % (sample {}), upper {:.4} % (sample {}), outside {:.4} %",
+            "e1, e2 ±5 % (ISM {m}x{m}) {}: max eta lower {:.4} % (sample {}), upper {:.4} % (sample {}), outside {:.4} %",
             e.rotor, e.lower_max_percent, e.lower_index, e.upper_max_percent, e.upper_index, e.max_outside_percent
         );
         assert!(
@@ -174,10 +274,10 @@ fn width(r: &UqResult, rotor: usize, part: usize) -> f64 {
 fn imbalance_cases_widen_their_own_peak() {
     // Parts: 0 start, 1 first peak, 2 between, 3 second peak, 4 end.
     let c1 = run_case(1); // e2 (HP): mainly the first peak
-    let c2 = run_case(2); // e1 (LP): mainly the second peak
+    let c2 = case2(); // e1 (LP): mainly the second peak
     for k in 0..2 {
         let (a1, b1) = (width(&c1, k, 1), width(&c1, k, 3));
-        let (a2, b2) = (width(&c2, k, 1), width(&c2, k, 3));
+        let (a2, b2) = (width(c2, k, 1), width(c2, k, 3));
         eprintln!("rotor {k}: case 1 peaks {a1:.3e} {b1:.3e} m; case 2 peaks {a2:.3e} {b2:.3e} m");
         assert!(a1 > 1.5 * b1, "case 1 widens mainly the first peak");
         assert!(b2 > 3.0 * a2, "case 2 widens mainly the second peak");
@@ -261,7 +361,7 @@ fn speed_ratio_uncertainty_widens_the_hysteresis_band() {
             b = b.max(h.1);
         }
     }
-    let c2 = run_case(2);
+    let c2 = case2();
     let (mut a2, mut b2) = (f64::INFINITY, f64::NEG_INFINITY);
     for s in &c2.samples {
         if let Some(h) = hysteresis(&part(&l.curve_points(&s.rho[0]))) {
@@ -507,6 +607,215 @@ fn verification_set_in_all_nine_cases() {
                 e.eta_max_percent <= 0.5 && e.amplitude_rel_max_percent <= 0.5,
                 "case {n}: {e:?}"
             );
+        }
+    }
+}
+
+/// Diagnostic: the adaptive rounds of the cases in `UQ_CASES` (default
+/// all nine), with the tolerance `UQ_TOL` (default 0.1 %).
+#[test]
+#[ignore = "diagnostic (nine adaptive UQ runs): UQ_CASES=1,2 cargo test -p dualrub-tests --test uq -- --ignored --nocapture adaptive_rounds_report"]
+fn adaptive_rounds_report() {
+    let cases: Vec<u32> = std::env::var("UQ_CASES")
+        .unwrap_or_else(|_| "1,2,3,4,5,6,7,8,9".into())
+        .split(',')
+        .map(|c| c.parse().unwrap())
+        .collect();
+    let tol = std::env::var("UQ_TOL").map_or(0.1, |t| t.parse().unwrap());
+    for n in cases {
+        let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+        let s = UqSettings {
+            tol: Some(tol),
+            ..UqSettings::default()
+        };
+        let t = std::time::Instant::now();
+        let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+        eprintln!(
+            "case {n}: {:.1} s, {}",
+            t.elapsed().as_secs_f64(),
+            r.adaptivity.stop_reason
+        );
+        for rd in &r.adaptivity.rounds {
+            eprintln!(
+                "  q = {} sweeps {} err {:?}",
+                rd.order, rd.sweeps, rd.error_percent
+            );
+            for e in rd.rotors.iter().flatten() {
+                eprintln!(
+                    "    {}: eta {:.4} %, amp {:.3} um ({:.4} %)",
+                    e.rotor,
+                    e.eta_max_percent,
+                    e.amplitude_max_m * 1e6,
+                    e.amplitude_rel_max_percent
+                );
+            }
+        }
+        if let Some(v) = &r.verification {
+            for e in &v.rotors {
+                eprintln!(
+                    "  chosen {}: eta at {:?}; amp_rel at {:?}",
+                    e.rotor, e.eta_at, e.amplitude_rel_at
+                );
+            }
+        }
+    }
+}
+
+/// The errors of a UQ run `r` against an ISM grid of `m` samples per
+/// variable (over all solutions, as `r`'s bounds must then be): η (Eq. 53)
+/// and the amplitude error at the same speed of the bounds against the ISM
+/// envelope, and the surrogate's own error at every grid sample, both
+/// rotors. Returns per rotor (max η of the bounds [%], max relative
+/// amplitude error of the bounds [%], pointwise max η [%], pointwise max
+/// relative amplitude error [%]).
+fn against_ism(r: &UqResult, m: usize) -> [(f64, f64, f64, f64); 2] {
+    let n = r.space.dim();
+    let grid: Vec<Vec<f64>> = (0..m.pow(n as u32))
+        .map(|i| ism::gamma_of(i, n, m))
+        .collect();
+    let samples = uq::run_samples(
+        &r.space,
+        &r.nominal,
+        &UqSettings::default().sweep,
+        &grid,
+        &|_| {},
+    )
+    .unwrap();
+    [0, 1].map(|k| {
+        let l = &r.nominal.layouts[k];
+        let rhos: Vec<Vec<f64>> = samples.iter().map(|s| s.rho[k].clone()).collect();
+        let (lo, hi) = uq::chebyshev::envelope_of(&rhos);
+        let e = ism::eta(curve_name(CURVES[k]), &r.bounds[k], &lo, &hi);
+        let amp = |b: &[f64], i: &[f64]| {
+            uq::verify::amplitude_errors(l, b, i)
+                .into_iter()
+                .flatten()
+                .map(|(d, a)| d / a * 100.0)
+                .fold(0.0, f64::max)
+        };
+        let amp_b = amp(&r.bounds[k].rho_lo, &lo).max(amp(&r.bounds[k].rho_hi, &hi));
+        let refs: Vec<&[f64]> = rhos.iter().map(|v| v.as_slice()).collect();
+        let pe = uq::verify::rotor_error(k, l, &r.surrogates[k], &r.bounds[k], &grid, &refs, &[]);
+        eprintln!(
+            "  {} vs ISM {m}^{n}: bounds eta lower {:.4} % (j {}), upper {:.4} % (j {}), amplitude {:.4} %; pointwise eta {:.4} % at {:?}, amplitude {:.3} um ({:.4} %) at {:?}",
+            e.rotor,
+            e.lower_max_percent,
+            e.lower_index,
+            e.upper_max_percent,
+            e.upper_index,
+            amp_b,
+            pe.eta_max_percent,
+            pe.eta_at,
+            pe.amplitude_max_m * 1e6,
+            pe.amplitude_rel_max_percent,
+            pe.amplitude_rel_at
+        );
+        (
+            e.lower_max_percent.max(e.upper_max_percent),
+            amp_b,
+            pe.eta_max_percent,
+            pe.amplitude_rel_max_percent,
+        )
+    })
+}
+
+/// Issue 13, "all nine cases: verified max error <= 0.5 % in both metrics,
+/// for both rotors, against an ISM of 21 samples per variable for n <= 2
+/// and 7^3 for n = 3, plus the verification set". Adaptive runs (tol
+/// 0.1 %, default budget) over all solutions, as the ISM envelope. The
+/// figures are recorded in BENCHMARKS.md ("Interval UQ").
+#[test]
+#[ignore = "long (nine adaptive UQ runs and 833 ISM sweeps; tens of minutes on a loaded 2-core machine): UQ_CASES=1,2 cargo test -p dualrub-tests --test uq -- --ignored --nocapture nine_cases_against_ism"]
+fn nine_cases_against_ism_and_the_verification_set() {
+    let cases: Vec<u32> = std::env::var("UQ_CASES")
+        .unwrap_or_else(|_| "1,2,3,4,5,6,7,8,9".into())
+        .split(',')
+        .map(|c| c.parse().unwrap())
+        .collect();
+    let mut failed = Vec::new();
+    for n in cases {
+        let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+        let s = UqSettings {
+            include_unstable: true,
+            tol: Some(0.1),
+            ..UqSettings::default()
+        };
+        let t = std::time::Instant::now();
+        let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+        let a = &r.adaptivity;
+        eprintln!(
+            "case {n}: q = {} ({} sweeps), {:.1} s; {}",
+            r.order,
+            r.points.len(),
+            t.elapsed().as_secs_f64(),
+            a.stop_reason
+        );
+        let v = r.verification.as_ref().unwrap();
+        for e in &v.rotors {
+            eprintln!(
+                "  {} verification set: eta {:.4} % at {:?}, amplitude {:.3} um ({:.4} %) at {:?}",
+                e.rotor,
+                e.eta_max_percent,
+                e.eta_at,
+                e.amplitude_max_m * 1e6,
+                e.amplitude_rel_max_percent,
+                e.amplitude_rel_at
+            );
+        }
+        let m = if space.dim() <= 2 { 21 } else { 7 };
+        let ism = against_ism(&r, m);
+        for k in 0..2 {
+            let (be, ba, pe, pa) = ism[k];
+            let ve = &v.rotors[k];
+            let worst = be
+                .max(ba)
+                .max(pe)
+                .max(pa)
+                .max(ve.eta_max_percent)
+                .max(ve.amplitude_rel_max_percent);
+            if worst > 0.5 {
+                failed.push(format!("case {n} {}: {worst:.4} %", ve.rotor));
+            }
+            if n == 2 && be > 0.11 {
+                failed.push(format!(
+                    "case 2 {}: bounds eta {be:.4} % > 0.11 %",
+                    ve.rotor
+                ));
+            }
+        }
+    }
+    // The issue's figure: 0.5 % in both metrics (0.11 % for case 2's η).
+    assert!(failed.is_empty(), "{failed:#?}");
+}
+
+/// Issue 13, "case 2: η ≤ 0.11 % (the paper's figure)": the adaptive run
+/// (default `--tol 0.1 %` and budget; it stops at q = 6, 34 sweeps, when
+/// q = 7 would exceed the budget of 40) over all solutions, against the
+/// ISM of 21 samples (over all solutions, computed here by independent
+/// sweeps): η (Eq. 53) of both bounds of both rotors at most 0.11 %, and
+/// in both metrics, at every ISM sample and every verification sample, the
+/// issue's 0.5 %.
+#[test]
+fn case_2_adaptive_bounds_meet_the_papers_eta_against_ism_21() {
+    let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(2).unwrap()).unwrap();
+    let s = UqSettings {
+        include_unstable: true,
+        tol: Some(uq::adapt::DEFAULT_TOL_PERCENT),
+        ..UqSettings::default()
+    };
+    let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+    eprintln!("case 2: q = {}, {}", r.order, r.adaptivity.stop_reason);
+    assert!(r.adaptivity.rounds.len() > 1, "{:?}", r.adaptivity);
+    let v = r.verification.as_ref().unwrap();
+    for (k, (be, ba, pe, pa)) in against_ism(&r, 21).into_iter().enumerate() {
+        // The paper's η for case 2 (Section 6): 0.11 %.
+        assert!(be <= 0.11, "rotor {k}: bounds eta {be} %");
+        // The issue's 0.5 % in both metrics: the bounds' amplitude error,
+        // and the surrogate's pointwise error at the ISM samples and at the
+        // verification samples.
+        let e = &v.rotors[k];
+        for x in [ba, pe, pa, e.eta_max_percent, e.amplitude_rel_max_percent] {
+            assert!(x <= 0.5, "rotor {k}: {x} % ({be} {ba} {pe} {pa} {e:?})");
         }
     }
 }

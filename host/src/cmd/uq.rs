@@ -159,6 +159,33 @@ pub struct Args {
     /// sample path, see README).
     #[arg(long)]
     pub include_unstable: bool,
+    /// Tolerance on the verified error, in percent (e.g. 0.1 or 0.1%):
+    /// while the largest verified error (eta or the amplitude error, either
+    /// rotor) exceeds it, the surrogate order is raised and the new
+    /// collocation points are swept, within --budget. The run ends with the
+    /// most accurate surrogate; uq.json reports every round and whether the
+    /// budget ran out.
+    #[arg(long, value_name = "PERCENT", default_value = "0.1")]
+    pub tol: String,
+    /// Most collocation sweeps over all rounds (default: 4 times the first
+    /// round's; 0: one round, no refinement).
+    #[arg(long, value_name = "SWEEPS")]
+    pub budget: Option<usize>,
+}
+
+/// Parses `--tol`: a positive percentage, with or without `%`.
+pub fn parse_tol(s: &str) -> Result<f64, HostError> {
+    let t = s.trim();
+    let v = t.strip_suffix('%').unwrap_or(t).trim().parse::<f64>();
+    match v {
+        Ok(v) if v > 0.0 && v.is_finite() && v < 100.0 => Ok(v),
+        _ => Err(HostError::InvalidOption {
+            option: "--tol",
+            message: format!(
+                "expected a percentage between 0 and 100 (exclusive), like 0.1 or 0.1%; got `{s}`"
+            ),
+        }),
+    }
 }
 
 // The orchestration lives in `crate::uq::run`; re-exported here for the
@@ -180,6 +207,8 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     settings.verify = (!args.no_verify).then_some(args.verify);
     settings.exact_nominal = args.exact_nominal;
     settings.include_unstable = args.include_unstable;
+    settings.tol = Some(parse_tol(&args.tol)?);
+    settings.budget = args.budget;
     let mut files = OutputSet::new(&args.out)?;
     files.owns(UQ_FILES);
     let res = run_surrogate(&space, &settings)?;

@@ -16,11 +16,15 @@
 //! 6. the verification set ([`verify`]: real sweeps at the box corners and
 //!    Halton points) and the surrogate's error there;
 //! 7. the bounds: the surrogate's min/max over [−1, 1]^n, widened to hold
-//!    the nominal, and back to (ω1, r) for the lower and upper curves.
+//!    the nominal, and back to (ω1, r) for the lower and upper curves;
+//! 8. with a tolerance ([`UqSettings::tol`]), steps 2–4 and 6 again at a
+//!    higher order while the verified error exceeds it, within a budget
+//!    of sweeps ([`adapt`]).
 //!
 //! [`ism`] is the interval scanning method (tensor grid, envelope, error
 //! ratio η), with a resumable checkpoint for large grids.
 
+pub mod adapt;
 pub mod chebyshev;
 pub mod checkpoint;
 pub mod exact;
@@ -35,7 +39,6 @@ pub mod verify;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
-use std::time::Instant;
 
 use dualrub_core::RotorModel;
 use nalgebra::DMatrix;
@@ -98,6 +101,14 @@ pub struct UqSettings {
     /// (`--include-unstable`); default `false`: over stable solutions
     /// only ([`stable`]).
     pub include_unstable: bool,
+    /// Tolerance on the verified error [%] (`--tol`): while the verified
+    /// error exceeds it, the order is raised round by round ([`adapt`]);
+    /// `None` (the library default): one round. The CLI's default is
+    /// [`adapt::DEFAULT_TOL_PERCENT`].
+    pub tol: Option<f64>,
+    /// Budget of collocation sweeps over all adaptive rounds (`--budget`);
+    /// `None`: [`adapt::default_budget`] of the first round's.
+    pub budget: Option<usize>,
 }
 
 impl Default for UqSettings {
@@ -111,6 +122,8 @@ impl Default for UqSettings {
             verify: Some(verify::DEFAULT_VERIFY),
             exact_nominal: false,
             include_unstable: false,
+            tol: None,
+            budget: None,
         }
     }
 }
@@ -327,6 +340,8 @@ pub struct UqResult {
     /// Empty, or why the bounds are over all solutions although stable
     /// ones were asked for (or that no sample has an unstable stretch).
     pub stability_note: String,
+    /// The adaptive rounds and their verified errors ([`adapt`]).
+    pub adaptivity: adapt::Adaptivity,
     /// Timings.
     pub timings: Timings,
 }
@@ -373,162 +388,7 @@ pub fn run_uq_with(
     settings: &UqSettings,
     sweeps: &SweepsFn<'_>,
 ) -> Result<UqResult, HostError> {
-    let t0 = Instant::now();
-    let mut nom = nominal(space, settings)?;
-    let t_nom = t0.elapsed().as_secs_f64();
-    let n = space.dim();
-    let q = settings.order.unwrap_or_else(|| default_order(n));
-    let basis = Basis::new(n, q)?;
-    let points = chebyshev::collocation_points(&basis, settings.seed);
-    let t1 = Instant::now();
-    let curves: Vec<SampleResult> = sweeps(&nom, &points)?;
-    if curves.len() != points.len() {
-        return Err(HostError::Pai {
-            message: format!(
-                "{} collocation sweeps returned for {} points",
-                curves.len(),
-                points.len()
-            ),
-        });
-    }
-    let samples = match resample(space, &nom, &points, curves.clone()) {
-        Ok(s) => s,
-        Err(e) => match fallback(settings, &e) {
-            Some(pai) => {
-                // The sweeps are kept; only the layouts and ρ change.
-                nom.layouts = layouts(&nom.curve, nom.model.params().delta, &pai)?;
-                nom.rho = [
-                    nom.layouts[0].sample(&nom.curve)?,
-                    nom.layouts[1].sample(&nom.curve)?,
-                ];
-                nom.origins_note =
-                    format!("the configured origins failed ({e}); automatic origins used");
-                resample(space, &nom, &points, curves)?
-            }
-            None => return Err(e),
-        },
-    };
-    let t_samples = t1.elapsed().as_secs_f64();
-    let t2 = Instant::now();
-    let surrogates = [0, 1].map(|r| fit_rotor(&basis, &points, &samples, r));
-    let [s0, s1] = surrogates;
-    let surrogates = [s0?, s1?];
-    let t_fit = t2.elapsed().as_secs_f64();
-    let t3 = Instant::now();
-    let bounds = [0, 1].map(|r| {
-        let (lo, hi) = surrogates[r].bounds();
-        Bounds {
-            rho_lo: lo,
-            rho_hi: hi,
-        }
-    });
-    let mut bounds = bounds;
-    // Bounds over stable solutions.
-    let mut mask = None;
-    let mut stability_note = String::new();
-    let mut nominal_unstable: [Option<Vec<bool>>; 2] = [None, None];
-    if !settings.include_unstable {
-        let st = stable::unstable_stretches(&nom.model, &nom.branch)?;
-        for k in 0..2 {
-            let l = &nom.layouts[k];
-            nominal_unstable[k] = stable::intervals(l, k, &st, &nom.rho[k])
-                .map(|iv| stable::unstable_samples(l, &iv));
-        }
-        nom.unstable = Some(st);
-        match stable::restrict(
-            &basis,
-            &points,
-            &samples,
-            &nom.layouts,
-            &surrogates,
-            &mut bounds,
-        ) {
-            Ok(Some(mut m)) => {
-                // The nominal is in the box: where it is stable, a stable
-                // solution exists.
-                for k in 0..2 {
-                    if let Some(u) = &nominal_unstable[k] {
-                        for (s, &un) in m.stable[k].iter_mut().zip(u) {
-                            *s |= !un;
-                        }
-                    }
-                    m.unstable[k] = m.stable[k].iter().filter(|s| !**s).count();
-                }
-                mask = Some(m);
-            }
-            Ok(None) => {
-                // Every collocation sample is stable everywhere.
-                mask = Some(stable::StableMask {
-                    method: "all-stable",
-                    stable: [0, 1].map(|k| vec![true; nom.layouts[k].len()]),
-                    constrained: [0; 2],
-                    unstable: [0; 2],
-                });
-            }
-            Err(why) => {
-                stability_note = format!("bounds over all solutions: {why}");
-            }
-        }
-    }
-    let t_bounds = t3.elapsed().as_secs_f64();
-    let t4 = Instant::now();
-    if settings.exact_nominal {
-        let (e0, e1) = (exact::exact_rho(&nom, 0)?, exact::exact_rho(&nom, 1)?);
-        nom.solve_residual = [e0.residual, e1.residual];
-        nom.solve_unsolved = [e0.unsolved, e1.unsolved];
-        nom.rho_solve = [e0.rho, e1.rho];
-    }
-    let t_exact = t4.elapsed().as_secs_f64();
-    let t5 = Instant::now();
-    let verification = match settings.verify {
-        Some(interior) => {
-            let (v, vs) = verify::verify(
-                space,
-                &nom,
-                &nom.rho,
-                &settings.sweep,
-                &surrogates,
-                &bounds,
-                &points,
-                interior,
-                !settings.include_unstable,
-            )?;
-            // The verification samples are reported (and give the guard
-            // band of exported envelopes), not folded into the bounds: a
-            // separate sweep's curve differs from the shared linear
-            // response of the collocation samples by the PAI
-            // interpolation (~1e-6) where nothing uncertain acts.
-            drop(vs);
-            Some(v)
-        }
-        None => None,
-    };
-    widen_where(&mut bounds, &nom.rho, &nominal_unstable);
-    if settings.exact_nominal {
-        widen_where(&mut bounds, &nom.rho_solve, &nominal_unstable);
-    }
-    let t_verify = t5.elapsed().as_secs_f64();
-    Ok(UqResult {
-        space: space.clone(),
-        nominal: nom,
-        order: q,
-        points,
-        samples,
-        surrogates,
-        bounds,
-        verification,
-        stable: mask,
-        stability_note,
-        timings: Timings {
-            nominal_s: t_nom,
-            samples_s: t_samples,
-            fit_s: t_fit,
-            bounds_s: t_bounds,
-            nominal_solve_s: t_exact,
-            verify_s: t_verify,
-            total_s: t0.elapsed().as_secs_f64(),
-        },
-    })
+    adapt::run(space, settings, sweeps)
 }
 
 /// Widens `bounds` (both rotors) to hold the radii `rho` of a real

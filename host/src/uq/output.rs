@@ -171,6 +171,11 @@ pub struct UqDoc {
     /// ones were asked for.
     #[serde(default)]
     pub stability_note: String,
+    /// The adaptive rounds ([`super::adapt::Adaptivity`]): tolerance,
+    /// budget, every round's order, sweeps and verified error per rotor in
+    /// both metrics, the chosen round, and whether the budget ran out.
+    #[serde(skip_deserializing)]
+    pub adaptivity: Option<super::adapt::Adaptivity>,
 }
 
 /// Largest band width per sector of rotor `k` \[m\].
@@ -284,6 +289,7 @@ pub fn uq_doc(res: &UqResult, case: Option<u32>, seed: u64) -> UqDoc {
         .to_string(),
         stability: res.stable.clone(),
         stability_note: res.stability_note.clone(),
+        adaptivity: Some(res.adaptivity.clone()),
     }
 }
 

@@ -83,6 +83,22 @@ pub fn report(res: &UqResult) -> String {
             ));
         }
     }
+    let a = &res.adaptivity;
+    if a.tol_percent.is_some() {
+        s.push_str(&format!(
+            "adaptivity: {} round(s), orders {:?}, result q = {} ({} collocation sweeps); {}{}\n",
+            a.rounds.len(),
+            a.rounds.iter().map(|r| r.order).collect::<Vec<_>>(),
+            a.final_order,
+            res.points.len(),
+            a.stop_reason,
+            if a.budget_exhausted {
+                " (budget exhausted: tolerance not met)"
+            } else {
+                ""
+            }
+        ));
+    }
     match &res.stable {
         Some(m) => s.push_str(&format!(
             "bounds over stable solutions ({}): r_h {} angle samples restricted, {} without a stable solution; r_l {}, {}\n",

@@ -280,9 +280,36 @@ pub fn verify(
     stability: bool,
 ) -> Result<(Verification, Vec<SampleResult>), HostError> {
     let t0 = Instant::now();
-    let n = space.dim();
-    let pts = verification_points(n, interior, collocation);
+    let pts = verification_points(space.dim(), interior, collocation);
     let samples = super::run_samples_assessed(space, nom, sweep, &pts, &|_| {}, stability)?;
+    let mut v = measure(
+        nom,
+        nominal_rho,
+        surrogates,
+        bounds,
+        interior,
+        &pts,
+        &samples,
+    );
+    v.elapsed_s = t0.elapsed().as_secs_f64();
+    Ok((v, samples))
+}
+
+/// The surrogates' error at verification samples already computed
+/// (`samples` at `pts`, sampled on `nom`'s layouts; the nominal, with
+/// radii `nominal_rho`, is added first). `elapsed_s` is left 0. The
+/// adaptive rounds ([`super::adapt`]) measure every round's surrogate on
+/// the same samples this way.
+pub fn measure(
+    nom: &Nominal,
+    nominal_rho: &[Vec<f64>; 2],
+    surrogates: &[Surrogate; 2],
+    bounds: &[Bounds; 2],
+    interior: usize,
+    pts: &[Vec<f64>],
+    samples: &[SampleResult],
+) -> Verification {
+    let n = pts.first().map_or(0, |p| p.len());
     let mut all = vec![vec![0.0; n]];
     all.extend(pts.iter().cloned());
     let rotors = [0, 1].map(|k| {
@@ -297,16 +324,13 @@ pub fn verify(
         unstable.extend(samples.iter().map(|s| mask(s.unstable.as_ref(), &s.rho[k])));
         rotor_error(k, l, &surrogates[k], &bounds[k], &all, &rhos, &unstable)
     });
-    Ok((
-        Verification {
-            interior,
-            sweeps: pts.len(),
-            points: all,
-            rotors,
-            elapsed_s: t0.elapsed().as_secs_f64(),
-        },
-        samples,
-    ))
+    Verification {
+        interior,
+        sweeps: pts.len(),
+        points: all,
+        rotors,
+        elapsed_s: 0.0,
+    }
 }
 
 #[cfg(test)]
