@@ -142,6 +142,14 @@ fn uq_writes_bounds_json_and_plots() {
         .fold(0.0, f64::max);
     assert_eq!(r0["error_percent"].as_f64(), Some(worst));
     assert!(worst > 0.1, "{worst}");
+    // Where η peaks: its ρ, and the amplitude error there (at most the
+    // largest one).
+    for k in 0..2 {
+        assert!(v[k]["eta_at_rho"].as_f64().unwrap() > 0.0);
+        if let Some(a) = v[k]["eta_at_amplitude_rel_percent"].as_f64() {
+            assert!(a <= v[k]["amplitude_rel_max_percent"].as_f64().unwrap());
+        }
+    }
     for k in 0..2 {
         for key in [
             "eta_max_percent",

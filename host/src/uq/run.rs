@@ -71,12 +71,15 @@ pub fn report(res: &UqResult) -> String {
     if let Some(v) = &res.verification {
         for e in &v.rotors {
             s.push_str(&format!(
-                "{}: verified on {} real sweeps ({} corners, {} interior, the nominal): max eta {:.4} %, max amplitude error {:.3} um ({:.4} % of the local amplitude), max outside the surrogate bounds {:.4} %\n",
+                "{}: verified on {} real sweeps ({} corners, {} interior, the nominal): max eta {:.4} % (at rho = {:.3} rad/s, where the amplitude error is {}), max amplitude error {:.3} um ({:.4} % of the local amplitude), max outside the surrogate bounds {:.4} %\n",
                 e.rotor,
                 v.points.len(),
                 1usize << res.space.dim(),
                 v.interior,
                 e.eta_max_percent,
+                e.eta_at_rho,
+                e.eta_at_amplitude_rel_percent
+                    .map_or("not defined (no point at that speed)".to_string(), |a| format!("{a:.4} %")),
                 e.amplitude_max_m * 1e6,
                 e.amplitude_rel_max_percent,
                 e.max_outside_percent

@@ -98,6 +98,13 @@ pub struct RotorError {
     pub eta_max_percent: f64,
     /// Where.
     pub eta_at: Option<At>,
+    /// ρ of the verification sample at `eta_at` (rad/s): a small value
+    /// means the point is near a polar origin, where η is inflated.
+    pub eta_at_rho: f64,
+    /// The relative amplitude error at the same speed at `eta_at` [%]
+    /// (`null` where the surrogate curve has no point at that speed): the
+    /// metric that stays meaningful where η is inflated.
+    pub eta_at_amplitude_rel_percent: Option<f64>,
     /// max |ρ̃ − ρ| over the verification set, in the scaled polar unit
     /// (rad/s): the radial error at the same angle, which an envelope's
     /// polar test sees.
@@ -213,6 +220,8 @@ pub fn rotor_error(
         rotor: crate::pai::curve_name(crate::pai::CURVES[k]),
         eta_max_percent: 0.0,
         eta_at: None,
+        eta_at_rho: 0.0,
+        eta_at_amplitude_rel_percent: None,
         rho_abs_max: 0.0,
         amplitude_max_m: 0.0,
         amplitude_at: None,
@@ -233,12 +242,15 @@ pub fn rotor_error(
             sample: j,
             omega1: l.to_cartesian(j, rho[j]).0,
         };
+        let amps = amplitude_errors(l, &rs, rho);
         for j in 0..rho.len() {
             e.rho_abs_max = e.rho_abs_max.max((rs[j] - rho[j]).abs());
             let eta = (rs[j] - rho[j]).abs() / rho[j].abs() * 100.0;
             if eta > e.eta_max_percent {
                 e.eta_max_percent = eta;
                 e.eta_at = Some(at(j));
+                e.eta_at_rho = rho[j];
+                e.eta_at_amplitude_rel_percent = amps[j].map(|(d, r)| d / r * 100.0);
             }
             if !skip(j) {
                 let out = ((bounds.rho_lo[j] - rho[j]).max(rho[j] - bounds.rho_hi[j]))
@@ -247,7 +259,7 @@ pub fn rotor_error(
                 e.max_outside_percent = e.max_outside_percent.max(out);
             }
         }
-        for (j, a) in amplitude_errors(l, &rs, rho).into_iter().enumerate() {
+        for (j, a) in amps.into_iter().enumerate() {
             let Some((d, r)) = a else { continue };
             if d > e.amplitude_max_m {
                 e.amplitude_max_m = d;
