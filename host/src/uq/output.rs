@@ -176,6 +176,11 @@ pub struct UqDoc {
     /// `null` when not computed. Absent in older files.
     #[serde(default)]
     pub indicator: Option<super::indicator::IndicatorDoc>,
+    /// The adaptive rounds ([`super::adapt::Adaptivity`]): tolerance,
+    /// budget, every round's order, sweeps and verified error per rotor in
+    /// both metrics, the chosen round, and whether the budget ran out.
+    #[serde(skip_deserializing)]
+    pub adaptivity: Option<super::adapt::Adaptivity>,
 }
 
 /// Largest band width per sector of rotor `k` \[m\].
@@ -290,6 +295,7 @@ pub fn uq_doc(res: &UqResult, case: Option<u32>, seed: u64) -> UqDoc {
         stability: res.stable.clone(),
         stability_note: res.stability_note.clone(),
         indicator: res.indicator.as_ref().map(|b| b.doc()),
+        adaptivity: Some(res.adaptivity.clone()),
     }
 }
 
