@@ -43,7 +43,9 @@ fn end_to_end(c: &mut Criterion) {
     let sp = space(2);
     let nom = uq::nominal(&sp, &settings).expect("nominal");
     g.bench_function("one_sample_sweep_and_pai", |b| {
-        b.iter(|| uq::sample_rho(&sp, &nom, &settings.sweep, &[0.3]).expect("sample"))
+        b.iter(|| {
+            uq::sample_rho_assessed(&sp, &nom, &settings.sweep, &[0.3], false).expect("sample")
+        })
     });
     let r8 = uq::run_uq(&space(8), &settings, &|_, _| {}).expect("uq run");
     g.bench_function("case8_bounds_only", |b| {

@@ -2,7 +2,7 @@
 //! as bytes (`nominal_bytes`) instead of every worker process sweeping the
 //! nominal itself: its PAI layouts, the shared linear response's knots and
 //! the nominal curve. A sample's sweep, curve and ρ use nothing else of the
-//! nominal ([`dualrub::uq::sample_sweep`], [`dualrub::uq::sample_curve`],
+//! nominal ([`dualrub::uq::sample_sweep_assessed`], [`dualrub::uq::sample_curve`],
 //! [`ism::run_key`]), and every part round-trips exactly (plain f64 bits;
 //! [`LinearResponse::from_points`] of [`LinearResponse::points`] and
 //! [`Curve::decode`] of [`Curve::encode`] are exact), so a worker's

@@ -293,7 +293,7 @@ pub(crate) fn sample_payloads(
         let payloads = gammas
             .iter()
             .map(|g| {
-                dualrub::uq::sample_sweep(space, nom, &settings.sweep, g)
+                dualrub::uq::sample_sweep_assessed(space, nom, &settings.sweep, g, true)
                     .map(|s| ism::encode(&s, shared))
             })
             .collect::<Result<Vec<_>, _>>()?;

@@ -187,21 +187,26 @@ fn imbalance_cases_widen_their_own_peak() {
 #[test]
 fn contact_parameters_change_nothing_outside_the_rub_bands() {
     for n in [5, 6, 7] {
-        // Over all solutions: the check classifies an angle sample by the
-        // speeds of its two bound points, which holds for bounds over the
-        // whole box (over stable solutions the bounds near a fold come from
-        // part of it).
+        // Over stable solutions (the default). The check classifies an
+        // angle sample by the speeds of its two bound points; near a fold
+        // the stable bounds can come from the edge of the box alone
+        // (γ beyond the outermost collocation point), whose rub band
+        // reaches further: the union below holds the box corners' too.
         let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
-        let settings = UqSettings {
-            include_unstable: true,
-            ..UqSettings::default()
-        };
+        let settings = UqSettings::default();
         let r = uq::run_uq(&space, &settings, &|_, _| {}).unwrap();
         eprintln!("case {n}: origins note: {:?}", r.nominal.origins_note);
-        // Union of every collocation sample's rub bands.
+        let corners: Vec<uq::SampleResult> = [-1.0, 1.0]
+            .iter()
+            .map(|&g| {
+                uq::sample_sweep_assessed(&space, &r.nominal, &settings.sweep, &[g], false).unwrap()
+            })
+            .collect();
+        // Union of every collocation sample's and corner's rub bands.
         let bands = ism::merge_bands(
             r.samples
                 .iter()
+                .chain(&corners)
                 .flat_map(|s| s.rub_bands.iter().copied())
                 .collect(),
         );
@@ -296,7 +301,15 @@ fn bad_input_is_reported_clearly() {
     let s = UqSettings::default();
     let nom = uq::nominal(&space, &s).unwrap();
     let capped = s.sweep.clone().with_max_points(10).unwrap();
-    let e = uq::run_samples(&space, &nom, &capped, &[vec![0.5], vec![-0.25]], &|_| {}).unwrap_err();
+    let e = uq::run_samples_assessed(
+        &space,
+        &nom,
+        &capped,
+        &[vec![0.5], vec![-0.25]],
+        &|_| {},
+        false,
+    )
+    .unwrap_err();
     let msg = e.to_string();
     assert!(
         matches!(e, HostError::UqSample { ref gamma, .. } if gamma == &vec![0.5]),
@@ -480,8 +493,14 @@ fn verification_set_in_all_nine_cases() {
         if n == 2 {
             // Independent sweeps at the corners: inside the bounds.
             for c in uq::verify::corners(dim) {
-                let s =
-                    uq::sample_rho(&r.space, &r.nominal, &UqSettings::default().sweep, &c).unwrap();
+                let s = uq::sample_rho_assessed(
+                    &r.space,
+                    &r.nominal,
+                    &UqSettings::default().sweep,
+                    &c,
+                    false,
+                )
+                .unwrap();
                 for k in 0..2 {
                     for (j, &x) in s.rho[k].iter().enumerate() {
                         assert!(

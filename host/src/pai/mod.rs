@@ -71,7 +71,9 @@
 //!   the side-aware polar angle on top of the core's transform
 //!   ([`dualrub_core::envelope::SectorParams::to_polar`]);
 //! * [`layout`]: origins and shared angle samples, sampling ρ(α(j));
-//! * [`origins`]: the automatic r0 and origin speeds;
+//! * [`origins`]: the automatic r0 and origin speeds, from the
+//!   deterministic curve or from every sample of the box at once
+//!   ([`auto_layout_over`], for topology changes inside the box);
 //! * [`polyline`]: the same transform for plain polylines (deterministic
 //!   curve and band edges) with the rays intersected by the core's
 //!   [`chord_radius`](dualrub_core::envelope::chord_radius): the sectors of
@@ -103,7 +105,7 @@ pub use curve::{Curve, Segment};
 pub use curve_data::CurveData;
 pub use layout::{PaiLayout, PartLayout};
 pub use linear::LinearResponse;
-pub use origins::auto_r0;
+pub use origins::{auto_layout_over, auto_r0};
 pub use parts::crossings;
 pub use polyline::{origin_speeds, polar_sectors, split_at_level, Part, PolarSector};
 

@@ -136,6 +136,207 @@ pub(crate) fn auto_layout(
     Ok(l)
 }
 
+/// Levels scanned by [`auto_layout_over`] for r0, as fractions of the
+/// starting level (the clearance δ unless set).
+const LEVELS: usize = 160;
+
+/// The parts of every curve at level `r0`, if all curves have the same
+/// number of parts (at least three: two crossings) and the same sides.
+fn common_parts(curves: &[&Curve], rotor: Rotor, r0: f64) -> Option<Vec<Vec<PartGeom>>> {
+    let parts: Vec<Vec<PartGeom>> = curves.iter().map(|c| split_parts(c, rotor, r0)).collect();
+    let n = parts[0].len();
+    let same = parts.iter().all(|p| {
+        p.len() == n
+            && p.iter()
+                .zip(&parts[0])
+                .all(|(a, b)| a.above == b.above && !a.subs.is_empty())
+    });
+    (n >= 3 && same).then_some(parts)
+}
+
+/// The smallest relative distance of the inner parts' extremes (hump peaks,
+/// dip floors) of every curve from the level `r0`: how far a parameter
+/// between the curves can move before a crossing appears or vanishes.
+fn level_margin(curves: &[&Curve], rotor: Rotor, parts: &[Vec<PartGeom>], r0: f64) -> f64 {
+    let mut m = f64::INFINITY;
+    for (c, ps) in curves.iter().zip(parts) {
+        for p in ps.iter().filter(|p| !p.at_start && !p.at_end) {
+            let rs = part_values(c, rotor, p);
+            let e = if p.above {
+                rs.iter().copied().fold(f64::NEG_INFINITY, f64::max) - r0
+            } else {
+                r0 - rs.iter().copied().fold(f64::INFINITY, f64::min)
+            };
+            m = m.min(e / r0);
+        }
+    }
+    m
+}
+
+/// The origin speeds at level `r0` for the common parts of every curve: the
+/// first and last at the sweep's ends, and per inner part the speed, over
+/// 10–90 % of the gap every curve leaves between the part's crossings,
+/// with the largest transversality margin over all curves; `None` if the
+/// gaps do not overlap.
+fn common_origins(
+    curves: &[&Curve],
+    rotor: Rotor,
+    parts: &[Vec<PartGeom>],
+    r0: f64,
+    a_scale: f64,
+) -> Option<Vec<f64>> {
+    let (from, to) = curves[0].range();
+    let n = parts[0].len();
+    let mut origins = vec![from];
+    for k in 1..n - 1 {
+        let (mut a, mut b) = (f64::NEG_INFINITY, f64::INFINITY);
+        for ps in parts {
+            let p = &ps[k];
+            a = a.max(p.subs[0].first().0);
+            b = b.min(p.subs[p.subs.len() - 1].last().0);
+        }
+        if !(b > a) {
+            return None;
+        }
+        let nodes: Vec<Vec<(f64, f64)>> = curves
+            .iter()
+            .zip(parts)
+            .map(|(c, ps)| part_nodes(c, rotor, &ps[k]))
+            .collect();
+        let above = parts[0][k].above;
+        let mut best = (f64::NEG_INFINITY, 0.5 * (a + b));
+        for i in 2..=18 {
+            let w0 = a + (b - a) * i as f64 / 20.0;
+            let m = nodes
+                .iter()
+                .map(|v| margin(v, w0, r0, a_scale, above, above))
+                .fold(f64::INFINITY, f64::min);
+            if m > best.0 {
+                best = (m, w0);
+            }
+        }
+        origins.push(best.1);
+    }
+    origins.push(to);
+    Some(origins)
+}
+
+/// The automatic layout of one rotor from several curves at once (beyond
+/// the paper): `curves[0]` is the deterministic curve, the others are
+/// parameter samples of the box. Topology changes inside the box (a peak
+/// that rubs for some samples and not for others, two rub bands that merge)
+/// move the crossings of r = r0 or remove them; this layout is chosen from
+/// the union of every curve's topology, so that every one of them has the
+/// same parts:
+///
+/// * r0: unless set explicitly, the level, scanned from 0.1 to 2 times the
+///   starting level `r0` (160 levels), at which every curve crosses r0
+///   equally often (at least twice) on the same sides, preferring more
+///   crossings (shorter sectors) and then the largest [`level_margin`]
+///   (from its best level, the midpoint of the highest dip floor and the
+///   lowest hump peak over all curves is tried first). Where the box
+///   holds both samples whose two rub bands merge and samples whose second
+///   peak does not reach the first one's dip, only fewer crossings are
+///   common: the merged humps then share one sector;
+/// * the origin speeds: [`common_origins`];
+/// * the layout must sample every curve (single-valued in every sector);
+///   the levels are tried in order until one does. The error of the first
+///   candidate is returned when none does.
+pub fn auto_layout_over(
+    curves: &[&Curve],
+    rotor: Rotor,
+    r0: f64,
+    settings: &PaiSettings,
+) -> Result<PaiLayout, HostError> {
+    let fail = |message: String| HostError::PaiSectors {
+        rotor: super::curve_name(rotor),
+        message,
+    };
+    if curves.is_empty() {
+        return Err(fail("no curve to lay out".into()));
+    }
+    let explicit = match rotor {
+        Rotor::Hp => settings.r0_h,
+        Rotor::Lp => settings.r0_l,
+    };
+    // Candidate levels: (crossings, margin, r0).
+    let mut cands: Vec<(usize, f64, f64)> = Vec::new();
+    let levels: Vec<f64> = match explicit {
+        Some(v) => vec![v],
+        None => (0..LEVELS)
+            .map(|i| r0 * (0.1 + 1.9 * i as f64 / (LEVELS - 1) as f64))
+            .collect(),
+    };
+    for &lv in &levels {
+        if let Some(parts) = common_parts(curves, rotor, lv) {
+            let m = level_margin(curves, rotor, &parts, lv);
+            cands.push((parts[0].len(), m, lv));
+            if explicit.is_none() {
+                // The midpoint of the extremes at this part structure.
+                let mid = midpoint_level(curves, rotor, &parts);
+                if let Some(mp) = mid.filter(|v| (v - lv).abs() > 1e-9 * lv) {
+                    if let Some(pp) = common_parts(curves, rotor, mp) {
+                        if pp[0].len() == parts[0].len() {
+                            cands.push((pp[0].len(), level_margin(curves, rotor, &pp, mp), mp));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    cands.sort_by(|a, b| b.0.cmp(&a.0).then(b.1.total_cmp(&a.1)));
+    cands.dedup_by(|a, b| a.0 == b.0 && (a.2 - b.2).abs() <= 1e-9 * b.2);
+    let mut first_err = None;
+    for &(_, _, lv) in cands.iter().take(12) {
+        let Some(parts) = common_parts(curves, rotor, lv) else {
+            continue;
+        };
+        let Some(origins) = common_origins(curves, rotor, &parts, lv, settings.a_scale) else {
+            continue;
+        };
+        let attempt =
+            PaiLayout::with_origins(curves[0], rotor, lv, &origins, settings).and_then(|l| {
+                for c in curves {
+                    l.sample(c)?;
+                }
+                Ok(l)
+            });
+        match attempt {
+            Ok(l) => return Ok(l),
+            Err(e) => {
+                first_err.get_or_insert(e);
+            }
+        }
+    }
+    Err(first_err.unwrap_or_else(|| {
+        fail(format!(
+            "no level r0 between {:e} and {:e} m is crossed equally often by all {} curves",
+            levels[0],
+            levels[levels.len() - 1],
+            curves.len()
+        ))
+    }))
+}
+
+/// The midpoint of the highest dip floor and the lowest hump peak of the
+/// inner parts over all curves, if the floor lies below the peak.
+fn midpoint_level(curves: &[&Curve], rotor: Rotor, parts: &[Vec<PartGeom>]) -> Option<f64> {
+    let mut peak_min = f64::INFINITY;
+    let mut floor_max = f64::NEG_INFINITY;
+    for (c, ps) in curves.iter().zip(parts) {
+        for p in ps.iter().filter(|p| !p.at_start && !p.at_end) {
+            let rs = part_values(c, rotor, p);
+            if p.above {
+                peak_min = peak_min.min(rs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+            } else {
+                floor_max = floor_max.max(rs.iter().copied().fold(f64::INFINITY, f64::min));
+            }
+        }
+    }
+    (peak_min.is_finite() && floor_max.is_finite() && peak_min > floor_max)
+        .then_some(0.5 * (peak_min + floor_max))
+}
+
 impl PaiLayout {
     /// The layout for `rotor` from the deterministic `curve`: origins from
     /// `settings.origins` (paper, auto or explicit), r0 = δ unless set.

@@ -17,7 +17,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::checkpoint::{Checkpoint, Record};
-use super::{sample_curve, sample_rho, Bounds, IntervalModel, Nominal, SampleResult};
+use super::{sample_curve, sample_rho_assessed, Bounds, IntervalModel, Nominal, SampleResult};
 use crate::continuation::SweepSettings;
 use crate::error::HostError;
 use crate::pai::Curve;
@@ -268,7 +268,7 @@ pub fn sample_record(
     index: usize,
 ) -> Result<Record, HostError> {
     let g = gamma_of(index, space.dim(), m);
-    let res = sample_rho(space, nom, sweep, &g)?;
+    let res = sample_rho_assessed(space, nom, sweep, &g, false)?;
     Ok(Record {
         index: index as u64,
         payload: encode(&res, nom.shared_linear.is_some()),
@@ -370,7 +370,7 @@ pub fn run_ism(
     todo.par_iter()
         .try_for_each(|&idx| -> Result<(), HostError> {
             let g = gamma_of(idx, n, m);
-            let res = sample_rho(space, nom, sweep, &g)?;
+            let res = sample_rho_assessed(space, nom, sweep, &g, false)?;
             if let Some(c) = &ckpt {
                 c.append(&Record {
                     index: idx as u64,

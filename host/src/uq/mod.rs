@@ -7,7 +7,7 @@
 //! 2. collocation points γ^(i) ∈ [−1, 1]^n ([`chebyshev::collocation_points`]);
 //! 3. per point (in parallel, rayon): the physical parameters, one
 //!    deterministic sweep, its curve, and ρ at every angle sample of both
-//!    rotors ([`sample_rho`]); a failed sweep or PAI is an error carrying
+//!    rotors ([`sample_rho_assessed`]); a failed sweep or PAI is an error carrying
 //!    the sample's γ, and the run fails;
 //! 4. per angle sample a total-degree Chebyshev surrogate by least squares
 //!    ([`chebyshev::Surrogate`]) and its min/max over [−1, 1]^n;
@@ -48,8 +48,8 @@ pub use chebyshev::{Basis, Surrogate};
 use dualrub_core::envelope::Rotor;
 pub use interval::{case, IntervalModel, Uncertain};
 pub use sample::{
-    resample, run_samples, run_samples_assessed, sample_curve, sample_rho, sample_rho_assessed,
-    sample_sweep, sample_sweep_assessed, SampleResult,
+    resample, run_samples_assessed, sample_curve, sample_rho_assessed, sample_sweep_assessed,
+    SampleResult,
 };
 
 /// Default surrogate order q for n variables.
@@ -83,7 +83,9 @@ pub struct UqSettings {
     pub sweep: SweepSettings,
     /// When the configured origins fail for the nominal curve or a sample
     /// (a sector error), rebuild the layouts with [`OriginChoice::Auto`]
-    /// and sample again (the sweeps are kept). Default `true`.
+    /// and sample again (the sweeps are kept); automatic origins that fail
+    /// for a sample are rebuilt from every collocation curve
+    /// ([`sample::relayout`]). Default `true`.
     pub origin_fallback: bool,
     /// Interior points of the verification set ([`verify`]; the corners
     /// and the nominal are always in it); `None`: no verification.
@@ -225,11 +227,10 @@ fn fallback(settings: &UqSettings, e: &HostError) -> Option<PaiSettings> {
         HostError::UqSample { error, .. } => error.as_ref(),
         other => other,
     };
-    (settings.origin_fallback && settings.pai.origins != OriginChoice::Auto && sector_error(inner))
-        .then(|| PaiSettings {
-            origins: OriginChoice::Auto,
-            ..settings.pai.clone()
-        })
+    (settings.origin_fallback && sector_error(inner)).then(|| PaiSettings {
+        origins: OriginChoice::Auto,
+        ..settings.pai.clone()
+    })
 }
 
 /// The fixed speed grid of a shared linear response: the nominal sweep's
@@ -359,12 +360,12 @@ pub fn run_uq(
 }
 
 /// Who computes the collocation sweeps of [`run_uq_with`]: given the nominal
-/// response and the collocation points, one [`sample_sweep`] result per
+/// response and the collocation points, one [`sample_sweep_assessed`] result per
 /// point, in order.
 pub type SweepsFn<'a> = dyn Fn(&Nominal, &[Vec<f64>]) -> Result<Vec<SampleResult>, HostError> + 'a;
 
 /// [`run_uq`] with the collocation sweeps left to `sweeps(nominal, points)`,
-/// which must return, in the order of `points`, what [`sample_sweep`]
+/// which must return, in the order of `points`, what [`sample_sweep_assessed`]
 /// returns for each (e.g. computed on other machines and decoded with
 /// [`ism::decode_sample`]). Everything else (nominal, origin fallback, fit,
 /// bounds) is as in [`run_uq`], so equal sweeps give equal bounds.
@@ -396,14 +397,11 @@ pub fn run_uq_with(
         Err(e) => match fallback(settings, &e) {
             Some(pai) => {
                 // The sweeps are kept; only the layouts and ρ change.
-                nom.layouts = layouts(&nom.curve, nom.model.params().delta, &pai)?;
-                nom.rho = [
-                    nom.layouts[0].sample(&nom.curve)?,
-                    nom.layouts[1].sample(&nom.curve)?,
-                ];
-                nom.origins_note =
-                    format!("the configured origins failed ({e}); automatic origins used");
-                resample(space, &nom, &points, curves)?
+                let s = sample::relayout(space, &mut nom, &pai, &points, curves)?;
+                nom.origins_note = format!(
+                    "the configured origins failed ({e}); automatic origins over every collocation curve used"
+                );
+                s
             }
             None => return Err(e),
         },

@@ -9,7 +9,8 @@ use rayon::prelude::*;
 use super::{stable, IntervalModel, Nominal};
 use crate::continuation::{sweep, Silent, SweepSettings};
 use crate::error::HostError;
-use crate::pai::Curve;
+use crate::pai::{auto_layout_over, Curve, PaiSettings};
+use dualrub_core::envelope::Rotor;
 
 /// One parameter sample's result.
 #[derive(Debug, Clone)]
@@ -26,18 +27,21 @@ pub struct SampleResult {
     pub unstable: Option<Vec<stable::Stretch>>,
 }
 
-/// One sample at `gamma`: model, sweep, curve, ρ for both rotors. Any
-/// failure is wrapped with the sample's γ and parameter values.
-pub fn sample_rho(
-    space: &IntervalModel,
-    nom: &Nominal,
-    sweep_settings: &SweepSettings,
-    gamma: &[f64],
-) -> Result<SampleResult, HostError> {
-    sample_rho_assessed(space, nom, sweep_settings, gamma, false)
+/// The wrapping of a sample's failure: the error with the sample's γ and
+/// parameter values ([`HostError::UqSample`]).
+fn wrap<'a>(space: &'a IntervalModel, gamma: &'a [f64]) -> impl Fn(HostError) -> HostError + 'a {
+    move |e| HostError::UqSample {
+        gamma: gamma.to_vec(),
+        params: space.describe_at(gamma),
+        error: Box::new(e),
+    }
 }
 
-/// [`sample_rho`], with the unstable stretches when `stability` is set.
+/// One sample at `gamma`: model, sweep, curve, ρ for both rotors, and the
+/// unstable stretches of its path ([`stable::unstable_stretches`]) when the
+/// caller sets `stability` (bounds over stable solutions need them; ISM
+/// over all solutions does not, and skips the Hill verdicts). Any failure
+/// is wrapped with the sample's γ and parameter values.
 pub fn sample_rho_assessed(
     space: &IntervalModel,
     nom: &Nominal,
@@ -49,27 +53,13 @@ pub fn sample_rho_assessed(
     let unstable = s.unstable;
     sample_curve(nom, s.curve, s.rub_bands)
         .map(|r| SampleResult { unstable, ..r })
-        .map_err(|e| HostError::UqSample {
-            gamma: gamma.to_vec(),
-            params: space.describe_at(gamma),
-            error: Box::new(e),
-        })
+        .map_err(wrap(space, gamma))
 }
 
 /// The sample's sweep and curve only (ρ left empty), with the unstable
 /// stretches of its path ([`stable::unstable_stretches`], carried by
-/// [`super::ism::encode`]) for bounds over stable solutions.
-pub fn sample_sweep(
-    space: &IntervalModel,
-    nom: &Nominal,
-    sweep_settings: &SweepSettings,
-    gamma: &[f64],
-) -> Result<SampleResult, HostError> {
-    sample_sweep_assessed(space, nom, sweep_settings, gamma, true)
-}
-
-/// [`sample_sweep`], with the unstable stretches of the path
-/// ([`stable::unstable_stretches`]) when `stability` is set.
+/// [`super::ism::encode`]) when the caller sets `stability`, as in
+/// [`sample_rho_assessed`].
 pub fn sample_sweep_assessed(
     space: &IntervalModel,
     nom: &Nominal,
@@ -77,21 +67,17 @@ pub fn sample_sweep_assessed(
     gamma: &[f64],
     stability: bool,
 ) -> Result<SampleResult, HostError> {
-    let wrap = |e: HostError| HostError::UqSample {
-        gamma: gamma.to_vec(),
-        params: space.describe_at(gamma),
-        error: Box::new(e),
-    };
-    let model = space.model(gamma).map_err(wrap)?;
+    let wrap = wrap(space, gamma);
+    let model = space.model(gamma).map_err(&wrap)?;
     let branch = sweep(&model, sweep_settings, &mut Silent);
     if !branch.termination.is_success() {
         return Err(wrap(HostError::Sweep {
             message: branch.termination.to_string(),
         }));
     }
-    let curve = Curve::from_branch(&model, &branch, nom.shared_linear.as_ref()).map_err(wrap)?;
+    let curve = Curve::from_branch(&model, &branch, nom.shared_linear.as_ref()).map_err(&wrap)?;
     let unstable = if stability {
-        Some(stable::unstable_stretches(&model, &branch).map_err(wrap)?)
+        Some(stable::unstable_stretches(&model, &branch).map_err(&wrap)?)
     } else {
         None
     };
@@ -119,19 +105,9 @@ pub fn sample_curve(
     })
 }
 
-/// Runs samples in parallel; `progress(done)` is called after each. The
-/// first failure in sample order is returned.
-pub fn run_samples(
-    space: &IntervalModel,
-    nom: &Nominal,
-    sweep_settings: &SweepSettings,
-    points: &[Vec<f64>],
-    progress: &(dyn Fn(usize) + Sync),
-) -> Result<Vec<SampleResult>, HostError> {
-    run_samples_assessed(space, nom, sweep_settings, points, progress, false)
-}
-
-/// [`run_samples`], with the unstable stretches when `stability` is set.
+/// Runs [`sample_rho_assessed`] in parallel (with the unstable stretches
+/// when the caller sets `stability`); `progress(done)` is called after
+/// each. The first failure in sample order is returned.
 pub fn run_samples_assessed(
     space: &IntervalModel,
     nom: &Nominal,
@@ -167,11 +143,36 @@ pub fn resample(
             let unstable = s.unstable;
             sample_curve(nom, s.curve, s.rub_bands)
                 .map(|r| SampleResult { unstable, ..r })
-                .map_err(|e| HostError::UqSample {
-                    gamma: g.clone(),
-                    params: space.describe_at(g),
-                    error: Box::new(e),
-                })
+                .map_err(wrap(space, g))
         })
         .collect()
+}
+
+/// Lays the nominal out again with the automatic origins `pai` and samples
+/// every kept curve with the new layouts (the sweeps are kept; only the
+/// layouts, the nominal's ρ and the samples' ρ change). The origins come
+/// from the union of the nominal and every sample curve
+/// ([`auto_layout_over`]): a topology change inside the box (crossings of
+/// r0 that move, appear or vanish between samples) is then seen by the
+/// choice of r0 and of the origins, which keep the largest margin to every
+/// curve's humps and dips (so that the verification corners, outside the
+/// collocation points, fit as well).
+pub fn relayout(
+    space: &IntervalModel,
+    nom: &mut Nominal,
+    pai: &PaiSettings,
+    points: &[Vec<f64>],
+    samples: Vec<SampleResult>,
+) -> Result<Vec<SampleResult>, HostError> {
+    let delta = nom.model.params().delta;
+    let curves: Vec<&Curve> = std::iter::once(&nom.curve)
+        .chain(samples.iter().map(|s| &s.curve))
+        .collect();
+    let [h, l] = [Rotor::Hp, Rotor::Lp].map(|r| auto_layout_over(&curves, r, delta, pai));
+    nom.layouts = [h?, l?];
+    nom.rho = [
+        nom.layouts[0].sample(&nom.curve)?,
+        nom.layouts[1].sample(&nom.curve)?,
+    ];
+    resample(space, nom, points, samples)
 }
