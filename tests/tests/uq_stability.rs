@@ -202,3 +202,60 @@ fn case_2_ism_samples_lie_inside_the_guard_banded_envelope() {
     }
     assert!(checked > 1000, "{checked}");
 }
+
+/// Issue 13, the steep drops of the stable-only ρ max in polar sector 3 of
+/// r_h (case 2, at α ≈ 0.15 and ≈ 0.4 rad): they are the fold tips, not an
+/// artefact of the stable-part restriction. Every collocation sample's two
+/// folds (the ends of its unstable stretch, root-solved on its own path,
+/// independent of the surrogates) are limits of stable solutions, so the
+/// guard-banded envelope over stable solutions holds them; and the upper
+/// folds of the box lie within 0.03 rad of one ray of that sector (the
+/// locus of the fold tips runs almost radially, so the bound follows it as
+/// a near-vertical step in ρ(α)).
+#[test]
+fn stable_bounds_follow_the_fold_tips_of_the_samples() {
+    let res = case2();
+    let nom = &res.nominal;
+    let bands = [
+        band_from_uq(res, Rotor::Hp).unwrap(),
+        band_from_uq(res, Rotor::Lp).unwrap(),
+    ];
+    let l = &nom.layouts[0];
+    let mut upper = Vec::new();
+    let mut checked = 0;
+    for s in &res.samples {
+        let st = s.unstable.as_ref().unwrap();
+        assert_eq!(st.len(), 1, "{st:?}");
+        for (i, p) in [st[0].from, st[0].to].into_iter().enumerate() {
+            for (k, r) in [(0, p.2), (1, p.1)] {
+                assert_eq!(
+                    check(&bands[k], p.0, r),
+                    Verdict::Inside,
+                    "{:?} fold at ({}, {r})",
+                    CURVES[k],
+                    p.0
+                );
+                checked += 1;
+            }
+            if i == 0 {
+                upper.push(l.to_polar(3, p.0, p.2));
+            }
+        }
+    }
+    assert_eq!(checked, 4 * res.samples.len());
+    let (a_min, a_max) = upper
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |m, u| {
+            (m.0.min(u.0), m.1.max(u.0))
+        });
+    let (r_min, r_max) = upper
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |m, u| {
+            (m.0.min(u.1), m.1.max(u.1))
+        });
+    eprintln!("upper folds: alpha {a_min:.4}..{a_max:.4} rad, rho {r_min:.2}..{r_max:.2}");
+    // Measured: α 0.382..0.399 rad over ρ 35.5..65.7 rad/s. 0.03 rad
+    // (19 angle samples) leaves room for a different sample set; the
+    // samples' ρ span (> 20 rad/s) is what makes the step steep.
+    assert!(a_max - a_min < 0.03 && r_max - r_min > 20.0);
+}

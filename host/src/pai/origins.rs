@@ -195,7 +195,7 @@ fn common_origins(
             a = a.max(p.subs[0].first().0);
             b = b.min(p.subs[p.subs.len() - 1].last().0);
         }
-        if !(b > a) {
+        if b <= a || !(a.is_finite() && b.is_finite()) {
             return None;
         }
         let nodes: Vec<Vec<(f64, f64)>> = curves
@@ -232,13 +232,16 @@ fn common_origins(
 /// * r0: unless set explicitly, the level, scanned from 0.1 to 2 times the
 ///   starting level `r0` (160 levels), at which every curve crosses r0
 ///   equally often (at least twice) on the same sides, preferring more
-///   crossings (shorter sectors) and then the largest [`level_margin`]
+///   crossings (shorter sectors) and then the largest margin (the smallest
+///   relative distance of any curve's hump peaks and dip floors from r0)
 ///   (from its best level, the midpoint of the highest dip floor and the
 ///   lowest hump peak over all curves is tried first). Where the box
 ///   holds both samples whose two rub bands merge and samples whose second
 ///   peak does not reach the first one's dip, only fewer crossings are
 ///   common: the merged humps then share one sector;
-/// * the origin speeds: [`common_origins`];
+/// * the origin speeds: per inner part, over 10–90 % of the gap every curve
+///   leaves between the part's crossings, the one with the largest
+///   transversality margin over all curves;
 /// * the layout must sample every curve (single-valued in every sector);
 ///   the levels are tried in order until one does. The error of the first
 ///   candidate is returned when none does.

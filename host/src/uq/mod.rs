@@ -16,7 +16,9 @@
 //! 6. the verification set ([`verify`]: real sweeps at the box corners and
 //!    Halton points) and the surrogate's error there;
 //! 7. the bounds: the surrogate's min/max over [−1, 1]^n, widened to hold
-//!    the nominal, and back to (ω1, r) for the lower and upper curves.
+//!    the nominal and the collocation samples (each where it is stable,
+//!    [`stable::widen_by_samples`]), and back to (ω1, r) for the lower and
+//!    upper curves.
 //!
 //! [`ism`] is the interval scanning method (tensor grid, envelope, error
 //! ratio η), with a resumable checkpoint for large grids.
@@ -316,7 +318,8 @@ pub struct UqResult {
     pub samples: Vec<SampleResult>,
     /// Surrogates, r_h then r_l.
     pub surrogates: [Surrogate; 2],
-    /// Bounds, r_h then r_l: the surrogate's, widened to hold the nominal.
+    /// Bounds, r_h then r_l: the surrogate's, widened to hold the nominal
+    /// and the collocation samples.
     pub bounds: [Bounds; 2],
     /// The verification set and the surrogate's error on it (`None` when
     /// [`UqSettings::verify`] is `None`).
@@ -502,6 +505,7 @@ pub fn run_uq_with(
         None => None,
     };
     widen_where(&mut bounds, &nom.rho, &nominal_unstable);
+    stable::widen_by_samples(&mut bounds, &nom.layouts, &samples);
     if settings.exact_nominal {
         widen_where(&mut bounds, &nom.rho_solve, &nominal_unstable);
     }

@@ -235,9 +235,9 @@ pub fn uq_doc(res: &UqResult, case: Option<u32>, seed: u64) -> UqDoc {
         timings: res.timings.clone(),
         parameters: crate::params_file::parameter_map(&res.nominal.model),
         bounds_include: if exact {
-            "surrogate min/max over the box and the nominal curve (interpolated and solved)"
+            "surrogate min/max over the box, the nominal curve (interpolated and solved) and the collocation samples"
         } else {
-            "surrogate min/max over the box and the nominal curve (interpolated)"
+            "surrogate min/max over the box, the nominal curve (interpolated) and the collocation samples"
         },
         // `null` unless the nominal was root-solved (`--exact-nominal`).
         nominal_solve_residual: exact.then(|| {

@@ -21,7 +21,8 @@
 //!   min g_b: no stable solution, marked in [`StableMask`]), or in between:
 //!   min/max of ρ̃_j(γ) over the γ of a fine tensor grid ([`GRID`]) whose
 //!   predicted g_j is stable, kept within the bounds over the whole box
-//!   (method `"change-surrogate"`).
+//!   (method `"change-surrogate"`), and widened to its neighbouring angle
+//!   samples' (the fold tips between two rays stay inside the chords).
 //! * When the count differs between samples (stability topology changes in
 //!   the box) or a change point cannot be placed, the rule is the
 //!   conservative one (method `"any-sample"`): angle j keeps the full
@@ -224,6 +225,40 @@ pub fn unstable_samples(layout: &PaiLayout, iv: &[(f64, f64)]) -> Vec<bool> {
         .collect()
 }
 
+/// Widens `bounds` (both rotors) to hold every one of `samples` (real
+/// responses in the box, e.g. the collocation sweeps) at the angle samples
+/// where that sample is stable. Where the response is not smooth in γ (a
+/// peak that starts rubbing inside the box, a fold that appears) the
+/// surrogate's min/max can miss the very samples it was fitted to; the
+/// nominal alone (widened separately, at its own stable samples) then
+/// makes the bound step where the nominal turns unstable. A sample without
+/// stability verdicts (bounds over all solutions) counts everywhere; one
+/// whose change points cannot be placed is left out (its stable part is
+/// unknown).
+pub fn widen_by_samples(
+    bounds: &mut [Bounds; 2],
+    layouts: &[PaiLayout; 2],
+    samples: &[SampleResult],
+) {
+    for (k, (b, l)) in bounds.iter_mut().zip(layouts).enumerate() {
+        for s in samples {
+            let unstable = match &s.unstable {
+                None => vec![false; l.len()],
+                Some(_) => match sample_intervals(l, k, s) {
+                    Some(iv) => unstable_samples(l, &iv),
+                    None => continue,
+                },
+            };
+            for (j, (&v, &u)) in s.rho[k].iter().zip(&unstable).enumerate() {
+                if !u {
+                    b.rho_lo[j] = b.rho_lo[j].min(v);
+                    b.rho_hi[j] = b.rho_hi[j].max(v);
+                }
+            }
+        }
+    }
+}
+
 /// A sample's unstable intervals in one layout, if placed.
 type Intervals = Option<Vec<(f64, f64)>>;
 
@@ -329,6 +364,10 @@ pub fn restrict(
             })
             .collect();
         let partial: Vec<usize> = (0..m).filter(|&j| class[j] == 2).collect();
+        let full: Vec<(f64, f64)> = (0..m)
+            .map(|j| (bounds[k].rho_lo[j], bounds[k].rho_hi[j]))
+            .collect();
+        let mut cons: Vec<Option<(f64, f64)>> = vec![None; m];
         let mut st: Vec<bool> = class.iter().map(|&c| c != 1).collect();
         if !partial.is_empty() {
             let n = basis.dim();
@@ -361,12 +400,41 @@ pub fn restrict(
                 }
                 if lo <= hi {
                     // A part of the box: within the bounds over all of it.
-                    bounds[k].rho_lo[j] = lo.max(bounds[k].rho_lo[j]);
-                    bounds[k].rho_hi[j] = hi.min(bounds[k].rho_hi[j]).max(bounds[k].rho_lo[j]);
-                    mask.constrained[k] += 1;
+                    let (flo, fhi) = full[j];
+                    cons[j] = Some((lo.max(flo), hi.min(fhi).max(lo.max(flo))));
                 } else {
                     st[j] = false;
                 }
+            }
+            // The envelope joins neighbouring angle samples by chords, and
+            // the stable part of the box changes between them: where the
+            // samples' fold tips lie along a ray (case 2, r_h sector 3) the
+            // stable bound drops from one angle sample to the next, and the
+            // chord would cut off the fold tips in between. Each constrained
+            // sample therefore also holds its neighbours' stable bounds (in
+            // the same sector), within its own bounds over the whole box.
+            for &j in &partial {
+                let Some((mut lo, mut hi)) = cons[j] else {
+                    continue;
+                };
+                let part = l.angle(j).0;
+                for i in [j.wrapping_sub(1), j + 1] {
+                    if i >= m || l.angle(i).0 != part {
+                        continue;
+                    }
+                    let v = match cons[i] {
+                        Some(c) => Some(c),
+                        None if class[i] == 0 => Some(full[i]),
+                        None => None,
+                    };
+                    if let Some((a, b)) = v {
+                        lo = lo.min(a).max(full[j].0);
+                        hi = hi.max(b).min(full[j].1);
+                    }
+                }
+                bounds[k].rho_lo[j] = lo;
+                bounds[k].rho_hi[j] = hi;
+                mask.constrained[k] += 1;
             }
         }
         mask.unstable[k] = st.iter().filter(|s| !**s).count();
