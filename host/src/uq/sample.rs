@@ -169,7 +169,12 @@ pub fn relayout(
         .chain(samples.iter().map(|s| &s.curve))
         .collect();
     let [h, l] = [Rotor::Hp, Rotor::Lp].map(|r| auto_layout_over(&curves, r, delta, pai));
-    nom.layouts = [h?, l?];
+    nom.layouts = match (h, l) {
+        (Ok(h), Ok(l)) => [h, l],
+        // No layout fits every curve: the nominal's own automatic one, so
+        // that the failure names the sample that does not fit it.
+        _ => super::layouts(&nom.curve, delta, pai)?,
+    };
     nom.rho = [
         nom.layouts[0].sample(&nom.curve)?,
         nom.layouts[1].sample(&nom.curve)?,
