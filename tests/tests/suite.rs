@@ -40,3 +40,5 @@ mod sweep_features;
 mod uq;
 #[path = "uq_stability.rs"]
 mod uq_stability;
+#[path = "uq_topology.rs"]
+mod uq_topology;

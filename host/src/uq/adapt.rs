@@ -32,8 +32,8 @@ use super::chebyshev::{self, Basis};
 use super::verify::{self, Verification};
 use super::{exact, IntervalModel};
 use super::{
-    fallback, fit_rotor, layouts, nominal, resample, stable, widen_where, Bounds, SampleResult,
-    SweepsFn, Timings, UqResult, UqSettings,
+    fallback, fit_rotor, nominal, resample, stable, widen_where, Bounds, SampleResult, SweepsFn,
+    Timings, UqResult, UqSettings,
 };
 use crate::error::HostError;
 use crate::pai::{curve_name, CURVES};
@@ -156,21 +156,26 @@ fn sample_round(
         Ok(s) => Ok(s),
         Err(e) => match fallback(settings, &e).filter(|_| !*fell_back) {
             Some(pai) => {
-                // The sweeps are kept; only the layouts and ρ change.
-                nom.layouts = layouts(&nom.curve, nom.model.params().delta, &pai)?;
-                nom.rho = [
-                    nom.layouts[0].sample(&nom.curve)?,
-                    nom.layouts[1].sample(&nom.curve)?,
-                ];
-                nom.origins_note =
-                    format!("the configured origins failed ({e}); automatic origins used");
+                // The sweeps are kept; only the layouts and ρ change, with
+                // origins chosen over every collocation curve so far
+                // ([`super::sample::relayout`]).
+                let n_kept = kept.len();
+                let mut all_pts = kept_pts.to_vec();
+                all_pts.extend_from_slice(pts);
+                let mut all = std::mem::take(kept);
+                all.extend(curves);
+                let mut s = super::sample::relayout(space, nom, &pai, &all_pts, all)?;
+                nom.origins_note = format!(
+                    "the configured origins failed ({e}); automatic origins over every collocation curve used"
+                );
                 *fell_back = true;
-                *kept = resample(space, nom, kept_pts, std::mem::take(kept))?;
+                let fresh = s.split_off(n_kept);
+                *kept = s;
                 if let Some((vp, vs)) = vset.take() {
                     let vs = resample(space, nom, &vp, vs)?;
                     *vset = Some((vp, vs));
                 }
-                resample(space, nom, pts, curves)
+                Ok(fresh)
             }
             None => Err(e),
         },
@@ -373,6 +378,7 @@ pub fn run(
         verification,
     } = f;
     widen_where(&mut bounds, &nom.rho, &nominal_unstable);
+    stable::widen_by_samples(&mut bounds, &nom.layouts, &samples);
     if settings.exact_nominal {
         widen_where(&mut bounds, &nom.rho_solve, &nominal_unstable);
     }

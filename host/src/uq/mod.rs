@@ -7,7 +7,7 @@
 //! 2. collocation points γ^(i) ∈ [−1, 1]^n ([`chebyshev::collocation_points`]);
 //! 3. per point (in parallel, rayon): the physical parameters, one
 //!    deterministic sweep, its curve, and ρ at every angle sample of both
-//!    rotors ([`sample_rho`]); a failed sweep or PAI is an error carrying
+//!    rotors ([`sample_rho_assessed`]); a failed sweep or PAI is an error carrying
 //!    the sample's γ, and the run fails;
 //! 4. per angle sample a total-degree Chebyshev surrogate by least squares
 //!    ([`chebyshev::Surrogate`]) and its min/max over [−1, 1]^n;
@@ -16,7 +16,9 @@
 //! 6. the verification set ([`verify`]: real sweeps at the box corners and
 //!    Halton points) and the surrogate's error there;
 //! 7. the bounds: the surrogate's min/max over [−1, 1]^n, widened to hold
-//!    the nominal, and back to (ω1, r) for the lower and upper curves;
+//!    the nominal and the collocation samples (each where it is stable,
+//!    [`stable::widen_by_samples`]), and back to (ω1, r) for the lower and
+//!    upper curves;
 //! 8. with a tolerance ([`UqSettings::tol`]), steps 2–4 and 6 again at a
 //!    higher order while the verified error exceeds it, within a budget
 //!    of sweeps ([`adapt`]).
@@ -51,8 +53,8 @@ pub use chebyshev::{Basis, Surrogate};
 use dualrub_core::envelope::Rotor;
 pub use interval::{case, IntervalModel, Uncertain};
 pub use sample::{
-    resample, run_samples, run_samples_assessed, sample_curve, sample_rho, sample_rho_assessed,
-    sample_sweep, sample_sweep_assessed, SampleResult,
+    resample, run_samples_assessed, sample_curve, sample_rho_assessed, sample_sweep_assessed,
+    SampleResult,
 };
 
 /// Default surrogate order q for n variables.
@@ -86,7 +88,9 @@ pub struct UqSettings {
     pub sweep: SweepSettings,
     /// When the configured origins fail for the nominal curve or a sample
     /// (a sector error), rebuild the layouts with [`OriginChoice::Auto`]
-    /// and sample again (the sweeps are kept). Default `true`.
+    /// and sample again (the sweeps are kept); automatic origins that fail
+    /// for a sample are rebuilt from every collocation curve
+    /// ([`sample::relayout`]). Default `true`.
     pub origin_fallback: bool,
     /// Interior points of the verification set ([`verify`]; the corners
     /// and the nominal are always in it); `None`: no verification.
@@ -238,11 +242,10 @@ fn fallback(settings: &UqSettings, e: &HostError) -> Option<PaiSettings> {
         HostError::UqSample { error, .. } => error.as_ref(),
         other => other,
     };
-    (settings.origin_fallback && settings.pai.origins != OriginChoice::Auto && sector_error(inner))
-        .then(|| PaiSettings {
-            origins: OriginChoice::Auto,
-            ..settings.pai.clone()
-        })
+    (settings.origin_fallback && sector_error(inner)).then(|| PaiSettings {
+        origins: OriginChoice::Auto,
+        ..settings.pai.clone()
+    })
 }
 
 /// The fixed speed grid of a shared linear response: the nominal sweep's
@@ -328,7 +331,8 @@ pub struct UqResult {
     pub samples: Vec<SampleResult>,
     /// Surrogates, r_h then r_l.
     pub surrogates: [Surrogate; 2],
-    /// Bounds, r_h then r_l: the surrogate's, widened to hold the nominal.
+    /// Bounds, r_h then r_l: the surrogate's, widened to hold the nominal
+    /// and the collocation samples.
     pub bounds: [Bounds; 2],
     /// The verification set and the surrogate's error on it (`None` when
     /// [`UqSettings::verify`] is `None`).
@@ -377,12 +381,12 @@ pub fn run_uq(
 }
 
 /// Who computes the collocation sweeps of [`run_uq_with`]: given the nominal
-/// response and the collocation points, one [`sample_sweep`] result per
+/// response and the collocation points, one [`sample_sweep_assessed`] result per
 /// point, in order.
 pub type SweepsFn<'a> = dyn Fn(&Nominal, &[Vec<f64>]) -> Result<Vec<SampleResult>, HostError> + 'a;
 
 /// [`run_uq`] with the collocation sweeps left to `sweeps(nominal, points)`,
-/// which must return, in the order of `points`, what [`sample_sweep`]
+/// which must return, in the order of `points`, what [`sample_sweep_assessed`]
 /// returns for each (e.g. computed on other machines and decoded with
 /// [`ism::decode_sample`]). Everything else (nominal, origin fallback, fit,
 /// bounds) is as in [`run_uq`], so equal sweeps give equal bounds.
