@@ -4,6 +4,10 @@
 //! a module; run one with `cargo test -p dualrub-core --test suite <file>::`.
 //! `fuzz_envelope` stays its own target (CI runs its ignored cases on their own).
 
+// Each file declares `mod common;` as it did as its own crate, so the
+// shared helpers are compiled once per file module.
+#![allow(clippy::duplicate_mod)]
+
 #[path = "amplitude_ridge.rs"]
 mod amplitude_ridge;
 #[path = "envelope.rs"]

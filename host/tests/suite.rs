@@ -3,6 +3,10 @@
 //! share the test threads instead of running file after file. Each file is
 //! a module; run one with `cargo test -p dualrub --test suite <file>::`.
 
+// Each file declares `mod common;` as it did as its own crate, so the
+// shared helpers are compiled once per file module.
+#![allow(clippy::duplicate_mod)]
+
 #[path = "campbell.rs"]
 mod campbell;
 #[path = "campbell_cli.rs"]

@@ -6,6 +6,10 @@
 //! `envelope_firmware` stays its own target (CI runs it on its own, with the
 //! firmware's output).
 
+// Each file declares `mod common;` as it did as its own crate, so the
+// shared helpers are compiled once per file module.
+#![allow(clippy::duplicate_mod)]
+
 #[path = "campbell_params.rs"]
 mod campbell_params;
 #[path = "envelope_clearance.rs"]

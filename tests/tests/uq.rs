@@ -79,12 +79,13 @@ fn adaptivity_raises_the_order_until_the_tolerance_holds() {
     // sample of the box, so its maximum estimates the error; 2x bounds how
     // far that estimate may be off at a point it did not see).
     let fresh = vec![vec![-0.9], vec![0.35], vec![0.8]];
-    let fs = uq::run_samples(
+    let fs = uq::run_samples_assessed(
         &r.space,
         &r.nominal,
         &UqSettings::default().sweep,
         &fresh,
         &|_| {},
+        false,
     )
     .unwrap();
     for k in 0..2 {
@@ -692,12 +693,13 @@ fn against_ism(r: &UqResult, m: usize) -> [(f64, f64, f64, f64); 2] {
     let grid: Vec<Vec<f64>> = (0..m.pow(n as u32))
         .map(|i| ism::gamma_of(i, n, m))
         .collect();
-    let samples = uq::run_samples(
+    let samples = uq::run_samples_assessed(
         &r.space,
         &r.nominal,
         &UqSettings::default().sweep,
         &grid,
         &|_| {},
+        false,
     )
     .unwrap();
     [0, 1].map(|k| {
