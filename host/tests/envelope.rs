@@ -668,6 +668,9 @@ fn case2_uq_dir() -> &'static std::path::Path {
             "uq",
             "--case",
             "2",
+            // One round, as the library default the tests compare with.
+            "--budget",
+            "0",
             "--no-plots",
             "--out",
             dir.to_str().unwrap(),

@@ -177,7 +177,11 @@ fn uq_writes_bounds_json_and_plots() {
 
 #[test]
 fn ism_reports_eta_and_resumes_after_a_kill() {
-    // Case 2 on a 7-sample grid (small for CI).
+    // Case 2 on a 7-sample grid (small for CI), over all solutions
+    // (`--include-unstable`, what this test checked before ISM went over
+    // stable solutions by default): over stable ones the η at the stability
+    // boundary is not yet meaningful (85 % at one angle sample, see the
+    // README's Limitations, issue 12).
     let d = scratch("ism");
     let out = d.to_str().unwrap();
     // A staged first run: 3 samples, then stop.
@@ -189,6 +193,7 @@ fn ism_reports_eta_and_resumes_after_a_kill() {
         "7",
         "--max-new",
         "3",
+        "--include-unstable",
         "--out",
         out,
         "--no-plots",
@@ -208,6 +213,7 @@ fn ism_reports_eta_and_resumes_after_a_kill() {
             "2",
             "--samples",
             "7",
+            "--include-unstable",
             "--out",
             out,
             "--no-plots",
@@ -227,7 +233,16 @@ fn ism_reports_eta_and_resumes_after_a_kill() {
     let _ = child.kill();
     let _ = child.wait();
     // The rerun completes the grid; every sample exactly once.
-    let o = dualrub(&["ism", "--case", "2", "--samples", "7", "--out", out]);
+    let o = dualrub(&[
+        "ism",
+        "--case",
+        "2",
+        "--samples",
+        "7",
+        "--include-unstable",
+        "--out",
+        out,
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let s = text(&o.stdout);
     let re = |key: &str| -> usize {
