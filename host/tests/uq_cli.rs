@@ -283,6 +283,7 @@ fn ism_reports_eta_and_resumes_after_a_kill() {
         "2",
         "--samples",
         "7",
+        "--include-unstable",
         "--out",
         out,
         "--no-plots",
