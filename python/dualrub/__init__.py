@@ -300,13 +300,17 @@ def uq(
     origins: Optional[str] = None,
     out: Optional[PathLike] = None,
     plots: bool = True,
+    tol: Optional[float] = 0.1,
+    budget: Optional[int] = None,
 ) -> UqResult:
     """Interval UQ (``dualrub uq``): one of the paper's cases (``case`` 1..9)
     or ``uncertain={"e1": 0.1, "C3": "5%"}`` (β as a fraction or a
     percentage), Chebyshev surrogate of ``order`` (default 4 for ≤ 3
     variables, 3 for more), polar ``origins`` ("paper", "auto" or
-    "w0,w1,…"). With ``out``, writes the CLI's files there."""
-    run = _core.uq(rotor, **_spec(case, uncertain, order, seed, origins))
+    "w0,w1,…"). Adaptive rounds as the CLI's ``--tol`` (percent, default
+    0.1) and ``--budget`` (sweeps, default 4x the first round); ``tol=None``
+    runs one round. With ``out``, writes the CLI's files there."""
+    run = _core.uq(rotor, tol=tol, budget=budget, **_spec(case, uncertain, order, seed, origins))
     res = UqResult(run)
     if out is not None:
         res.save(out, plots)

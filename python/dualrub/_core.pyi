@@ -87,6 +87,8 @@ def uq(
     seed: int = 0,
     origins: Optional[str] = None,
     include_unstable: bool = False,
+    tol: Optional[float] = None,
+    budget: Optional[int] = None,
 ) -> UqRun: ...
 def uq_with(
     rotor: Rotor,
@@ -97,6 +99,8 @@ def uq_with(
     seed: int = 0,
     origins: Optional[str] = None,
     include_unstable: bool = False,
+    tol: Optional[float] = None,
+    budget: Optional[int] = None,
 ) -> UqRun: ...
 def sample_payloads(
     rotor: Rotor,

@@ -119,7 +119,15 @@ def _ship(client, nominal: bytes, tag: str):
     return client.submit(_nominal, nominal, pure=False, key=f"dualrub-nominal-{tag}")
 
 
-def _surrogate(client, rotor: Rotor, spec: Dict[str, Any], batch_size: Optional[int], include_unstable: bool = False) -> "_core.UqRun":
+def _surrogate(
+    client,
+    rotor: Rotor,
+    spec: Dict[str, Any],
+    batch_size: Optional[int],
+    include_unstable: bool = False,
+    tol: Optional[float] = None,
+    budget: Optional[int] = None,
+) -> "_core.UqRun":
     tag = uuid.uuid4().hex[:8]
     # The workers load the extension while the client sweeps the nominal.
     client.run(_warm, wait=False)
@@ -137,7 +145,7 @@ def _surrogate(client, rotor: Rotor, spec: Dict[str, Any], batch_size: Optional[
             payloads.extend(part)
         return payloads
 
-    return _core.uq_with(rotor, sweeper, include_unstable=include_unstable, **spec)
+    return _core.uq_with(rotor, sweeper, include_unstable=include_unstable, tol=tol, budget=budget, **spec)
 
 
 def uq(
@@ -152,14 +160,17 @@ def uq(
     origins: Optional[str] = None,
     plots: bool = True,
     batch_size: Optional[int] = None,
+    tol: Optional[float] = 0.1,
+    budget: Optional[int] = None,
 ) -> UqResult:
-    """Interval UQ (as :func:`dualrub.uq` and ``dualrub uq``) with the
+    """Interval UQ (as :func:`dualrub.uq` and ``dualrub uq``, adaptive
+    rounds with ``tol`` and ``budget`` as there) with the
     collocation sweeps on the Dask ``client``'s workers (default: the
     current client). With ``out``, writes ``bounds.csv``, ``uq.json`` (and
     the plots) there, identical to the CLI's."""
     client = _client(client)
     spec = _spec(case, uncertain, order, seed, origins)
-    res = UqResult(_surrogate(client, rotor, spec, batch_size))
+    res = UqResult(_surrogate(client, rotor, spec, batch_size, tol=tol, budget=budget))
     if out is not None:
         res.save(out, plots)
     return res

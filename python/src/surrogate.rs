@@ -127,9 +127,21 @@ pub(crate) fn load_space(
     Ok((space, settings))
 }
 
+/// The adaptive tolerance as the CLI's `--tol`: a percentage in (0, 100);
+/// `None` runs one round (the library default).
+fn check_tol(tol: Option<f64>) -> PyResult<()> {
+    match tol {
+        Some(t) if !(t.is_finite() && t > 0.0 && t < 100.0) => Err(invalid(
+            "tol",
+            format!("tol = {t}: a percentage above 0 and below 100"),
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// Interval UQ by the Chebyshev surrogate (the CLI's `uq`), in process.
 #[pyfunction]
-#[pyo3(signature = (rotor, case = None, uncertain = Vec::new(), order = None, seed = 0, origins = None, include_unstable = false))]
+#[pyo3(signature = (rotor, case = None, uncertain = Vec::new(), order = None, seed = 0, origins = None, include_unstable = false, tol = None, budget = None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn uq(
     py: Python<'_>,
@@ -140,12 +152,17 @@ pub(crate) fn uq(
     seed: u64,
     origins: Option<String>,
     include_unstable: bool,
+    tol: Option<f64>,
+    budget: Option<usize>,
 ) -> PyResult<PyUq> {
     let args = uq_args(case, uncertain, order, seed, origins)?;
+    check_tol(tol)?;
     let rotor = rotor.clone();
     py.detach(move || {
         let (space, mut settings) = load_space(&rotor, &args, false)?;
         settings.include_unstable = include_unstable;
+        settings.tol = tol;
+        settings.budget = budget;
         let res = dualrub::uq::run_uq(&space, &settings, &|_, _| {})?;
         Ok(PyUq {
             res: Arc::new(res),
@@ -164,7 +181,7 @@ pub(crate) fn uq(
 /// must have used; `nominal` the nominal as bytes ([`ship`]) for
 /// [`sample_payloads`], so that no worker sweeps the nominal again.
 #[pyfunction]
-#[pyo3(signature = (rotor, sweeper, case = None, uncertain = Vec::new(), order = None, seed = 0, origins = None, include_unstable = false))]
+#[pyo3(signature = (rotor, sweeper, case = None, uncertain = Vec::new(), order = None, seed = 0, origins = None, include_unstable = false, tol = None, budget = None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn uq_with(
     py: Python<'_>,
@@ -176,14 +193,19 @@ pub(crate) fn uq_with(
     seed: u64,
     origins: Option<String>,
     include_unstable: bool,
+    tol: Option<f64>,
+    budget: Option<usize>,
 ) -> PyResult<PyUq> {
     let args = uq_args(case, uncertain, order, seed, origins)?;
+    check_tol(tol)?;
     let rotor = rotor.clone();
     let py_error: Mutex<Option<PyErr>> = Mutex::new(None);
     let out = py.detach(|| -> Result<PyUq, HostError> {
         let (space, mut settings) = load_space(&rotor, &args, false)?;
         // The ISM run on this result follows it (`ism::over_stable`).
         settings.include_unstable = include_unstable;
+        settings.tol = tol;
+        settings.budget = budget;
         let hook = |nom: &Nominal, points: &[Vec<f64>]| -> Result<Vec<SampleResult>, HostError> {
             let auto = settings.pai.origins == OriginChoice::Auto;
             let key = ism::run_key(&space, nom, &settings.sweep, 0);
