@@ -114,7 +114,8 @@ def test_ism_case2_equals_cli(tmp_path, cli_ism_case2):
 def test_envelope_from_uq_equals_cli_export_and_check(tmp_path):
     f = tmp_path / "cli.bin"
     run_cli("envelope", "export", "--case", "2", "-o", f)
-    env = dualrub.Envelope.from_uq(dualrub.uq(REF, case=2))
+    # `envelope export --case` runs one UQ round (no --tol), as tol=None.
+    env = dualrub.Envelope.from_uq(dualrub.uq(REF, case=2, tol=None))
     n = env.save(tmp_path / "py.bin")
     assert (tmp_path / "py.bin").read_bytes() == f.read_bytes() == env.to_bytes()
     assert n == f.stat().st_size
