@@ -5,6 +5,7 @@ use dualrub_core::RotorModel;
 
 use crate::error::HostError;
 use crate::params_file;
+use crate::units::parse_finite;
 
 /// Options shared by every subcommand that needs a rotor.
 // The field docs are clap help text (plain `[rotor]`), not rustdoc links.
@@ -55,4 +56,14 @@ pub(crate) fn run_cli(argv: &[&str]) -> (Result<(), HostError>, String) {
     let mut out = Vec::new();
     let r = command.run(&mut out);
     (r, String::from_utf8(out).expect("UTF-8 output"))
+}
+
+/// A finite value > 0 (clap value parser of `envelope` and
+/// `envelope probe-record` options).
+pub(super) fn parse_positive(s: &str) -> Result<f64, String> {
+    let v = parse_finite(s)?;
+    if v <= 0.0 {
+        return Err(format!("must be > 0, got `{s}`"));
+    }
+    Ok(v)
 }

@@ -16,6 +16,7 @@ use std::path::PathBuf;
 use dualrub_core::envelope::{self as env, BandSource, Precision, Rotor, SectorSource};
 use serde::Serialize;
 
+use crate::cmd::args::parse_positive;
 use crate::cmd::probe_record::ProbeRecordArgs;
 use crate::cmd::ModelArgs;
 use crate::envelope::{
@@ -250,14 +251,6 @@ pub struct InfoArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
-}
-
-pub(super) fn parse_positive(s: &str) -> Result<f64, String> {
-    let v = parse_finite(s)?;
-    if v <= 0.0 {
-        return Err(format!("must be > 0, got `{s}`"));
-    }
-    Ok(v)
 }
 
 /// Runs `dualrub envelope …`.

@@ -6,7 +6,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use super::envelope::parse_positive;
+use super::args::parse_positive;
 use crate::cmd::ModelArgs;
 use crate::error::HostError;
 use crate::units::parse_finite;
