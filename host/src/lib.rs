@@ -17,7 +17,7 @@
 //!    path or value), [`input`] (files read with a size cap),
 //!    [`params_file`] (rotor parameter files, [`params_file::REFERENCE_TOML`]),
 //!    [`units`] (rad/s, rpm, Hz; µm), [`speed`] (the LP speed-range
-//!    check), [`output`] (atomic files and
+//!    check; [`speed_cells`], speed cells of the rub indicator), [`output`] (atomic files and
 //!    all-or-nothing output sets) and the [`plot`] toolkit (SVG/PNG line
 //!    plots).
 //! 3. **numerics** — [`continuation`] (speed sweeps: linear march,
@@ -62,6 +62,7 @@ pub mod plot;
 pub mod simulate;
 pub mod solve;
 pub mod speed;
+pub mod speed_cells;
 pub mod stability;
 pub mod sweep;
 pub mod units;

@@ -2,129 +2,13 @@
 //! response path: per speed cell the range of the indicator of the
 //! harmonic-balance steady states in it ([`crate::uq::indicator`], the
 //! core's definition, so that it is the quantity `measure` finds), widened
-//! by a margin; and the cell machinery ([`CellGrid`], [`CellRanges`],
-//! [`table_of_cells`]) the UQ run's indicator intervals
-//! ([`crate::uq::indicator::IndicatorBounds`]) are built with.
+//! by a margin; and the table of any per-cell intervals
+//! ([`table_of_cells`]), which also turns the UQ run's indicator interval
+//! ([`crate::uq::indicator::IndicatorBounds`]) into an envelope table. The
+//! cells themselves are [`crate::speed_cells`].
 
 use super::IndicatorTable;
-
-/// One steady state of a path: (ω1 \[rad/s\], rub indicator \[-\], kept).
-/// `kept` = it counts (e.g. stable); a segment between two kept points
-/// counts in every cell it crosses.
-pub type IndicatorPoint = (f64, f64, bool);
-
-/// A uniform grid of speed cells over `from..=to`, `cell` rad/s wide (the
-/// last one shorter).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CellGrid {
-    /// First edge \[rad/s\].
-    pub from: f64,
-    /// Last edge \[rad/s\].
-    pub to: f64,
-    /// Cell width \[rad/s\].
-    pub cell: f64,
-    /// Number of cells.
-    pub n: usize,
-}
-
-impl CellGrid {
-    /// The grid, checked: a non-empty finite range, a width > 0, at most
-    /// [`dualrub_core::envelope::spectrum::MAX_CELLS`] cells.
-    pub fn new(from: f64, to: f64, cell: f64) -> Result<CellGrid, String> {
-        if !(from.is_finite() && to.is_finite() && to > from) {
-            return Err(format!("speed range {from}..{to} is empty"));
-        }
-        if !(cell.is_finite() && cell > 0.0) {
-            return Err(format!("cell width {cell} must be > 0"));
-        }
-        let n = ((to - from) / cell).ceil().max(1.0) as usize;
-        if n > dualrub_core::envelope::spectrum::MAX_CELLS {
-            return Err(format!(
-                "{n} cells of {cell} rad/s over {from}..{to}: at most {}",
-                dualrub_core::envelope::spectrum::MAX_CELLS
-            ));
-        }
-        Ok(CellGrid { from, to, cell, n })
-    }
-
-    /// Edge `j` (0 ..= n).
-    pub fn edge(&self, j: usize) -> f64 {
-        if j >= self.n {
-            self.to
-        } else {
-            self.from + j as f64 * self.cell
-        }
-    }
-
-    /// All n + 1 edges.
-    pub fn edges(&self) -> Vec<f64> {
-        (0..=self.n).map(|j| self.edge(j)).collect()
-    }
-}
-
-/// Per cell the smallest and the largest value met (`+∞`/`−∞` where none).
-#[derive(Debug, Clone, PartialEq)]
-pub struct CellRanges {
-    /// Smallest value per cell.
-    pub lo: Vec<f64>,
-    /// Largest value per cell.
-    pub hi: Vec<f64>,
-}
-
-impl CellRanges {
-    /// No value in any of `n` cells.
-    pub fn empty(n: usize) -> CellRanges {
-        CellRanges {
-            lo: vec![f64::INFINITY; n],
-            hi: vec![f64::NEG_INFINITY; n],
-        }
-    }
-
-    /// Whether cell `j` holds a value.
-    pub fn met(&self, j: usize) -> bool {
-        self.lo[j] <= self.hi[j]
-    }
-
-    /// The union with `other` (same grid), cell by cell.
-    pub fn union(&mut self, other: &CellRanges) {
-        for j in 0..self.lo.len() {
-            self.lo[j] = self.lo[j].min(other.lo[j]);
-            self.hi[j] = self.hi[j].max(other.hi[j]);
-        }
-    }
-
-    /// Adds the path `points` (path order): cell j takes every kept point
-    /// in it and both ends of every kept segment (two consecutive kept
-    /// points) that meets it, edges included, so a cell between two path
-    /// points is covered conservatively.
-    pub fn add_path(&mut self, grid: &CellGrid, points: &[IndicatorPoint]) {
-        let mut take = |w0: f64, w1: f64, vals: &[f64]| {
-            // Cells j with edge(j) <= w1 and w0 <= edge(j + 1).
-            let guess = |w: f64| ((w - grid.from) / grid.cell).floor().max(0.0) as usize;
-            let a = guess(w0).saturating_sub(1);
-            let b = (guess(w1) + 1).min(grid.n.saturating_sub(1));
-            for j in a..=b {
-                if j < grid.n && w1 >= grid.edge(j) && w0 <= grid.edge(j + 1) {
-                    for &v in vals {
-                        self.lo[j] = self.lo[j].min(v);
-                        self.hi[j] = self.hi[j].max(v);
-                    }
-                }
-            }
-        };
-        for &(w, i, kept) in points {
-            if kept {
-                take(w, w, &[i]);
-            }
-        }
-        for s in points.windows(2) {
-            let ((w0, i0, k0), (w1, i1, k1)) = (s[0], s[1]);
-            if k0 && k1 {
-                take(w0.min(w1), w0.max(w1), &[i0, i1]);
-            }
-        }
-    }
-}
+pub use crate::speed_cells::{CellGrid, CellRanges, IndicatorPoint};
 
 /// The envelope table of per-cell intervals `lo`, `hi` between `edges`
 /// (one more than cells; a cell with `lo > hi`, i.e. no value, gets
@@ -230,5 +114,19 @@ mod tests {
         assert!((t.hi[j] - 1e-3 * 45.0 / 60.0 * widen).abs() < 1e-15);
         assert!((t.lo[j] - 1e-3 * 25.0 / 60.0 / widen).abs() < 1e-15);
         assert!(indicator_table(&pts, 0.0, 100.0, 0.0, 0.05, 3e-7).is_err());
+    }
+
+    /// Equal neighbouring cells merge into one row of the table, exact
+    /// values kept, and the table's edges run from the first to the last.
+    #[test]
+    fn table_of_cells_merges_equal_neighbours() {
+        let edges = [0.0, 5.0, 10.0, 15.0, 20.0, 22.0];
+        let lo = [0.0, 0.0, 1e-4 / 3.0, 0.0, 0.0];
+        let hi = [0.0, 0.0, 0.1 / 7.0, 2e-5, 2e-5];
+        let t = table_of_cells(&edges, &lo, &hi, 3e-7);
+        assert_eq!(t.edges, vec![0.0, 10.0, 15.0, 22.0]);
+        assert_eq!(t.lo, vec![0.0, 1e-4 / 3.0, 0.0]);
+        assert_eq!(t.hi, vec![0.0, 0.1 / 7.0, 2e-5]);
+        assert_eq!(t.threshold, 3e-7);
     }
 }

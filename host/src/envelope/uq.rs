@@ -276,7 +276,7 @@ pub fn from_uq_case(
 /// guard band by which it was widened
 /// ([`crate::uq::guard_band_rho`] / A, metres), and, with the HP rotor, the
 /// predicted rub-indicator table is the run's
-/// ([`crate::uq::indicator::IndicatorBounds::table`]).
+/// ([`crate::uq::indicator::IndicatorBounds`], in cells: [`super::spectrum::table_of_cells`]).
 pub fn from_uq_result(
     res: &crate::uq::UqResult,
     opts: &UqEnvelopeOptions,
@@ -308,7 +308,12 @@ pub fn from_uq_result(
         .as_ref()
         .filter(|_| opts.rotors.contains(&Rotor::Hp))
     {
-        set.set_indicator(t.table(super::DEFAULT_INDICATOR_THRESHOLD))?;
+        set.set_indicator(super::spectrum::table_of_cells(
+            &t.grid.edges(),
+            &t.lo,
+            &t.hi,
+            super::DEFAULT_INDICATOR_THRESHOLD,
+        ))?;
     }
     Ok(set)
 }

@@ -203,9 +203,9 @@ pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, 
     }
     if doc.indicator.is_some() && opts.rotors.contains(&Rotor::Hp) {
         let file = crate::uq::indicator::FILE;
+        let (edges, lo, hi) = crate::uq::indicator::read_csv(&read(file)?).map_err(bad)?;
         let table =
-            crate::uq::indicator::read_csv(&read(file)?, super::DEFAULT_INDICATOR_THRESHOLD)
-                .map_err(bad)?;
+            super::spectrum::table_of_cells(&edges, &lo, &hi, super::DEFAULT_INDICATOR_THRESHOLD);
         set.set_indicator(table)
             .map_err(|e| bad(format!("{file}: {e}")))?;
     }

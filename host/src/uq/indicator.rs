@@ -22,7 +22,7 @@
 //! 1. the **sampled hull**: the smallest and largest indicator of every
 //!    kept path point in the cell and of both ends of every kept segment
 //!    meeting it, over all those sweeps
-//!    ([`crate::envelope::spectrum::CellRanges`]);
+//!    ([`crate::speed_cells::CellRanges`]);
 //! 2. the **verified gap**: the same hull over the nominal and the corners
 //!    alone (exact for an indicator monotone in each parameter), against
 //!    each interior verification sweep: per cell how far its range lies
@@ -43,9 +43,8 @@ use serde::{Deserialize, Serialize};
 use super::stable::{PathPoint, Stretch};
 use super::{Nominal, SampleResult};
 use crate::continuation::Branch;
-use crate::envelope::spectrum::{table_of_cells, CellGrid, CellRanges, IndicatorPoint};
-use crate::envelope::IndicatorTable;
 use crate::measure::ProbeCoefficients;
+use crate::speed_cells::{CellGrid, CellRanges, IndicatorPoint};
 
 /// Width of the speed cells of a UQ run's indicator interval \[rad/s\]
 /// (as `envelope export --from-sweep`'s table).
@@ -362,12 +361,11 @@ impl IndicatorBounds {
             self.over, d.paths, d.verification_paths, d.cells, d.cell_width, d.max_hi, d.verified_gap_max
         )
     }
-
-    /// The envelope's v2 indicator table (equal neighbouring cells merged).
-    pub fn table(&self, threshold: f64) -> IndicatorTable {
-        table_of_cells(&self.grid.edges(), &self.lo, &self.hi, threshold)
-    }
 }
+
+/// The cells read from `indicator.csv` ([`read_csv`]): edges, lower and
+/// upper indicator per cell.
+pub type CsvCells = (Vec<f64>, Vec<f64>, Vec<f64>);
 
 /// One row of `indicator.csv` as the envelope reads it.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -378,10 +376,12 @@ struct CsvRow {
     indicator_hi: f64,
 }
 
-/// The envelope table from an `indicator.csv` text (columns by header
-/// name: `omega_from, omega_to, indicator_lo, indicator_hi`; the cells
-/// must be contiguous), equal neighbouring cells merged.
-pub fn read_csv(text: &str, threshold: f64) -> Result<IndicatorTable, String> {
+/// The cells of an `indicator.csv` text (columns by header name:
+/// `omega_from, omega_to, indicator_lo, indicator_hi`; the cells must be
+/// contiguous): the n + 1 edges, then per cell the lower and the upper
+/// indicator. The envelope makes its table of them
+/// ([`crate::envelope::spectrum::table_of_cells`]).
+pub fn read_csv(text: &str) -> Result<CsvCells, String> {
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .from_reader(text.as_bytes());
@@ -406,7 +406,7 @@ pub fn read_csv(text: &str, threshold: f64) -> Result<IndicatorTable, String> {
     if lo.is_empty() {
         return Err(format!("{FILE} has no cells"));
     }
-    Ok(table_of_cells(&edges, &lo, &hi, threshold))
+    Ok((edges, lo, hi))
 }
 
 #[cfg(test)]
@@ -490,9 +490,8 @@ mod tests {
             .any(|x| x.0 == q.omega1 && x.1 == of_condensed(&q.u)));
     }
 
-    /// `indicator.csv` reads back into the table the run's bounds give
-    /// (merged cells, exact values); gaps between cells and empty files are
-    /// errors naming the line.
+    /// `indicator.csv` reads back into the run's cells (exact values); gaps
+    /// between cells and empty files are errors naming the line.
     #[test]
     fn csv_reads_back_the_table() {
         let grid = CellGrid::new(0.0, 22.0, 5.0).unwrap();
@@ -510,13 +509,12 @@ mod tests {
             paths: 3,
             verification_paths: 1,
         };
-        let t = read_csv(&b.csv(), 3e-7).unwrap();
-        assert_eq!(t, b.table(3e-7));
-        assert_eq!(t.edges, vec![0.0, 10.0, 15.0, 22.0]);
-        assert_eq!(t.hi, vec![0.0, 0.1 / 7.0, 2e-5]);
+        let (edges, lo, hi) = read_csv(&b.csv()).unwrap();
+        assert_eq!(edges, b.grid.edges());
+        assert_eq!((lo, hi), (b.lo.clone(), b.hi.clone()));
         let text = format!("{CSV_HEADER}\n0,5,0,0,0,0,0,0,0\n6,10,0,0,0,0,0,0,0\n");
-        assert!(read_csv(&text, 3e-7).unwrap_err().contains("line 3"));
-        assert!(read_csv(&format!("{CSV_HEADER}\n"), 3e-7)
+        assert!(read_csv(&text).unwrap_err().contains("line 3"));
+        assert!(read_csv(&format!("{CSV_HEADER}\n"))
             .unwrap_err()
             .contains("no cells"));
         assert_eq!(b.doc().cells, 5);

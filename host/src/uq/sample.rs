@@ -27,7 +27,7 @@ pub struct SampleResult {
     pub unstable: Option<Vec<stable::Stretch>>,
     /// The rub indicator along the sample's path ([`super::indicator::path`],
     /// kept by `unstable`); empty when not computed (e.g. decoded).
-    pub indicator: Vec<crate::envelope::spectrum::IndicatorPoint>,
+    pub indicator: Vec<crate::speed_cells::IndicatorPoint>,
 }
 
 /// The wrapping of a sample's failure: the error with the sample's γ and
