@@ -22,6 +22,7 @@ use dualrub_core::lu;
 use dualrub_core::newton::NewtonSystem;
 use dualrub_core::root::{illinois, RootTolerance};
 use dualrub_core::{RotorModel, Workspace64};
+use rayon::prelude::*;
 
 use super::{operator_at, ExponentKind, Stability, StabilityChange, Tracker};
 use crate::continuation::BranchPoint;
@@ -192,102 +193,114 @@ pub fn locate_changes_from(
     stab: &[Stability],
     trackers: &[Option<Tracker>],
 ) -> Result<Vec<StabilityChange>, HostError> {
-    let mut out = Vec::new();
-    for i in 1..points.len().min(stab.len()) {
-        if stab[i - 1].stable == stab[i].stable {
-            continue;
+    // The changes are independent root solves: located in parallel
+    // (rayon), reported in path order.
+    let found: Vec<Result<StabilityChange, HostError>> = (1..points.len().min(stab.len()))
+        .filter(|&i| stab[i - 1].stable != stab[i].stable)
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|i| locate_one(model, points, stab, trackers, i))
+        .collect();
+    found.into_iter().collect()
+}
+
+/// The stability change between path points `i − 1` and `i` (whose
+/// verdicts differ), located by a root solve.
+fn locate_one(
+    model: &RotorModel,
+    points: &[BranchPoint],
+    stab: &[Stability],
+    trackers: &[Option<Tracker>],
+    i: usize,
+) -> Result<StabilityChange, HostError> {
+    let (a, b) = (&points[i - 1], &points[i]);
+    let mut seg = Segment::new(model, a, b);
+    // σ(θ) on the path; every evaluation kept to report the root's
+    // state. The core's Illinois solver stops on the bracket width in
+    // θ: |dω1/dθ| ≤ ω_ref |τ| (the path is close to its chord τ in the
+    // scaled variables), so a θ-width of OMEGA_TOL / (ω_ref |τ|) is
+    // within OMEGA_TOL in ω1.
+    let chord = seg.tau.iter().map(|t| t * t).sum::<f64>().sqrt();
+    let tol = RootTolerance {
+        x: OMEGA_TOL / (seg.w_ref * chord).max(f64::MIN_POSITIVE),
+        f: 0.0,
+        max_evaluations: 60,
+    };
+    // A real exponent crossing zero is a zero of det T(0) (T(0) is the
+    // harmonic-balance Jacobian with the stability kernel): where the
+    // unstable side's largest exponent is real and det T(0) changes sign
+    // between a and b, the change is the root of det T(0) on the path
+    // (one factorisation per evaluation instead of a full verdict).
+    let unstable_kind = if stab[i].stable {
+        stab[i - 1].kind
+    } else {
+        stab[i].kind
+    };
+    if unstable_kind == ExponentKind::Real {
+        let (sa, la) = det_zero(model, a.omega1, &a.u)?;
+        let (sb, lb) = det_zero(model, b.omega1, &b.u)?;
+        if sa != sb {
+            let mut seen: Vec<(f64, Vec<f64>, f64)> = Vec::new();
+            let fb = sb * (lb - la).clamp(-700.0, 700.0).exp();
+            let br = illinois(
+                |t| {
+                    let (f, u, w) = det_at_zero(model, &mut seg, t, la)?;
+                    seen.push((t, u, w));
+                    Ok::<f64, HostError>(f)
+                },
+                0.0,
+                1.0,
+                sa,
+                fb,
+                tol,
+            )?;
+            let (u, w) = match seen.into_iter().find(|e| e.0 == br.best) {
+                Some((_, u, w)) => (u, w),
+                None if br.best == 0.0 => (a.u.clone(), a.omega1),
+                None => (b.u.clone(), b.omega1),
+            };
+            let r_h = seg.r_h(&u, w).unwrap_or(f64::NAN);
+            return Ok(StabilityChange {
+                omega1: w,
+                r_h,
+                kind: ExponentKind::Real,
+                becomes_stable: stab[i].stable,
+                after_point: i - 1,
+            });
         }
-        let (a, b) = (&points[i - 1], &points[i]);
-        let mut seg = Segment::new(model, a, b);
-        // σ(θ) on the path; every evaluation kept to report the root's
-        // state. The core's Illinois solver stops on the bracket width in
-        // θ: |dω1/dθ| ≤ ω_ref |τ| (the path is close to its chord τ in the
-        // scaled variables), so a θ-width of OMEGA_TOL / (ω_ref |τ|) is
-        // within OMEGA_TOL in ω1.
-        let chord = seg.tau.iter().map(|t| t * t).sum::<f64>().sqrt();
-        let tol = RootTolerance {
-            x: OMEGA_TOL / (seg.w_ref * chord).max(f64::MIN_POSITIVE),
-            f: 0.0,
-            max_evaluations: 60,
-        };
-        // A real exponent crossing zero is a zero of det T(0) (T(0) is the
-        // harmonic-balance Jacobian with the stability kernel): where the
-        // unstable side's largest exponent is real and det T(0) changes sign
-        // between a and b, the change is the root of det T(0) on the path
-        // (one factorisation per evaluation instead of a full verdict).
-        let unstable_kind = if stab[i].stable {
-            stab[i - 1].kind
-        } else {
-            stab[i].kind
-        };
-        if unstable_kind == ExponentKind::Real {
-            let (sa, la) = det_zero(model, a.omega1, &a.u)?;
-            let (sb, lb) = det_zero(model, b.omega1, &b.u)?;
-            if sa != sb {
-                let mut seen: Vec<(f64, Vec<f64>, f64)> = Vec::new();
-                let fb = sb * (lb - la).clamp(-700.0, 700.0).exp();
-                let br = illinois(
-                    |t| {
-                        let (f, u, w) = det_at_zero(model, &mut seg, t, la)?;
-                        seen.push((t, u, w));
-                        Ok::<f64, HostError>(f)
-                    },
-                    0.0,
-                    1.0,
-                    sa,
-                    fb,
-                    tol,
-                )?;
-                let (u, w) = match seen.into_iter().find(|e| e.0 == br.best) {
-                    Some((_, u, w)) => (u, w),
-                    None if br.best == 0.0 => (a.u.clone(), a.omega1),
-                    None => (b.u.clone(), b.omega1),
-                };
-                let r_h = seg.r_h(&u, w).unwrap_or(f64::NAN);
-                out.push(StabilityChange {
-                    omega1: w,
-                    r_h,
-                    kind: ExponentKind::Real,
-                    becomes_stable: stab[i].stable,
-                    after_point: i - 1,
-                });
-                continue;
-            }
-        }
-        // Families at a (if a has no contact, its linear modes seed them).
-        let base = match trackers.get(i - 1) {
-            Some(Some(t)) => t.clone(),
-            _ => {
-                let op = operator_at(model, a.omega1, &a.u)?;
-                Tracker::homotopy(model, &op)?
-            }
-        };
-        let mut seen: Vec<(f64, ExponentKind, Vec<f64>, f64)> = Vec::new();
-        let br = illinois(
-            |t| {
-                let (f, k, u, w) = sigma(model, &mut seg, &base, t)?;
-                seen.push((t, k, u, w));
-                Ok::<f64, HostError>(f)
-            },
-            0.0,
-            1.0,
-            stab[i - 1].max_exponent,
-            stab[i].max_exponent,
-            tol,
-        )?;
-        let (kind, u, w) = match seen.into_iter().find(|e| e.0 == br.best) {
-            Some((_, k, u, w)) => (k, u, w),
-            None if br.best == 0.0 => (stab[i - 1].kind, a.u.clone(), a.omega1),
-            None => (stab[i].kind, b.u.clone(), b.omega1),
-        };
-        let r_h = seg.r_h(&u, w).unwrap_or(f64::NAN);
-        out.push(StabilityChange {
-            omega1: w,
-            r_h,
-            kind,
-            becomes_stable: stab[i].stable,
-            after_point: i - 1,
-        });
     }
-    Ok(out)
+    // Families at a (if a has no contact, its linear modes seed them).
+    let base = match trackers.get(i - 1) {
+        Some(Some(t)) => t.clone(),
+        _ => {
+            let op = operator_at(model, a.omega1, &a.u)?;
+            Tracker::homotopy(model, &op)?
+        }
+    };
+    let mut seen: Vec<(f64, ExponentKind, Vec<f64>, f64)> = Vec::new();
+    let br = illinois(
+        |t| {
+            let (f, k, u, w) = sigma(model, &mut seg, &base, t)?;
+            seen.push((t, k, u, w));
+            Ok::<f64, HostError>(f)
+        },
+        0.0,
+        1.0,
+        stab[i - 1].max_exponent,
+        stab[i].max_exponent,
+        tol,
+    )?;
+    let (kind, u, w) = match seen.into_iter().find(|e| e.0 == br.best) {
+        Some((_, k, u, w)) => (k, u, w),
+        None if br.best == 0.0 => (stab[i - 1].kind, a.u.clone(), a.omega1),
+        None => (stab[i].kind, b.u.clone(), b.omega1),
+    };
+    let r_h = seg.r_h(&u, w).unwrap_or(f64::NAN);
+    Ok(StabilityChange {
+        omega1: w,
+        r_h,
+        kind,
+        becomes_stable: stab[i].stable,
+        after_point: i - 1,
+    })
 }

@@ -414,13 +414,7 @@ impl HillOperator {
     /// mean harmonic c of x, the copy s + iΩ_j, x'_k = x_{k+j}, j = round(c).
     /// Returns `None` when x is already centred (j = 0).
     pub fn recentre(&self, s: C64, x: &[C64]) -> Option<(C64, Vec<C64>)> {
-        let w = self.harmonic_weights(x);
-        let (mut c1, mut c2) = (0.0, 0.0);
-        for (h, &(k1, k2)) in self.harmonics.iter().enumerate() {
-            c1 += w[h] * k1 as f64;
-            c2 += w[h] * k2 as f64;
-        }
-        let (j1, j2) = (c1.round() as i32, c2.round() as i32);
+        let (j1, j2) = self.centre_of(x);
         if (j1, j2) == (0, 0) {
             return None;
         }
@@ -433,6 +427,18 @@ impl HillOperator {
             }
         }
         Some((s + C64::new(0.0, self.freqs[j]), y))
+    }
+
+    /// The harmonic (j1, j2) nearest the weighted mean harmonic of `x`
+    /// (the shift of [`HillOperator::recentre`]).
+    pub fn centre_of(&self, x: &[C64]) -> (i32, i32) {
+        let w = self.harmonic_weights(x);
+        let (mut c1, mut c2) = (0.0, 0.0);
+        for (h, &(k1, k2)) in self.harmonics.iter().enumerate() {
+            c1 += w[h] * k1 as f64;
+            c2 += w[h] * k2 as f64;
+        }
+        (c1.round() as i32, c2.round() as i32)
     }
 
     /// Weight of each Hill harmonic in `x` (sums to 1).

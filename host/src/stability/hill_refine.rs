@@ -5,7 +5,39 @@
 
 use super::*;
 
+/// What both refinements work from: the current iterate (s, unit x) and
+/// T(s) factorised at a shift, with the blocks of T'(s) when asked for.
+struct Factorised {
+    t: Vec<C64>,
+    lu: ComplexLu,
+    dt: Vec<CMat2>,
+}
+
 impl HillOperator {
+    /// The shared set-up of [`HillOperator::refine`] and
+    /// [`HillOperator::refine_newton`]: the start normalised to a unit
+    /// vector (`unit`), T factorised at `s` (`factor_at`), and the test that
+    /// an iterate is finite (`finite`).
+    fn unit(x0: &[C64]) -> Vec<C64> {
+        let mut x = x0.to_vec();
+        normalise(&mut x);
+        x
+    }
+
+    /// T(s) (+ ε Ĵ) factorised, with the blocks of T'(s) if `derivative`.
+    fn factor_at(&self, s: C64, eps: f64, derivative: bool) -> Option<Factorised> {
+        let (mut t, dt) = self.matrix(s, eps, derivative)?;
+        let lu = ComplexLu::factor(&mut t, self.len())?;
+        Some(Factorised { t, lu, dt })
+    }
+
+    /// Whether the iterate (s, x) is finite.
+    fn finite(s: C64, x: &[C64]) -> bool {
+        s.re.is_finite()
+            && s.im.is_finite()
+            && x.iter().all(|z| z.re.is_finite() && z.im.is_finite())
+    }
+
     /// Solves `T(s) x = 0` from (s0, x0) by residual inverse iteration
     /// (Neumaier, SIAM J. Numer. Anal. 22 (1985)): with T(σ) factorised once
     /// at the shift σ = s0, each step takes s_{k+1} by one Newton step on
@@ -30,14 +62,11 @@ impl HillOperator {
         tol: f64,
         max_iter: usize,
     ) -> Option<(C64, Vec<C64>, usize)> {
-        let n = self.len();
         let mut s = s0;
-        let mut x = x0.to_vec();
-        normalise(&mut x);
+        let mut x = Self::unit(x0);
         let mut it = 0;
         for _ in 0..max_iter {
-            let (mut t, _) = self.matrix(s, eps, false)?;
-            let lu = ComplexLu::factor(&mut t, n)?;
+            let Factorised { t, lu, .. } = self.factor_at(s, eps, false)?;
             let mut v = x.clone();
             lu.solve_adjoint(&t, &mut v);
             let mut prev = f64::INFINITY;
@@ -63,10 +92,7 @@ impl HillOperator {
                 normalise(&mut x);
                 let d = (sn - s).norm();
                 s = sn;
-                if !(s.re.is_finite()
-                    && s.im.is_finite()
-                    && x.iter().all(|z| z.re.is_finite() && z.im.is_finite()))
-                {
+                if !Self::finite(s, &x) {
                     return None;
                 }
                 if d <= tol {
@@ -97,12 +123,10 @@ impl HillOperator {
     ) -> Option<(C64, Vec<C64>, usize)> {
         let n = self.len();
         let mut s = s0;
-        let mut x = x0.to_vec();
-        normalise(&mut x);
+        let mut x = Self::unit(x0);
         let mut prev = f64::INFINITY;
         for it in 1..=max_iter {
-            let (mut t, dt) = self.matrix(s, eps, true)?;
-            let lu = ComplexLu::factor(&mut t, n)?;
+            let Factorised { t, lu, dt } = self.factor_at(s, eps, true)?;
             let mut y = vec![C64::new(0.0, 0.0); n];
             for h in 0..self.harmonics.len() {
                 for i in 0..NC {
@@ -120,9 +144,8 @@ impl HillOperator {
             }
             let ds = -1.0 / xy;
             s += ds;
-            x = y;
-            normalise(&mut x);
-            if !(s.re.is_finite() && s.im.is_finite()) {
+            x = Self::unit(&y);
+            if !Self::finite(s, &x) {
                 return None;
             }
             // Converged when the step is within tol, or when the iteration

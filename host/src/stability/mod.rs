@@ -49,6 +49,11 @@ pub mod hill;
 mod lu;
 pub mod monodromy;
 pub mod orbit;
+mod path;
+mod real_axis;
+
+pub use path::{assess_path, assess_path_tracked};
+use real_axis::largest_real_root;
 
 use dualrub_core::aft::Aft;
 use dualrub_core::dft::SparseDft;
@@ -56,6 +61,7 @@ use dualrub_core::layout::{Dims, Nh5};
 use dualrub_core::layout::{XH, YH};
 use dualrub_core::RotorModel;
 use num_complex::Complex64 as C64;
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::campbell;
@@ -93,6 +99,17 @@ pub struct Stability {
 struct Family {
     s: C64,
     x: Vec<C64>,
+    /// Its centred copy at the last verdict ([`Tracker::stability`]).
+    centre: Option<Centre>,
+}
+
+/// The centred copy of a family at one point: the shift (j1, j2) of
+/// [`HillOperator::recentre`] and the truncation gap s_c − (s + iΩ_j)
+/// between the converged centred exponent and the shifted followed one.
+#[derive(Debug, Clone, Copy)]
+struct Centre {
+    shift: (i32, i32),
+    gap: C64,
 }
 
 /// The families followed along a path (see the module docs).
@@ -194,13 +211,46 @@ fn refine(
 /// Selection rule for the reported value: the copy of a family whose
 /// eigenvector is centred on the harmonic set (most accurate under
 /// truncation); the followed copy if it already is, or if the centred one
-/// does not converge.
-fn centred(op: &HillOperator, fam: &Family) -> C64 {
+/// does not converge. Returns the exponent and the centred copy's gap.
+///
+/// The centred copy starts from the followed copy shifted by iΩ_j
+/// ([`HillOperator::recentre`]). Where the family had a centred copy with
+/// the same shift at the previous path point, the start is also moved by
+/// that point's truncation gap and solved by residual inverse iteration
+/// (one factorisation from a start this near); its eigenvector must keep
+/// [`CENTRE_OVERLAP`] with the start's, else (and at the first point)
+/// Newton's method from the shifted copy, as the published verdicts were
+/// computed.
+fn centred(op: &HillOperator, fam: &Family) -> (C64, Option<Centre>) {
     let tol = NEWTON_TOL * op.omega1().max(1.0);
-    op.recentre(fam.s, &fam.x)
-        .and_then(|(s, x)| op.refine_newton(s, &x, 1.0, tol, NEWTON_MAX))
-        .map(|r| r.0)
-        .unwrap_or(fam.s)
+    let shift = op.centre_of(&fam.x);
+    let Some((s0, x0)) = op.recentre(fam.s, &fam.x) else {
+        return (fam.s, None);
+    };
+    let keep = |s: C64| (s, Some(Centre { shift, gap: s - s0 }));
+    if let Some(c) = fam.centre.filter(|c| c.shift == shift) {
+        if let Some((s, x, _)) = op.refine(s0 + c.gap, &x0, 1.0, tol, NEWTON_MAX) {
+            if overlap(&x, &x0) >= CENTRE_OVERLAP {
+                return keep(s);
+            }
+        }
+    }
+    match op.refine_newton(s0, &x0, 1.0, tol, NEWTON_MAX) {
+        Some((s, _, _)) => keep(s),
+        None => (fam.s, None),
+    }
+}
+
+/// Least |x0ᴴ x| / (|x0| |x|) between the shifted start and the centred
+/// eigenvector found by residual inverse iteration ([`centred`]).
+const CENTRE_OVERLAP: f64 = 0.8;
+
+/// |aᴴ b| / (|a| |b|).
+fn overlap(a: &[C64], b: &[C64]) -> f64 {
+    let ab: C64 = a.iter().zip(b).map(|(p, q)| p.conj() * q).sum();
+    let na: f64 = a.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+    let nb: f64 = b.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+    ab.norm() / (na * nb)
 }
 
 /// The linear families at `omega1` (no contact), as homotopy seeds.
@@ -241,9 +291,38 @@ fn seeds(model: &RotorModel, op: &HillOperator) -> Result<Tracker, HostError> {
         let mut x = vec![C64::new(0.0, 0.0); op.len()];
         x[2 * h] = rub[0];
         x[2 * h + 1] = rub[1];
-        t.families.push(Family { s, x });
+        t.families.push(Family { s, x, centre: None });
     }
     Ok(t)
+}
+
+/// One family through the contact homotopy ε = 0 → 1 on `op` (full
+/// coupling in one step where the contact is light; halved on failure).
+fn homotopy_family(op: &HillOperator, fam: &mut Family, tol: f64) -> Result<(), HostError> {
+    let (mut eps, mut step) = (0.0f64, 1.0f64);
+    while eps < 1.0 {
+        let next = (eps + step).min(1.0);
+        match refine(op, fam, next, tol, true) {
+            Some((s, x, _)) if (s - fam.s).norm() <= 0.05 * op.omega1().max(1.0) => {
+                fam.s = s;
+                fam.x = x;
+                eps = next;
+                step = (step * 1.5).min(1.0);
+            }
+            _ => {
+                step *= 0.5;
+                if step < MIN_EPS_STEP {
+                    return Err(HostError::Eigen {
+                        omega1: op.omega1(),
+                        message: format!(
+                            "Hill exponent lost in the contact homotopy at eps = {eps}"
+                        ),
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 impl Tracker {
@@ -255,33 +334,14 @@ impl Tracker {
         if op.kernel_norm() == 0.0 {
             return Ok(t);
         }
-        for fam in t.families.iter_mut() {
-            // Full coupling in one step where the contact is light; halved
-            // on failure.
-            let (mut eps, mut step) = (0.0f64, 1.0f64);
-            while eps < 1.0 {
-                let next = (eps + step).min(1.0);
-                match refine(op, fam, next, tol, true) {
-                    Some((s, x, _)) if (s - fam.s).norm() <= 0.05 * op.omega1().max(1.0) => {
-                        fam.s = s;
-                        fam.x = x;
-                        eps = next;
-                        step = (step * 1.5).min(1.0);
-                    }
-                    _ => {
-                        step *= 0.5;
-                        if step < MIN_EPS_STEP {
-                            return Err(HostError::Eigen {
-                                omega1: op.omega1(),
-                                message: format!(
-                                    "Hill exponent lost in the contact homotopy at eps = {eps}"
-                                ),
-                            });
-                        }
-                    }
-                }
-            }
-        }
+        // The families are independent: followed in parallel (rayon), the
+        // first failure in family order reported.
+        let done: Vec<Result<(), HostError>> = t
+            .families
+            .par_iter_mut()
+            .map(|fam| homotopy_family(op, fam, tol))
+            .collect();
+        done.into_iter().collect::<Result<(), HostError>>()?;
         Ok(t)
     }
 
@@ -297,8 +357,15 @@ impl Tracker {
     /// [`Tracker::homotopy`]).
     pub fn follow(&mut self, op: &HillOperator) -> bool {
         let tol = NEWTON_TOL * op.omega1().max(1.0);
-        for fam in self.families.iter_mut() {
-            match refine(op, fam, 1.0, tol, false) {
+        // Independent per family: in parallel (rayon; the result does not
+        // depend on the thread count).
+        let next: Vec<_> = self
+            .families
+            .par_iter()
+            .map(|fam| refine(op, fam, 1.0, tol, false))
+            .collect();
+        for (fam, r) in self.families.iter_mut().zip(next) {
+            match r {
                 Some((s, x, _)) => {
                     fam.s = s;
                     fam.x = x;
@@ -323,7 +390,10 @@ impl Tracker {
 
     /// The stability verdict at `op` from the followed families and the
     /// real-axis roots.
-    pub fn stability(&self, op: &HillOperator) -> Stability {
+    ///
+    /// Remembers each family's centred copy, as the start at the next
+    /// path point.
+    pub fn stability(&mut self, op: &HillOperator) -> Stability {
         let w = op.omega1().max(1.0);
         // The centred copy (one Newton solve each) only for the families
         // that can carry the largest real part: the copies' real parts
@@ -335,17 +405,29 @@ impl Tracker {
             .map(|f| f.s.re)
             .fold(f64::NEG_INFINITY, f64::max);
         let margin = CENTRE_MARGIN * top.abs() + 1e-3 * w;
-        let mut exponents: Vec<C64> = self
-            .families
-            .iter()
-            .map(|f| {
-                if f.s.re >= top - margin {
-                    centred(op, f)
-                } else {
-                    f.s
-                }
-            })
-            .collect();
+        // The centred copies (independent per family) and det T(0) (the
+        // start of the real-axis search) in parallel.
+        let contact = op.kernel_norm() > 0.0;
+        let (copies, det0): (Vec<(C64, Option<Centre>)>, _) = rayon::join(
+            || {
+                self.families
+                    .par_iter()
+                    .map(|f| {
+                        if f.s.re >= top - margin {
+                            centred(op, f)
+                        } else {
+                            (f.s, None)
+                        }
+                    })
+                    .collect()
+            },
+            || if contact { op.det_sign(0.0, 1.0) } else { None },
+        );
+        let mut exponents = Vec::with_capacity(copies.len() + 1);
+        for (f, (e, c)) in self.families.iter_mut().zip(copies) {
+            exponents.push(e);
+            f.centre = c;
+        }
         let mut best = f64::NEG_INFINITY;
         let mut kind = ExponentKind::Complex;
         for (f, e) in self.families.iter().zip(&exponents) {
@@ -364,8 +446,8 @@ impl Tracker {
                 kind = ExponentKind::Complex;
             }
         }
-        if op.kernel_norm() > 0.0 {
-            if let Some(r) = largest_real_root(op, best) {
+        if let Some(det0) = det0 {
+            if let Some(r) = largest_real_root(op, det0, best) {
                 exponents.push(C64::new(r, 0.0));
                 if r >= best {
                     best = r;
@@ -382,126 +464,11 @@ impl Tracker {
     }
 }
 
-/// Sample points of the scan above a real root for further sign changes
-/// of det T ([`largest_real_root`]).
-const SCAN_POINTS: usize = 4;
-
-/// The largest real root of det T(σ) above `floor`: a root in the bracket
-/// of [`real_root_in`], then the interval above it sampled at
-/// [`SCAN_POINTS`] points for further sign changes (a pair of roots closer
-/// than 1/4 of the bracket can be missed).
-fn largest_real_root(op: &HillOperator, floor: f64) -> Option<f64> {
-    let (mut r, hi) = real_root_in(op, floor)?;
-    let (s_hi, _) = op.det_sign(hi, 1.0)?;
-    for _ in 0..8 {
-        let mut found = None;
-        let n = SCAN_POINTS;
-        for j in (0..n).rev() {
-            let a = r + (hi - r) * j as f64 / n as f64;
-            let a = if j == 0 { r + 1e-6 * (hi - r) } else { a };
-            if op.det_sign(a, 1.0)?.0 != s_hi {
-                found = Some(a);
-                break;
-            }
-        }
-        match found {
-            Some(a) => match real_root_between(op, a, hi) {
-                Some(x) if x > r => r = x,
-                _ => break,
-            },
-            None => break,
-        }
-    }
-    Some(r)
-}
-
-/// A real root in (a, b) where det T changes sign between a and b.
-fn real_root_between(op: &HillOperator, a: f64, b: f64) -> Option<f64> {
-    let (_, ref_log) = op.det_sign(a, 1.0)?;
-    let value = |s: f64| {
-        op.det_sign(s, 1.0)
-            .map(|(sg, la)| sg * (la - ref_log).clamp(-700.0, 700.0).exp())
-    };
-    let (fa, fb) = (value(a)?, value(b)?);
-    if fa.signum() == fb.signum() {
-        return None;
-    }
-    // Orient so that f(lo) < 0 < f(hi).
-    let (lo, hi, flo, fhi) = if fa < 0.0 {
-        (a, b, fa, fb)
-    } else {
-        (b, a, fb, fa)
-    };
-    illinois(op, value, lo, hi, flo, fhi)
-}
-
-fn illinois(
-    op: &HillOperator,
-    value: impl Fn(f64) -> Option<f64>,
-    lo: f64,
-    hi: f64,
-    flo: f64,
-    fhi: f64,
-) -> Option<f64> {
-    // 1e-8 ω1 (≈ 1e-5 1/s): far below the exponents' accuracy (1e-3 1/s).
-    let tol = dualrub_core::root::RootTolerance {
-        x: 1e-8 * op.omega1().max(1.0),
-        f: 0.0,
-        max_evaluations: 100,
-    };
-    dualrub_core::root::illinois(|x| value(x).ok_or(()), lo, hi, flo, fhi, tol)
-        .ok()
-        .map(|br| br.best)
-}
-
-/// A real root of det T(σ) above `floor` and the bracket's upper end.
-fn real_root_in(op: &HillOperator, floor: f64) -> Option<(f64, f64)> {
-    // det T(σ) relative to |det T(0)|: sign · exp(log|det| − ref).
-    let (s0, ref_log) = op.det_sign(0.0, 1.0)?;
-    let value = |s: f64| {
-        op.det_sign(s, 1.0)
-            .map(|(sg, la)| sg * (la - ref_log).clamp(-700.0, 700.0).exp())
-    };
-    let (mut lo, mut hi, mut flo, mut fhi);
-    if s0 < 0.0 {
-        // Odd count in (0, ∞): find σ_hi with det > 0.
-        lo = 0.0;
-        flo = -1.0;
-        hi = floor.abs().max(1.0);
-        fhi = value(hi)?;
-        let mut n = 0;
-        while fhi < 0.0 {
-            lo = hi;
-            flo = fhi;
-            hi *= 2.0;
-            fhi = value(hi)?;
-            n += 1;
-            if n > 40 {
-                return None;
-            }
-        }
-    } else if floor.is_finite() && floor < 0.0 {
-        let f = value(floor)?;
-        if f >= 0.0 {
-            return None;
-        }
-        lo = floor;
-        flo = f;
-        hi = 0.0;
-        fhi = 1.0;
-    } else {
-        return None;
-    }
-    let top = hi;
-    Some((illinois(op, value, lo, hi, flo, fhi)?, top))
-}
-
 /// Stability of the steady state with condensed coefficients `u` at LP
 /// speed `omega1` (contact homotopy from the linear eigenvalues).
 pub fn analyse(model: &RotorModel, omega1: f64, u: &[f64]) -> Result<Stability, HostError> {
     let op = operator_at(model, omega1, u)?;
-    let t = Tracker::homotopy(model, &op)?;
-    Ok(t.stability(&op))
+    Ok(Tracker::homotopy(model, &op)?.stability(&op))
 }
 
 /// Number of unknowns of the condensed Hill problem and harmonics used.
@@ -522,47 +489,6 @@ pub fn linear_stability(model: &RotorModel, omega1: f64) -> Result<Stability, Ho
         kind: ExponentKind::Complex,
         exponents,
     })
-}
-
-/// Stability of every path point (in order): linear points from the linear
-/// eigenvalues; contact points by following the Hill exponents from point
-/// to point within a contact stretch, re-seeded by the contact homotopy at
-/// the start of a stretch or whenever a family is lost.
-pub fn assess_path(
-    model: &RotorModel,
-    points: &[crate::continuation::BranchPoint],
-) -> Result<Vec<Stability>, HostError> {
-    Ok(assess_path_tracked(model, points)?.0)
-}
-
-/// [`assess_path`], also returning the followed families at each contact
-/// point (to continue from them, e.g. in [`changes::locate_changes`]).
-pub fn assess_path_tracked(
-    model: &RotorModel,
-    points: &[crate::continuation::BranchPoint],
-) -> Result<(Vec<Stability>, Vec<Option<Tracker>>), HostError> {
-    let mut out = Vec::with_capacity(points.len());
-    let mut kept = Vec::with_capacity(points.len());
-    let mut tracker: Option<Tracker> = None;
-    for p in points {
-        if !p.in_contact || p.contact_points == 0 {
-            tracker = None;
-            out.push(linear_stability(model, p.omega1)?);
-            kept.push(None);
-            continue;
-        }
-        let op = operator_at(model, p.omega1, &p.u)?;
-        let followed = match tracker.as_mut() {
-            Some(t) => t.follow(&op),
-            None => false,
-        };
-        if !followed {
-            tracker = Some(Tracker::homotopy(model, &op)?);
-        }
-        out.push(tracker.as_ref().expect("set above").stability(&op));
-        kept.push(tracker.clone());
-    }
-    Ok((out, kept))
 }
 
 /// A change of stability along the path.
