@@ -175,29 +175,27 @@ fn uq_writes_bounds_json_and_plots() {
     }
 }
 
+/// `dualrub ism --case CASE --samples 7 --out OUT EXTRA…`: the arguments
+/// of every ISM run of [`ism_reports_eta_and_resumes_after_a_kill`] (7
+/// samples: small for CI).
+fn ism_args<'a>(case: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec!["ism", "--case", case, "--samples", "7", "--out", out];
+    a.extend_from_slice(extra);
+    a
+}
+
+/// How long the killed run may take to append its first sample before the
+/// test gives up: far above the few seconds it takes on a quiet machine
+/// (the surrogate run and one sweep), so that only a hang fails it.
+const FIRST_RECORD_TIMEOUT: Duration = Duration::from_secs(900);
+
 #[test]
 fn ism_reports_eta_and_resumes_after_a_kill() {
-    // Case 2 on a 7-sample grid (small for CI), over all solutions
-    // (`--include-unstable`, what this test checked before ISM went over
-    // stable solutions by default): over stable ones the η at the stability
-    // boundary is not yet meaningful (85 % at one angle sample, see the
-    // README's Limitations, issue 12).
+    // Case 2 on a 7-sample grid, over stable solutions (the default).
     let d = scratch("ism");
     let out = d.to_str().unwrap();
     // A staged first run: 3 samples, then stop.
-    let o = dualrub(&[
-        "ism",
-        "--case",
-        "2",
-        "--samples",
-        "7",
-        "--max-new",
-        "3",
-        "--include-unstable",
-        "--out",
-        out,
-        "--no-plots",
-    ]);
+    let o = dualrub(&ism_args("2", out, &["--max-new", "3", "--no-plots"]));
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(
         text(&o.stdout).contains("3 of 7 done (3 computed now, 0 resumed)"),
@@ -205,19 +203,12 @@ fn ism_reports_eta_and_resumes_after_a_kill() {
         text(&o.stdout)
     );
     assert!(!d.join("ism.json").exists());
-    // A run killed while it computes.
+    // A run killed while it computes: once its first sample is durable in
+    // the checkpoint (the file grew past the staged run's 3 records), not
+    // after a fixed time, so that a loaded machine cannot make the kill
+    // come before any progress.
     let mut child = common::bin()
-        .args([
-            "ism",
-            "--case",
-            "2",
-            "--samples",
-            "7",
-            "--include-unstable",
-            "--out",
-            out,
-            "--no-plots",
-        ])
+        .args(ism_args("2", out, &["--no-plots"]))
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -225,24 +216,26 @@ fn ism_reports_eta_and_resumes_after_a_kill() {
     let ckpt = d.join("ism.checkpoint");
     let size0 = ckpt.metadata().unwrap().len();
     let t = Instant::now();
-    while ckpt.metadata().map(|m| m.len()).unwrap_or(0) == size0
-        && t.elapsed() < Duration::from_secs(60)
-    {
+    loop {
+        // Exit status first, then the file: a run that ended by itself
+        // has appended everything it will before this looks at the file.
+        let exited = child.try_wait().unwrap();
+        if ckpt.metadata().map(|m| m.len()).unwrap_or(0) > size0 {
+            break;
+        }
+        if let Some(status) = exited {
+            panic!("the run to be killed ended by itself ({status}) before appending a sample");
+        }
+        assert!(
+            t.elapsed() < FIRST_RECORD_TIMEOUT,
+            "the run appended no sample in {FIRST_RECORD_TIMEOUT:?}"
+        );
         std::thread::sleep(Duration::from_millis(5));
     }
     let _ = child.kill();
     let _ = child.wait();
     // The rerun completes the grid; every sample exactly once.
-    let o = dualrub(&[
-        "ism",
-        "--case",
-        "2",
-        "--samples",
-        "7",
-        "--include-unstable",
-        "--out",
-        out,
-    ]);
+    let o = dualrub(&ism_args("2", out, &[]));
     assert!(o.status.success(), "{}", text(&o.stderr));
     let s = text(&o.stdout);
     let re = |key: &str| -> usize {
@@ -256,6 +249,7 @@ fn ism_reports_eta_and_resumes_after_a_kill() {
     };
     let (now, resumed) = (re(" computed now"), re(" resumed)"));
     assert!(s.contains("7 of 7 done"), "{s}");
+    assert!(s.contains("over stable solutions"), "{s}");
     assert_eq!(now + resumed, 7, "{s}");
     assert!(
         resumed >= 4,
@@ -273,36 +267,43 @@ fn ism_reports_eta_and_resumes_after_a_kill() {
     }
     assert_eq!(j["total_samples"], 7);
     assert_eq!(j["complete"], true);
+    assert_eq!(j["bounds_over"], "stable");
+    assert_eq!(j["envelope_over"], "stable");
+    // The stability-boundary angle samples (in the hysteresis loops),
+    // left out of η, are reported with their containment check (the same
+    // 0.5 % as η: the surrogate's accuracy target).
+    for rotor in ["r_h", "r_l"] {
+        let b = &j["stability_boundary"][rotor];
+        assert!(b["angles"].as_u64().unwrap() > 0, "{rotor}: {b}");
+        for w in b["omega1_ranges"].as_array().unwrap() {
+            let (w0, w1) = (w[0].as_f64().unwrap(), w[1].as_f64().unwrap());
+            assert!(w0 > 1090.0 && w1 < 1140.0, "{rotor}: {b}");
+        }
+        assert!(
+            b["max_outside_percent"].as_f64().unwrap() <= 0.5,
+            "{rotor}: {b}"
+        );
+        for key in [
+            "angle_ranges",
+            "amplitude_max_m",
+            "amplitude_rel_max_percent",
+            "pointwise_eta_max_percent",
+            "stable_without_bounds",
+        ] {
+            assert!(!b[key].is_null(), "{rotor}: {key}");
+        }
+    }
     for f in ["ism_r_h.png", "ism_r_l.png", "eta.png", "eta.svg"] {
         assert!(d.join(f).exists(), "{f}");
     }
     // A third run resumes everything and computes nothing.
-    let o = dualrub(&[
-        "ism",
-        "--case",
-        "2",
-        "--samples",
-        "7",
-        "--include-unstable",
-        "--out",
-        out,
-        "--no-plots",
-    ]);
+    let o = dualrub(&ism_args("2", out, &["--no-plots"]));
     assert!(
         text(&o.stdout).contains("(0 computed now, 7 resumed)"),
         "{}",
         text(&o.stdout)
     );
     // Another case with the same checkpoint is refused.
-    let o = dualrub(&[
-        "ism",
-        "--case",
-        "1",
-        "--samples",
-        "7",
-        "--out",
-        out,
-        "--no-plots",
-    ]);
+    let o = dualrub(&ism_args("1", out, &["--no-plots"]));
     assert_fails_naming(&o, &["another run"]);
 }

@@ -20,8 +20,9 @@ fn run_case(n: u32, include_unstable: bool) -> UqResult {
     uq::run_uq(&space, &settings, &|_, _| {}).unwrap()
 }
 
-/// Case 2 once (default settings: bounds over stable solutions).
-fn case2() -> &'static UqResult {
+/// Case 2 once (default settings: bounds over stable solutions; also used
+/// by the `ism` tests).
+pub(crate) fn case2() -> &'static UqResult {
     static C: std::sync::OnceLock<UqResult> = std::sync::OnceLock::new();
     C.get_or_init(|| run_case(2, false))
 }

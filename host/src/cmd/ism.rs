@@ -11,9 +11,11 @@
 //! Writes, all-or-nothing, into DIR:
 //! * `ism.json` — `max_eta_percent` (lower/upper bound, r_h and r_l, with the
 //!   angle-sample index where each maximum occurs), `max_outside_percent`,
-//!   sample counts (computed, resumed), timings, and what the bounds and
+//!   sample counts (computed, resumed), timings, what the bounds and
 //!   the envelope are over (`bounds_over`, `envelope_over`: `"stable"` by
-//!   default, `"all"` with `--include-unstable`);
+//!   default, `"all"` with `--include-unstable`), and the
+//!   stability-boundary angle samples left out of η and checked by
+//!   containment instead (`stability_boundary`, `uq::ism::BoundaryReport`);
 //! * `ism_r_h`, `ism_r_l` (.svg, .png) — ISM sample curves overlaid on the
 //!   surrogate bounds (Figs. 11/22; for n > 1 the samples whose every γ is
 //!   −1, 0 or 1);
@@ -196,6 +198,25 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
             e.rotor, e.lower_max_percent, e.lower_index, e.upper_max_percent, e.upper_index, e.max_outside_percent
         )
         .map_err(HostError::Output)?;
+        let b = &e.boundary;
+        if b.angles > 0 || b.stable_without_bounds > 0 {
+            writeln!(
+                out,
+                "{}: {} stability-boundary angle samples (some ISM samples stable, others not; at {}) left out of eta: max outside the bounds there {:.4} %, amplitude difference at the same speed {:.3} um ({:.4} %); {} angle samples with a stable ISM sample where the bounds have no stable solution",
+                e.rotor,
+                b.angles,
+                b.omega1_ranges
+                    .iter()
+                    .map(|w| format!("{:.2}-{:.2} rad/s", w[0], w[1]))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                b.max_outside_percent,
+                b.amplitude_max_m * 1e6,
+                b.amplitude_rel_max_percent,
+                b.stable_without_bounds
+            )
+            .map_err(HostError::Output)?;
+        }
     }
     for p in &written {
         writeln!(out, "wrote {}", p.display()).map_err(HostError::Output)?;

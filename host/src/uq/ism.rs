@@ -86,6 +86,9 @@ pub struct Envelope {
     pub count: usize,
     /// Per rotor: sample points left out as unstable ([`Envelope::add_stable`]).
     pub excluded: [usize; 2],
+    /// Per rotor, per angle sample: samples left out there as unstable
+    /// (`count` minus this many are in the envelope there).
+    pub unstable_at: [Vec<u32>; 2],
 }
 
 impl Envelope {
@@ -99,6 +102,7 @@ impl Envelope {
             ],
             count: 0,
             excluded: [0; 2],
+            unstable_at: [vec![0; len_h], vec![0; len_l]],
         }
     }
 
@@ -115,6 +119,7 @@ impl Envelope {
             for (j, &v) in rho[r].iter().enumerate() {
                 if unstable[r].as_ref().is_some_and(|u| u[j]) {
                     self.excluded[r] += 1;
+                    self.unstable_at[r][j] += 1;
                     continue;
                 }
                 self.lo[r][j] = self.lo[r][j].min(v);
@@ -174,6 +179,9 @@ pub struct KeptSample {
     pub gamma: Vec<f64>,
     /// Its radii, r_h then r_l.
     pub rho: [Vec<f64>; 2],
+    /// Per rotor: the angle samples where it is unstable (left out of the
+    /// envelope); `None`: none (or over all solutions).
+    pub unstable: [Option<Vec<bool>>; 2],
 }
 
 /// The result of [`run_ism`].
@@ -417,6 +425,7 @@ pub fn run_ism(
                 st.1.push(KeptSample {
                     gamma: g,
                     rho: res.rho.clone(),
+                    unstable: unstable.clone(),
                 });
             }
             st.2.extend(res.rub_bands.iter().copied());
@@ -539,72 +548,9 @@ pub fn merge_bands(mut b: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     out
 }
 
-/// Error ratios of surrogate bounds against an ISM envelope, one rotor.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct EtaReport {
-    /// `r_h` or `r_l`.
-    pub rotor: &'static str,
-    /// max η of the lower bound [%].
-    pub lower_max_percent: f64,
-    /// Angle-sample index of that maximum.
-    pub lower_index: usize,
-    /// max η of the upper bound [%].
-    pub upper_max_percent: f64,
-    /// Angle-sample index of that maximum.
-    pub upper_index: usize,
-    /// Largest amount by which an ISM sample lies outside the surrogate
-    /// bounds, relative [%] (0 when the bounds enclose every sample).
-    pub max_outside_percent: f64,
-    /// η of the lower bound per angle sample [%].
-    #[serde(skip)]
-    pub eta_lo: Vec<f64>,
-    /// η of the upper bound per angle sample [%].
-    #[serde(skip)]
-    pub eta_hi: Vec<f64>,
-}
-
-/// η = |ρ_surrogate − ρ_ISM| / ρ_ISM × 100 % (Eq. 53) for both bounds.
-/// Where the ISM envelope is empty (no stable ISM sample at that angle,
-/// [`Envelope::empty_angles`]) η is NaN and left out of the maxima.
-pub fn eta(rotor: &'static str, sur: &Bounds, ism_lo: &[f64], ism_hi: &[f64]) -> EtaReport {
-    let e = |a: &[f64], b: &[f64]| -> Vec<f64> {
-        a.iter()
-            .zip(b)
-            .map(|(s, i)| {
-                if i.is_finite() {
-                    (s - i).abs() / i.abs() * 100.0
-                } else {
-                    f64::NAN
-                }
-            })
-            .collect()
-    };
-    let eta_lo = e(&sur.rho_lo, ism_lo);
-    let eta_hi = e(&sur.rho_hi, ism_hi);
-    let arg = |v: &[f64]| {
-        v.iter().enumerate().fold(
-            (0usize, 0.0f64),
-            |b, (i, &x)| if x > b.1 { (i, x) } else { b },
-        )
-    };
-    let (li, lm) = arg(&eta_lo);
-    let (ui, um) = arg(&eta_hi);
-    let mut out = 0.0f64;
-    for j in 0..ism_lo.len() {
-        if !(ism_lo[j].is_finite() && ism_hi[j].is_finite()) {
-            continue;
-        }
-        out = out.max((sur.rho_lo[j] - ism_lo[j]) / ism_lo[j].abs() * 100.0);
-        out = out.max((ism_hi[j] - sur.rho_hi[j]) / ism_hi[j].abs() * 100.0);
-    }
-    EtaReport {
-        rotor,
-        lower_max_percent: lm,
-        lower_index: li,
-        upper_max_percent: um,
-        upper_index: ui,
-        max_outside_percent: out.max(0.0),
-        eta_lo,
-        eta_hi,
-    }
-}
+/// η of surrogate bounds against an ISM envelope (Eq. 53), the
+/// stability-boundary angle samples left out and checked by containment
+/// (module docs).
+#[path = "ism_eta.rs"]
+mod eta_impl;
+pub use eta_impl::*;

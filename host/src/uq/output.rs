@@ -358,6 +358,10 @@ pub struct IsmDoc {
     /// ISM samples whose change points could not be placed in a layout
     /// (all their points kept).
     pub unplaced_samples: usize,
+    /// Per rotor: the stability-boundary angle samples, left out of
+    /// `max_eta_percent` and checked by containment instead
+    /// ([`super::ism::BoundaryReport`]).
+    pub stability_boundary: BTreeMap<&'static str, super::ism::BoundaryReport>,
 }
 
 /// Builds `ism.json`.
@@ -417,6 +421,7 @@ pub fn ism_doc(
             .map(|(e, n)| (e.rotor, n))
             .collect(),
         unplaced_samples: ism.unplaced,
+        stability_boundary: eta.iter().map(|e| (e.rotor, e.boundary.clone())).collect(),
     }
 }
 

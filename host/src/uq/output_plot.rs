@@ -154,7 +154,10 @@ pub fn polar_plot(res: &UqResult, k: usize, part: usize) -> LinePlot {
     plot
 }
 
-/// Fig. 11/22 style: ISM sample curves (solid) and surrogate bounds (dashed).
+/// Fig. 11/22 style: ISM sample curves (solid) and surrogate bounds
+/// (dashed). Over stable solutions, the parts of the samples left out of
+/// the envelope as unstable are drawn thin and grey, and the bounds are not
+/// drawn where they have no stable solution.
 pub fn ism_plot(res: &UqResult, ism: &IsmResult, k: usize, title: &str) -> LinePlot {
     let l = &res.nominal.layouts[k];
     let mut p = LinePlot::new(
@@ -162,16 +165,53 @@ pub fn ism_plot(res: &UqResult, ism: &IsmResult, k: usize, title: &str) -> LineP
         "LP speed omega1 [rad/s]",
         &format!("{} [mm]", curve_name(l.rotor)),
     );
+    let nan = (f64::NAN, f64::NAN);
+    let mut unstable_named = false;
     for (i, s) in ism.kept.iter().enumerate() {
+        let pts = mm(&l.curve_points(&s.rho[k]));
+        let u = |j: usize| s.unstable[k].as_ref().is_some_and(|u| u[j]);
+        let stable: Vec<(f64, f64)> = (0..pts.len())
+            .map(|j| if u(j) { nan } else { pts[j] })
+            .collect();
         let mut ser = Series::line(
             if i == 0 { "ISM samples" } else { "" },
-            mm(&l.curve_points(&s.rho[k])),
+            stable,
             Color::palette(i % 10),
         );
         ser.size = 1;
         p.series.push(ser);
+        if (0..pts.len()).any(u) {
+            // With the neighbours of unstable points, so the piece joins
+            // the stable ones.
+            let part: Vec<(f64, f64)> = (0..pts.len())
+                .map(|j| {
+                    if u(j) || (j > 0 && u(j - 1)) || u((j + 1).min(pts.len() - 1)) {
+                        pts[j]
+                    } else {
+                        nan
+                    }
+                })
+                .collect();
+            let name = if unstable_named {
+                ""
+            } else {
+                "ISM samples, unstable (left out)"
+            };
+            unstable_named = true;
+            let mut ser = Series::line(name, part, Color::rgb(175, 175, 175));
+            ser.size = 1;
+            p.series.push(ser);
+        }
     }
-    let (lower, upper) = envelopes(l, &res.bounds[k]);
+    let (mut lower, mut upper) = envelopes(l, &res.bounds[k]);
+    if let Some(m) = &res.stable {
+        for (j, st) in m.stable[k].iter().enumerate() {
+            if !st {
+                lower[j] = nan;
+                upper[j] = nan;
+            }
+        }
+    }
     for (name, pts, color) in [
         ("surrogate lower bound", lower, RHO_MIN),
         ("surrogate upper bound", upper, RHO_MAX),
@@ -192,8 +232,13 @@ pub fn ism_plot(res: &UqResult, ism: &IsmResult, k: usize, title: &str) -> LineP
 /// sample (the ω of the nominal response there), in sample order, so the
 /// curve follows the response through its folds.
 pub fn eta_plot(res: &UqResult, eta: &[EtaReport; 2]) -> LinePlot {
+    let over = if res.stable.is_some() {
+        ", over stable solutions"
+    } else {
+        ""
+    };
     let mut p = LinePlot::new(
-        "Error ratio of the surrogate bounds vs ISM (Eq. 53)",
+        &format!("Error ratio of the surrogate bounds vs ISM (Eq. 53){over}"),
         "LP speed omega1 of the angle sample (nominal response) [rad/s]",
         "eta [%]",
     );
@@ -215,6 +260,26 @@ pub fn eta_plot(res: &UqResult, eta: &[EtaReport; 2]) -> LinePlot {
                 Color::palette(2 * i + j),
             );
             s.size = 1;
+            p.series.push(s);
+        }
+        // Stability-boundary angles (no η there, `ism::BoundaryReport`).
+        let marks: Vec<(f64, f64)> = omega
+            .iter()
+            .zip(&e.on_boundary)
+            .filter(|(_, b)| **b)
+            .map(|(x, _)| (*x, 0.0))
+            .collect();
+        if !marks.is_empty() {
+            let mut s = Series::markers(
+                &format!(
+                    "{}: {} stability-boundary angles (no eta)",
+                    e.rotor,
+                    marks.len()
+                ),
+                marks,
+                [Color::rgb(110, 110, 110), Color::rgb(0, 0, 0)][i],
+            );
+            s.size = 4;
             p.series.push(s);
         }
     }

@@ -191,7 +191,10 @@ pub fn stage_ism(
                     res,
                     ir,
                     k,
-                    &format!("{title}: ISM samples and surrogate bounds"),
+                    &format!(
+                        "{title}: ISM samples and surrogate bounds, over {} solutions",
+                        if ir.over_stable { "stable" } else { "all" }
+                    ),
                 ),
             )?;
         }
@@ -201,15 +204,8 @@ pub fn stage_ism(
 }
 
 /// η (Eq. 53) of the surrogate bounds of `res` against the ISM envelope of
-/// `ir`, r_h then r_l.
+/// `ir`, r_h then r_l ([`ism::eta_reports`]: stability-boundary angles left
+/// out and checked by containment).
 pub fn eta_reports(res: &UqResult, ir: &IsmResult) -> [ism::EtaReport; 2] {
-    [0, 1].map(|k| {
-        let rotor = crate::pai::curve_name(crate::pai::CURVES[k]);
-        ism::eta(
-            rotor,
-            &res.bounds[k],
-            &ir.envelope.lo[k],
-            &ir.envelope.hi[k],
-        )
-    })
+    ism::eta_reports(res, ir)
 }
