@@ -19,7 +19,7 @@ use super::*;
 use crate::surrogate::{load_space, Prepared};
 
 /// Format tag of the bytes (first f64).
-const TAG: f64 = 0x5d0a_0002 as f64;
+const TAG: f64 = 0x5d0a_0003 as f64;
 
 fn rotor_code(r: PaiRotor) -> f64 {
     match r {
@@ -29,7 +29,7 @@ fn rotor_code(r: PaiRotor) -> f64 {
 }
 
 /// The flat encoding: TAG, per layout (r_h then r_l) [rotor, a_scale, r0,
-/// parts, per part (ω0, α_start, α_end, N_k, offset, above)], then the
+/// parts, per part (ω0, α_start, α_end, N_k, offset, above, r0_k)], then the
 /// shared linear knots [count, (ω, r_h, r_l)…] (count 0: none), then the
 /// nominal path's unstable stretches [0: not assessed, else 1 + count,
 /// (ω1, r_l, r_h) of both ends…] (they decide whether the workers' ISM
@@ -47,6 +47,7 @@ pub(crate) fn encode(nom: &Nominal) -> Vec<u8> {
                 p.samples as f64,
                 p.offset as f64,
                 if p.above { 1.0 } else { 0.0 },
+                p.r0,
             ]);
         }
     }
@@ -119,7 +120,7 @@ fn layout(r: &mut Reader<'_>) -> Result<PaiLayout, HostError> {
     let n = r.count()?;
     let mut parts = Vec::with_capacity(n.min(1024));
     for _ in 0..n {
-        let p = r.take(6)?;
+        let p = r.take(7)?;
         let (alpha_start, alpha_end) = (p[1], p[2]);
         let mut c = Reader(&p[3..5]);
         parts.push(PartLayout {
@@ -129,6 +130,7 @@ fn layout(r: &mut Reader<'_>) -> Result<PaiLayout, HostError> {
             samples: c.count()?,
             offset: c.count()?,
             above: p[5] != 0.0,
+            r0: p[6],
         });
     }
     Ok(PaiLayout {

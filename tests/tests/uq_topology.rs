@@ -193,6 +193,10 @@ fn direct_4() -> Vec<Vec<f64>> {
 }
 
 fn wide_interval(res: &UqResult, what: &str, continuity: bool) {
+    wide_interval_at(res, what, continuity, &direct_4());
+}
+
+fn wide_interval_at(res: &UqResult, what: &str, continuity: bool, direct: &[Vec<f64>]) {
     eprintln!("{what}: origins note: {}", res.nominal.origins_note);
     let v = res.verification.as_ref().expect("verified");
     for r in &v.rotors {
@@ -208,8 +212,8 @@ fn wide_interval(res: &UqResult, what: &str, continuity: bool) {
         let worst = continuous(res, what);
         eprintln!("{what}: largest bound step / curve step {worst:.3}");
     }
-    let checked = contained(res, &direct_4());
-    assert!(checked > 4 * 8000, "{checked}");
+    let checked = contained(res, direct);
+    assert!(checked > direct.len() * 8000, "{checked}");
 }
 
 /// `uq --uncertain e1=40%`: the box holds samples whose two rub bands
@@ -244,15 +248,14 @@ fn delta_20_percent_runs_and_its_bounds_hold_direct_sweeps() {
     wide_interval(delta_20(), "delta 20 %", false);
 }
 
-/// `uq --uncertain delta=20%`, continuity: does not hold yet (issue 13).
-/// The surrogate of order 4 misses the samples where a peak starts to rub
-/// inside the box (verified η 12 %); the bounds are widened by the
-/// collocation samples where each is stable, and where one of them turns
-/// unstable (its fold tip) the upper bound steps 0.87 rad/s between
-/// neighbouring angle samples (1101.6 rad/s, 0.334 mm) while the curves
-/// step at most 0.16. Run with `--ignored`.
+/// `uq --uncertain delta=20%`, continuity. The surrogate of order 4 misses
+/// the samples where a peak starts to rub inside the box (verified η
+/// 12 %); the bounds are widened by the collocation samples where each is
+/// stable, and between the samples' fold tips by the locus of the tips
+/// (`stable::fold_tip_loci`): without the locus the upper bound stepped
+/// 0.87 rad/s between neighbouring angle samples where one sample turns
+/// unstable (1101.6 rad/s, 0.334 mm) while the curves step at most 0.16.
 #[test]
-#[ignore]
 fn delta_20_percent_gives_continuous_bounds() {
     let worst = continuous(delta_20(), "delta 20 %");
     eprintln!("delta 20 %: largest bound step / curve step {worst:.3}");
@@ -298,3 +301,49 @@ fn bounds_hold_the_nominal_in_all_nine_cases() {
         assert!(c > 8000, "case {n}: {c}");
     }
 }
+
+
+/// `uq` over e1 from 0.4 to 1.0 times its nominal (nominal 0.7 × e1,
+/// β = 3/7): the box holds samples that do not rub at the second peak
+/// (0.198 mm at e1 × 0.4, against δ = 0.28 mm) and samples whose dip
+/// floor (0.209 mm at e1 × 1.0) lies above that peak, so no level r0 is
+/// crossed four times by all of them, and one sector holding both humps
+/// is not single-valued: the layout needs polar origins at different
+/// heights (`pai::auto_layout_over`, sectors delimited by the polyline
+/// through the origins). It runs, its verified error is reported, its
+/// bounds hold the nominal and four direct sweeps and are continuous.
+#[test]
+fn e1_from_0_4_to_1_0_needs_origins_at_different_heights() {
+    let res = e1_low();
+    for l in &res.nominal.layouts {
+        eprintln!("e1 0.4..1.0: {:?} parts {:?}", l.rotor, l.parts);
+    }
+    let l = &res.nominal.layouts[0];
+    let heights: Vec<f64> = l.parts.iter().map(|p| p.r0).collect();
+    assert!(!l.is_level(), "{heights:?}");
+    assert_eq!(l.parts.len(), 5, "four crossings: both humps have sectors");
+    // Every direct sample lies on the angle samples' rays, where two cells
+    // of the envelope share an edge: before the core's `check` took each
+    // edge from its smaller-x end, γ = 0.25 fell into a 2.7e-20 m gap
+    // there (r_l, angle sample 4103).
+    wide_interval(res, "e1 0.4..1.0", true);
+}
+
+/// The run of [`e1_from_0_4_to_1_0_needs_origins_at_different_heights`],
+/// once.
+fn e1_low() -> &'static UqResult {
+    static C: OnceLock<UqResult> = OnceLock::new();
+    C.get_or_init(|| {
+        let nominal = RotorParams {
+            e1: 0.7 * RotorParams::REFERENCE.e1,
+            ..RotorParams::REFERENCE
+        };
+        let var = Uncertain {
+            beta: 3.0 / 7.0,
+            ..Uncertain::parse("e1=10%").unwrap()
+        };
+        let space = IntervalModel::new(nominal, vec![var]).unwrap();
+        uq::run_uq(&space, &UqSettings::default(), &|_, _| {}).unwrap()
+    })
+}
+

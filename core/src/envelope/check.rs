@@ -223,8 +223,12 @@ fn quad(v0: &Verts, v1: &Verts, x: f64, p: &SectorParams, acc: &mut Acc) {
         }
     };
     for e in 0..4 {
-        let (xa, ya) = pts[e];
-        let (xb, yb) = pts[(e + 1) & 3];
+        // Each edge from its end with the smaller x: an edge shared by two
+        // neighbouring cells (the ray of one angle sample) then gives both
+        // the same y bit for bit, and a point on it cannot fall into a
+        // round-off gap between them.
+        let (s, t) = (pts[e], pts[(e + 1) & 3]);
+        let ((xa, ya), (xb, yb)) = if s.0 <= t.0 { (s, t) } else { (t, s) };
         if xa == xb {
             if xa == x {
                 take(ya);

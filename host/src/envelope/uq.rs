@@ -82,7 +82,7 @@ pub(super) fn rub_sectors(
     let lo: Vec<f64> = rho_lo.iter().map(|v| (v - guard).max(0.0)).collect();
     let hi: Vec<f64> = rho_hi.iter().map(|v| v + guard).collect();
     let ok = |j: usize| stable.is_none_or(|s| s.get(j).copied().unwrap_or(true));
-    let step = if n >= 2 { alpha[1] - alpha[0] } else { 0.0 };
+    let step = if n >= 2 { alpha[n - 1] - alpha[n - 2] } else { 0.0 };
     let extrapolate = |v: &[f64], a: usize, b: usize| 2.0 * v[a] - v[b];
     let mut out = Vec::new();
     let mut j = 0;
@@ -160,16 +160,29 @@ pub fn band_from_uq(res: &crate::uq::UqResult, rotor: Rotor) -> Result<BandData,
         };
         let n = part.samples;
         let step = (part.alpha_end - part.alpha_start) / n as f64;
-        let alpha: Vec<f64> = (0..n).map(|i| part.alpha_start + i as f64 * step).collect();
+        let mut alpha: Vec<f64> = (0..n).map(|i| part.alpha_start + i as f64 * step).collect();
+        let (mut lo, mut hi) = (lo.to_vec(), hi.to_vec());
+        let mut st = stable.and_then(|s| s.get(part.offset..part.offset + n).map(<[bool]>::to_vec));
+        if !layout.is_level() && n > 0 {
+            // Origins at different heights: neighbouring sectors meet on a
+            // sloped line, where both edge cells can miss a point of the
+            // line by round-off; the part starts 1e-9 rad before α_start.
+            alpha.insert(0, part.alpha_start - 1e-9 * step.signum());
+            lo.insert(0, lo[0]);
+            hi.insert(0, hi[0]);
+            if let Some(s) = st.as_mut() {
+                s.insert(0, s[0]);
+            }
+        }
         sectors.extend(rub_sectors(
             part.omega0,
-            layout.r0,
+            part.r0,
             layout.a_scale,
             &alpha,
-            lo,
-            hi,
+            &lo,
+            &hi,
             part.alpha_end,
-            stable.and_then(|s| s.get(part.offset..part.offset + n)),
+            st.as_deref(),
             guard,
         ));
     }

@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use dualrub_core::envelope::{Rotor, SectorParams};
 
 use super::curve::{interior, Curve};
-use super::parts::{crossing_list, polar, split_parts, PartGeom, Sub};
+use super::parts::{crossing_list, polar, polar_sloped, split_parts_by, Boundary, PartGeom, Sub};
 use super::spline::CubicSpline;
 use super::{curve_name, curve_name_serde, root_in, PaiSettings};
 use crate::error::HostError;
@@ -27,6 +27,10 @@ pub struct PartLayout {
     pub offset: usize,
     /// The part lies above r0.
     pub above: bool,
+    /// Origin ordinate r0 \[m\] of this part (the layout's
+    /// [`PaiLayout::r0`] unless the origins lie at different heights,
+    /// [`PaiLayout::with_origin_points`]).
+    pub r0: f64,
 }
 
 /// The polar origins and angle samples of one rotor's curve, fixed by the
@@ -38,7 +42,9 @@ pub struct PaiLayout {
     pub rotor: Rotor,
     /// Amplification [rad/s per metre].
     pub a_scale: f64,
-    /// Origin ordinate r0 \[m\] (all origins of this curve).
+    /// Origin ordinate r0 \[m\]: of all origins of this curve, or, when
+    /// they lie at different heights ([`PaiLayout::with_origin_points`],
+    /// each part's [`PartLayout::r0`]), of the first.
     pub r0: f64,
     /// The parts, in path order.
     pub parts: Vec<PartLayout>,
@@ -54,7 +60,30 @@ impl PaiLayout {
         origins: &[f64],
         settings: &PaiSettings,
     ) -> Result<Self, HostError> {
+        let pts: Vec<(f64, f64)> = origins.iter().map(|&w| (w, r0)).collect();
+        Self::with_origin_points(curve, rotor, &pts, settings)
+    }
+
+    /// The layout with explicit origins (ω0_k, r0_k), possibly at different
+    /// heights (beyond the paper, whose origins share r0 = δ): the sectors
+    /// are then delimited by the crossings of the polyline through the
+    /// origins (a crossing between two origins lies on the straight line
+    /// through both and has the direction of the other one as its angle
+    /// from either), so that a box whose samples cross no common level
+    /// equally often still has common sectors (e.g. one whose rub bands
+    /// merge for some samples while others barely reach the second peak).
+    /// Not checked against the curve's single-valuedness, as
+    /// [`PaiLayout::with_origins`].
+    pub fn with_origin_points(
+        curve: &Curve,
+        rotor: Rotor,
+        origins_at: &[(f64, f64)],
+        settings: &PaiSettings,
+    ) -> Result<Self, HostError> {
         settings.validate()?;
+        let origins: Vec<f64> = origins_at.iter().map(|p| p.0).collect();
+        let origins = origins.as_slice();
+        let r0 = origins_at.first().map_or(f64::NAN, |p| p.1);
         let sectors = |message: String| HostError::PaiSectors {
             rotor: curve_name(rotor),
             message,
@@ -62,6 +91,7 @@ impl PaiLayout {
         if origins.len() < 2
             || origins.windows(2).any(|w| w[1] <= w[0])
             || origins.iter().any(|w| !w.is_finite())
+            || origins_at.iter().any(|p| !(p.1.is_finite() && p.1 > 0.0))
         {
             return Err(sectors(format!(
                 "origin speeds must be at least two finite, increasing values, got {origins:?}"
@@ -74,7 +104,7 @@ impl PaiLayout {
                 "the first origin must be at the sweep start ({from} rad/s) and the last at its end ({to} rad/s), got {origins:?}"
             )));
         }
-        let parts = split_parts(curve, rotor, r0);
+        let parts = split_parts_by(curve, rotor, &Boundary::through(origins_at.to_vec()));
         if parts.len() != origins.len() {
             return Err(sectors(format!(
                 "the curve crosses r0 = {r0:e} m {} times ({} parts) but {} origins were given (one per part){}",
@@ -86,9 +116,25 @@ impl PaiLayout {
         }
         let mut out = Vec::with_capacity(parts.len());
         let mut offset = 0;
+        let flat = origins_at.iter().all(|p| p.1 == r0);
         for (k, (p, &w0)) in parts.iter().zip(origins).enumerate() {
-            let end_angle = |pt: (f64, f64), crossing: bool| {
-                if crossing {
+            let rk = origins_at[k].1;
+            let origin = SectorParams {
+                omega0: w0,
+                r0: rk,
+                a_scale: settings.a_scale,
+            };
+            // A crossing seen from this origin: on the boundary piece to
+            // the neighbouring origin `nb`, at that origin's direction.
+            let end_angle = |pt: (f64, f64), crossing: bool, nb: Option<&(f64, f64)>| {
+                if crossing && !flat {
+                    match nb {
+                        Some(&(wn, rn)) if (pt.0 - w0) * (wn - w0) > 0.0 => {
+                            polar_sloped(&origin, wn, rn, p.above).0
+                        }
+                        _ => f64::NAN,
+                    }
+                } else if crossing {
                     if pt.0 > w0 {
                         0.0
                     } else if p.above {
@@ -96,13 +142,10 @@ impl PaiLayout {
                     } else {
                         -PI
                     }
-                } else {
-                    let origin = SectorParams {
-                        omega0: w0,
-                        r0,
-                        a_scale: settings.a_scale,
-                    };
+                } else if flat {
                     polar(&origin, pt.0, pt.1, p.above).0
+                } else {
+                    polar_sloped(&origin, pt.0, pt.1, p.above).0
                 }
             };
             let first = p.subs.first().map(Sub::first);
@@ -110,8 +153,8 @@ impl PaiLayout {
             let (Some(first), Some(last)) = (first, last) else {
                 return Err(sectors(format!("sector {k} is empty")));
             };
-            let a_s = end_angle(first, !p.at_start);
-            let a_e = end_angle(last, !p.at_end);
+            let a_s = end_angle(first, !p.at_start, k.checked_sub(1).map(|i| &origins_at[i]));
+            let a_e = end_angle(last, !p.at_end, origins_at.get(k + 1));
             let span = (a_e - a_s).abs();
             if span.is_nan() || span <= 1e-9 {
                 return Err(sectors(format!(
@@ -127,6 +170,7 @@ impl PaiLayout {
                 samples: n,
                 offset,
                 above: p.above,
+                r0: rk,
             });
             offset += n;
         }
@@ -178,15 +222,35 @@ impl PaiLayout {
     pub fn origin(&self, k: usize) -> SectorParams {
         SectorParams {
             omega0: self.parts[k].omega0,
-            r0: self.r0,
+            r0: self.parts[k].r0,
             a_scale: self.a_scale,
         }
+    }
+
+    /// All origins share one ordinate (the paper's layouts).
+    pub fn is_level(&self) -> bool {
+        self.parts.iter().all(|p| p.r0 == self.r0)
+    }
+
+    /// The ordinate r = b(ω) of the line that delimits the sectors at
+    /// speed ω: r0 for a level layout, else the polyline through the
+    /// origins (constant beyond the first and last).
+    pub fn boundary_at(&self, omega: f64) -> f64 {
+        self.boundary().at(omega)
+    }
+
+    pub(crate) fn boundary(&self) -> Boundary {
+        Boundary::through(self.parts.iter().map(|p| (p.omega0, p.r0)).collect())
     }
 
     /// Forward transform of a point (ω, r) seen from part `k`'s origin:
     /// (α, ρ) (Eq. 28; four-quadrant angle on the part's side of r0).
     pub fn to_polar(&self, k: usize, omega: f64, r: f64) -> (f64, f64) {
-        polar(&self.origin(k), omega, r, self.parts[k].above)
+        if self.is_level() {
+            polar(&self.origin(k), omega, r, self.parts[k].above)
+        } else {
+            polar_sloped(&self.origin(k), omega, r, self.parts[k].above)
+        }
     }
 
     /// The polar radii ρ(α(j)) of `curve` at every angle sample.
@@ -208,7 +272,7 @@ impl PaiLayout {
             rotor: curve_name(rotor),
             message,
         };
-        let parts = split_parts(curve, rotor, self.r0);
+        let parts = split_parts_by(curve, rotor, &self.boundary());
         if parts.len() != self.parts.len() {
             return Err(sectors(format!(
                 "the curve crosses r0 = {:e} m {} times ({} sectors), the origins expect {} crossings ({} sectors){}",
@@ -248,11 +312,10 @@ impl PaiLayout {
         out: &mut [f64],
     ) -> Result<(), HostError> {
         let lay = &self.parts[k];
-        let (w0, r0) = (lay.omega0, self.r0);
+        let (w0, r0) = (lay.omega0, lay.r0);
         let (a_s, a_e) = (lay.alpha_start, lay.alpha_end);
-        let above = lay.above;
+        let t_of = |w: f64, r: f64| (self.to_polar(k, w, r).0 - a_s) / (a_e - a_s);
         let origin = self.origin(k);
-        let t_of = |w: f64, r: f64| (polar(&origin, w, r, above).0 - a_s) / (a_e - a_s);
         let rho_of = |w: f64, r: f64| origin.to_polar(w, r).1;
         let turn_back = |w: f64, r: f64| HostError::NotSingleValued {
             rotor: curve_name(self.rotor),

@@ -5,7 +5,7 @@ use dualrub_core::envelope::{Rotor, SectorParams};
 
 use super::curve::{interior, Curve};
 use super::layout::PaiLayout;
-use super::parts::{polar, split_parts, PartGeom, Sub};
+use super::parts::{polar, polar_sloped, split_parts, split_parts_by, Boundary, PartGeom, Sub};
 use super::{OriginChoice, PaiSettings, PAPER_ORIGINS};
 use crate::error::HostError;
 
@@ -74,6 +74,20 @@ fn part_values(curve: &Curve, rotor: Rotor, p: &PartGeom) -> Vec<f64> {
 /// ρ̄ Δα / |ΔP| over consecutive nodes (the sine of the angle between ray
 /// and curve; ≤ 0 where the angle turns back).
 fn margin(nodes: &[(f64, f64)], w0: f64, r0: f64, a: f64, above: bool, decreasing: bool) -> f64 {
+    margin_with(nodes, w0, r0, a, above, decreasing, polar)
+}
+
+type PolarFn = fn(&SectorParams, f64, f64, bool) -> (f64, f64);
+
+fn margin_with(
+    nodes: &[(f64, f64)],
+    w0: f64,
+    r0: f64,
+    a: f64,
+    above: bool,
+    decreasing: bool,
+    polar: PolarFn,
+) -> f64 {
     let mut m = f64::INFINITY;
     for w in nodes.windows(2) {
         let (p, q) = (w[0], w[1]);
@@ -311,6 +325,15 @@ pub fn auto_layout_over(
             }
         }
     }
+    if explicit.is_none() {
+        // No common level: origins at different heights.
+        match layout_at_heights(curves, rotor, r0, settings) {
+            Ok(l) => return Ok(l),
+            Err(e) => {
+                first_err.get_or_insert(e);
+            }
+        }
+    }
     Err(first_err.unwrap_or_else(|| {
         fail(format!(
             "no level r0 between {:e} and {:e} m is crossed equally often by all {} curves",
@@ -319,6 +342,210 @@ pub fn auto_layout_over(
             curves.len()
         ))
     }))
+}
+
+/// Every node (ω, r) of a curve along its path.
+fn all_nodes(curve: &Curve, rotor: Rotor) -> Vec<(f64, f64)> {
+    split_parts(curve, rotor, f64::INFINITY)
+        .iter()
+        .flat_map(|p| part_nodes(curve, rotor, p))
+        .collect()
+}
+
+/// Relative margins tried by [`layout_at_heights`] (the same for every
+/// origin of one attempt).
+const HEIGHT_MARGINS: [f64; 6] = [0.5, 0.3, 0.7, 0.15, 0.85, 0.05];
+
+/// The automatic layout with origins at different heights (beyond the
+/// paper; [`PaiLayout::with_origin_points`]), for a box whose curves cross
+/// no common level equally often: e.g. the highest dip floor between the
+/// two rub peaks (samples whose rub bands merge) lies above the lowest
+/// second peak (samples that barely rub there). The deterministic curve
+/// `curves[0]` at its automatic level ([`auto_r0`]) gives the sectors; per
+/// inner sector, over the speed window from the middle of the previous
+/// sector to the middle of the next, every curve's hump peak (or dip
+/// floor) is found, and the origin's height is set between the lowest
+/// peak over all curves and the highest floor of the neighbouring dips (a
+/// dip: between the highest floor and the neighbouring humps' lowest
+/// peak), or, where those overlap (no common level), below the lowest peak
+/// (above the highest floor) by a relative margin; the end origins take
+/// their neighbour's height. The origin speeds start at the speed of that
+/// limiting peak (floor) and are then chosen, as for a common level, per
+/// sector over 10–90 % of the gap every curve leaves between its
+/// crossings of the polyline through the origins, with the largest
+/// transversality margin over all curves (twice: the crossings move with
+/// the origins). The margins of [`HEIGHT_MARGINS`] are tried in order
+/// until the layout samples every curve.
+fn layout_at_heights(
+    curves: &[&Curve],
+    rotor: Rotor,
+    r0: f64,
+    settings: &PaiSettings,
+) -> Result<PaiLayout, HostError> {
+    let fail = |message: String| HostError::PaiSectors {
+        rotor: super::curve_name(rotor),
+        message,
+    };
+    let nom = curves[0];
+    let level = auto_r0(nom, rotor, r0);
+    let parts = split_parts(nom, rotor, level);
+    let n = parts.len();
+    if n < 3 {
+        return Err(fail(format!(
+            "the deterministic curve crosses its level {level:e} m fewer than twice"
+        )));
+    }
+    let (from, to) = nom.range();
+    // Crossings of the deterministic curve, with the sweep's ends.
+    let mut c = vec![from];
+    c.extend(parts.iter().skip(1).map(|p| p.subs[0].first().0));
+    c.push(to);
+    let nodes: Vec<Vec<(f64, f64)>> = curves.iter().map(|cv| all_nodes(cv, rotor)).collect();
+    // Per inner part: (limiting extreme over all curves, its speed).
+    let mut ext = vec![(f64::NAN, f64::NAN); n];
+    for k in 1..n - 1 {
+        let (wa, wb) = (0.5 * (c[k - 1] + c[k]), 0.5 * (c[k + 1] + c[k + 2]));
+        let above = parts[k].above;
+        let mut lim = if above {
+            (f64::INFINITY, 0.0)
+        } else {
+            (f64::NEG_INFINITY, 0.0)
+        };
+        for v in &nodes {
+            let inside = v.iter().filter(|p| p.0 >= wa && p.0 <= wb);
+            let e = if above {
+                inside.fold((f64::NEG_INFINITY, 0.0), |m, p| if p.1 > m.0 { (p.1, p.0) } else { m })
+            } else {
+                inside.fold((f64::INFINITY, 0.0), |m, p| if p.1 < m.0 { (p.1, p.0) } else { m })
+            };
+            if !e.0.is_finite() {
+                return Err(fail(format!(
+                    "a curve has no point between {wa:.1} and {wb:.1} rad/s"
+                )));
+            }
+            if (above && e.0 < lim.0) || (!above && e.0 > lim.0) {
+                lim = e;
+            }
+        }
+        ext[k] = lim;
+    }
+    let mut first_err = None;
+    for &f in &HEIGHT_MARGINS {
+        let mut pts: Vec<(f64, f64)> = vec![(from, 0.0); n];
+        for k in 1..n - 1 {
+            let (e, w) = ext[k];
+            let nb: Vec<f64> = [k - 1, k + 1]
+                .into_iter()
+                .filter(|&i| i >= 1 && i < n - 1)
+                .map(|i| ext[i].0)
+                .collect();
+            let h = if parts[k].above {
+                // Below the lowest peak, above the neighbouring floors.
+                let lower = nb.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                if lower.is_finite() && lower < e {
+                    lower + (1.0 - f) * (e - lower)
+                } else {
+                    e * (1.0 - 0.5 * f)
+                }
+            } else {
+                let upper = nb.iter().copied().fold(f64::INFINITY, f64::min);
+                if upper.is_finite() && upper > e {
+                    e + f * (upper - e)
+                } else {
+                    e * (1.0 + 0.5 * f)
+                }
+            };
+            pts[k] = (w, h);
+        }
+        pts[0] = (from, pts[1].1);
+        pts[n - 1] = (to, pts[n - 2].1);
+        if pts.windows(2).any(|w| w[1].0 <= w[0].0) {
+            continue;
+        }
+        for _ in 0..2 {
+            let Some(next) = origins_at_heights(curves, rotor, &pts, settings.a_scale) else {
+                break;
+            };
+            pts = next;
+        }
+        let attempt = PaiLayout::with_origin_points(nom, rotor, &pts, settings).and_then(|l| {
+            for cv in curves {
+                l.sample(cv)?;
+            }
+            Ok(l)
+        });
+        match attempt {
+            Ok(l) => return Ok(l),
+            Err(e) => {
+                first_err.get_or_insert(e);
+            }
+        }
+    }
+    Err(first_err.unwrap_or_else(|| {
+        fail("no origins at different heights give every curve the same sectors".into())
+    }))
+}
+
+/// The origin speeds for origins at heights `pts` (ω, r0_k), as
+/// [`common_origins`] over the crossings of the polyline through `pts`;
+/// `None` if the curves do not share the sectors or the gaps do not
+/// overlap.
+fn origins_at_heights(
+    curves: &[&Curve],
+    rotor: Rotor,
+    pts: &[(f64, f64)],
+    a_scale: f64,
+) -> Option<Vec<(f64, f64)>> {
+    let bd = Boundary::through(pts.to_vec());
+    let parts: Vec<Vec<PartGeom>> = curves
+        .iter()
+        .map(|c| split_parts_by(c, rotor, &bd))
+        .collect();
+    let n = pts.len();
+    let same = parts.iter().all(|p| {
+        p.len() == n
+            && p.iter()
+                .zip(&parts[0])
+                .all(|(a, b)| a.above == b.above && !a.subs.is_empty())
+    });
+    if !same {
+        return None;
+    }
+    let mut out = pts.to_vec();
+    for k in 1..n - 1 {
+        let (mut a, mut b) = (f64::NEG_INFINITY, f64::INFINITY);
+        for ps in &parts {
+            let p = &ps[k];
+            a = a.max(p.subs[0].first().0);
+            b = b.min(p.subs[p.subs.len() - 1].last().0);
+        }
+        // Keep clear of the neighbouring origins.
+        a = a.max(out[k - 1].0);
+        b = b.min(pts[k + 1].0);
+        if b <= a || !(a.is_finite() && b.is_finite()) {
+            return None;
+        }
+        let nodes: Vec<Vec<(f64, f64)>> = curves
+            .iter()
+            .zip(&parts)
+            .map(|(c, ps)| part_nodes(c, rotor, &ps[k]))
+            .collect();
+        let above = parts[0][k].above;
+        let h = pts[k].1;
+        let mut best = (f64::NEG_INFINITY, 0.5 * (a + b));
+        for i in 2..=18 {
+            let w0 = a + (b - a) * i as f64 / 20.0;
+            let m = nodes
+                .iter()
+                .map(|v| margin_with(v, w0, h, a_scale, above, above, polar_sloped))
+                .fold(f64::INFINITY, f64::min);
+            if m > best.0 {
+                best = (m, w0);
+            }
+        }
+        out[k].0 = best.1;
+    }
+    Some(out)
 }
 
 /// The midpoint of the highest dip floor and the lowest hump peak of the

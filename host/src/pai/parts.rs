@@ -43,8 +43,59 @@ pub(crate) struct PartGeom {
     pub(crate) at_end: bool,
 }
 
+/// The line r = b(ω) that splits a curve into parts: the polyline through
+/// the polar origins (ω_k, r0_k) of a layout, constant beyond its first and
+/// last point; a single level r0 when every origin has the same ordinate.
+/// A crossing on the piece between two origins lies on the straight line
+/// through both, so it has one and the same polar angle seen from either
+/// origin (the direction of the other one) for every curve crossing there:
+/// the sectors of every parameter sample start and end at the same angles,
+/// as with a common level.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Boundary {
+    pts: Vec<(f64, f64)>,
+}
+
+impl Boundary {
+    /// The level r = r0.
+    pub(crate) fn level(r0: f64) -> Self {
+        Boundary {
+            pts: vec![(0.0, r0)],
+        }
+    }
+
+    /// The polyline through `pts` (ω increasing).
+    pub(crate) fn through(pts: Vec<(f64, f64)>) -> Self {
+        Boundary { pts }
+    }
+
+    /// b(ω).
+    pub(crate) fn at(&self, w: f64) -> f64 {
+        let p = &self.pts;
+        let last = p.len() - 1;
+        if last == 0 || w <= p[0].0 {
+            return p[0].1;
+        }
+        if w >= p[last].0 {
+            return p[last].1;
+        }
+        let i = p.partition_point(|q| q.0 <= w).clamp(1, last);
+        let (a, b) = (p[i - 1], p[i]);
+        if a.1 == b.1 {
+            return a.1;
+        }
+        a.1 + (b.1 - a.1) * (w - a.0) / (b.0 - a.0)
+    }
+}
+
 /// Splits one rotor's curve into parts at the crossings of r = r0.
 pub(crate) fn split_parts(curve: &Curve, rotor: Rotor, r0: f64) -> Vec<PartGeom> {
+    split_parts_by(curve, rotor, &Boundary::level(r0))
+}
+
+/// Splits one rotor's curve into parts at the crossings of r = b(ω)
+/// ([`Boundary`]).
+pub(crate) fn split_parts_by(curve: &Curve, rotor: Rotor, bd: &Boundary) -> Vec<PartGeom> {
     let lin = &curve.linear;
     // Probe sequence: the path as a list of elements with explicit end points.
     let mut elems: Vec<Sub> = Vec::new();
@@ -71,16 +122,16 @@ pub(crate) fn split_parts(curve: &Curve, rotor: Rotor, r0: f64) -> Vec<PartGeom>
             }),
         }
     }
-    let above = |r: f64| r > r0;
+    let above = |p: (f64, f64)| p.1 > bd.at(p.0);
     let first = elems[0].first();
     let mut parts = Vec::new();
     let mut cur = PartGeom {
         subs: Vec::new(),
-        above: above(first.1),
+        above: above(first),
         at_start: true,
         at_end: false,
     };
-    let mut side = above(first.1);
+    let mut side = above(first);
     for e in elems {
         match e {
             Sub::Linear { a, b } => {
@@ -95,12 +146,12 @@ pub(crate) fn split_parts(curve: &Curve, rotor: Rotor, r0: f64) -> Vec<PartGeom>
                 let mut start = a;
                 for win in probes.windows(2) {
                     let (p, q) = (win[0], win[1]);
-                    if above(q.1) != side {
+                    if above(q) != side {
                         // Crossing between p and q on the spline.
-                        let f = |w: f64| lin.eval(rotor, w) - r0;
-                        let (fp, fq) = (p.1 - r0, q.1 - r0);
+                        let f = |w: f64| lin.eval(rotor, w) - bd.at(w);
+                        let (fp, fq) = (p.1 - bd.at(p.0), q.1 - bd.at(q.0));
                         let wc = root_in(f, p.0, q.0, fp, fq, 1e-12 * q.0.abs().max(1.0));
-                        let c = (wc, r0);
+                        let c = (wc, bd.at(wc));
                         if c.0 > start.0 {
                             cur.subs.push(Sub::Linear { a: start, b: c });
                         } else {
@@ -118,18 +169,20 @@ pub(crate) fn split_parts(curve: &Curve, rotor: Rotor, r0: f64) -> Vec<PartGeom>
                 let mut acc = vec![pts[0]];
                 for win in pts.windows(2) {
                     let (p, q) = (win[0], win[1]);
-                    if above(q.1) != side {
+                    if above(q) != side {
                         // A node within 1e-7 r0 of r0 (a grazing point) is
                         // the crossing itself.
-                        let near = |r: f64| (r - r0).abs() <= 1e-7 * r0;
-                        let f = if near(p.1) {
+                        let near = |(w, r): (f64, f64)| (r - bd.at(w)).abs() <= 1e-7 * bd.at(w);
+                        let (dp, dq) = (p.1 - bd.at(p.0), q.1 - bd.at(q.0));
+                        let f = if near(p) {
                             0.0
-                        } else if near(q.1) {
+                        } else if near(q) {
                             1.0
                         } else {
-                            (r0 - p.1) / (q.1 - p.1)
+                            dp / (dp - dq)
                         };
-                        let c = (p.0 + f * (q.0 - p.0), r0);
+                        let wc = p.0 + f * (q.0 - p.0);
+                        let c = (wc, bd.at(wc));
                         if f <= 1e-12 {
                             acc.pop();
                         }
@@ -197,7 +250,37 @@ pub(crate) fn polar(origin: &SectorParams, omega: f64, r: f64, above: bool) -> (
     if (above && y > 0.0) || (!above && y < 0.0) {
         return (theta, rho);
     }
-    let dw = omega - origin.omega0;
+    clamped(omega - origin.omega0, above, rho)
+}
+
+/// Polar coordinates of (ω, r) around `origin` for a part on the `above`
+/// side of a sloped [`Boundary`] (origins at different heights): the angle
+/// on the branch continuous across the part's side, (−π/2, 3π/2] above and
+/// [−3π/2, π/2) below (a crossing on the boundary piece to the left lies
+/// near ±π, and may lie beyond it). A point at the origin's own ordinate
+/// takes the angle of [`polar`].
+pub(crate) fn polar_sloped(
+    origin: &SectorParams,
+    omega: f64,
+    r: f64,
+    above: bool,
+) -> (f64, f64) {
+    let (theta, rho) = origin.to_polar(omega, r);
+    let y = (r - origin.r0) * origin.a_scale;
+    if y == 0.0 {
+        return clamped(omega - origin.omega0, above, rho);
+    }
+    let alpha = if above && theta < -PI / 2.0 {
+        theta + 2.0 * PI
+    } else if !above && theta > PI / 2.0 {
+        theta - 2.0 * PI
+    } else {
+        theta
+    };
+    (alpha, rho)
+}
+
+fn clamped(dw: f64, above: bool, rho: f64) -> (f64, f64) {
     let alpha = if dw.is_nan() {
         f64::NAN
     } else if dw < 0.0 {

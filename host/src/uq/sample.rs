@@ -53,6 +53,18 @@ pub fn sample_rho_assessed(
     stability: bool,
 ) -> Result<SampleResult, HostError> {
     let s = sample_sweep_assessed(space, nom, sweep_settings, gamma, stability)?;
+    finish(space, nom, gamma, s)
+}
+
+/// The finished sample of a swept one `s` (its curve, unstable stretches
+/// and indicator kept): ρ at every angle sample of `nom`'s layouts
+/// ([`sample_curve`]), a failure wrapped with the sample's γ.
+fn finish(
+    space: &IntervalModel,
+    nom: &Nominal,
+    gamma: &[f64],
+    s: SampleResult,
+) -> Result<SampleResult, HostError> {
     let (unstable, indicator) = (s.unstable, s.indicator);
     sample_curve(nom, s.curve, s.rub_bands)
         .map(|r| SampleResult {
@@ -149,16 +161,7 @@ pub fn resample(
     samples
         .into_par_iter()
         .zip(points.par_iter())
-        .map(|(s, g)| {
-            let (unstable, indicator) = (s.unstable, s.indicator);
-            sample_curve(nom, s.curve, s.rub_bands)
-                .map(|r| SampleResult {
-                    unstable,
-                    indicator,
-                    ..r
-                })
-                .map_err(wrap(space, g))
-        })
+        .map(|(s, g)| finish(space, nom, g, s))
         .collect()
 }
 

@@ -162,9 +162,16 @@ pub fn unstable_stretches(model: &RotorModel, branch: &Branch) -> Result<Vec<Str
 /// samples) passes nearest to it, within 5 % of its ρ (chords cut the
 /// corner at fold tips); `None` if no sector does.
 pub fn path_coordinate(layout: &PaiLayout, rho: &[f64], omega: f64, r: f64) -> Option<f64> {
-    let mut best: Option<(f64, f64)> = None;
+    change_point(layout, rho, omega, r).map(|c| c.0)
+}
+
+/// [`path_coordinate`] with the point's polar radius in its sector:
+/// (g, ρ), `None` if no sector holds the point.
+pub fn change_point(layout: &PaiLayout, rho: &[f64], omega: f64, r: f64) -> Option<(f64, f64)> {
+    let mut best: Option<(f64, f64, f64)> = None;
     for (k, p) in layout.parts.iter().enumerate() {
-        if p.samples < 2 || (r >= layout.r0) != p.above && (r - layout.r0).abs() > 0.0 {
+        let level = layout.boundary_at(omega);
+        if p.samples < 2 || (r >= level) != p.above && (r - level).abs() > 0.0 {
             continue;
         }
         let (a, rp) = layout.to_polar(k, omega, r);
@@ -178,10 +185,10 @@ pub fn path_coordinate(layout: &PaiLayout, rho: &[f64], omega: f64, r: f64) -> O
         let rc = rho[p.offset + i] * (1.0 - f) + rho[p.offset + i + 1] * f;
         let d = (rc - rp).abs() / rp.abs().max(f64::MIN_POSITIVE);
         if d <= 0.05 && best.is_none_or(|b| d < b.1) {
-            best = Some((k as f64 + t.clamp(0.0, 1.0), d));
+            best = Some((k as f64 + t.clamp(0.0, 1.0), d, rp));
         }
     }
-    best.map(|b| b.0)
+    best.map(|b| (b.0, b.2))
 }
 
 /// g of angle sample j of `layout`.
@@ -227,14 +234,19 @@ pub fn unstable_samples(layout: &PaiLayout, iv: &[(f64, f64)]) -> Vec<bool> {
 
 /// Widens `bounds` (both rotors) to hold every one of `samples` (real
 /// responses in the box, e.g. the collocation sweeps) at the angle samples
-/// where that sample is stable. Where the response is not smooth in γ (a
+/// where that sample is stable, and the locus of their fold tips between
+/// them ([`fold_tip_loci`]). Where the response is not smooth in γ (a
 /// peak that starts rubbing inside the box, a fold that appears) the
 /// surrogate's min/max can miss the very samples it was fitted to; the
 /// nominal alone (widened separately, at its own stable samples) then
-/// makes the bound step where the nominal turns unstable. A sample without
-/// stability verdicts (bounds over all solutions) counts everywhere; one
-/// whose change points cannot be placed is left out (its stable part is
-/// unknown).
+/// makes the bound step where the nominal turns unstable. A sample that
+/// turns unstable at its fold tip stops counting there; the responses
+/// between the samples have their fold tips between the samples' tips, so
+/// the bound follows the locus of the tips (linear in the path coordinate
+/// between neighbouring samples' located tips) instead of stepping at the
+/// angle sample where one sample drops out. A sample without stability
+/// verdicts (bounds over all solutions) counts everywhere; one whose change
+/// points cannot be placed is left out (its stable part is unknown).
 pub fn widen_by_samples(
     bounds: &mut [Bounds; 2],
     layouts: &[PaiLayout; 2],
@@ -256,7 +268,67 @@ pub fn widen_by_samples(
                 }
             }
         }
+        for locus in fold_tip_loci(l, k, samples) {
+            for w in locus.windows(2) {
+                let ((g0, r0), (g1, r1)) = (w[0], w[1]);
+                for j in 0..l.len() {
+                    let g = sample_coordinate(l, j);
+                    if g < g0 || g > g1 || g1 <= g0 {
+                        continue;
+                    }
+                    let v = r0 + (r1 - r0) * (g - g0) / (g1 - g0);
+                    b.rho_lo[j] = b.rho_lo[j].min(v);
+                    b.rho_hi[j] = b.rho_hi[j].max(v);
+                }
+            }
+        }
     }
+}
+
+/// The loci of the samples' fold tips in rotor `k`'s layout: the located
+/// change points (g, ρ) ([`change_point`]) of every sample whose change
+/// points are placed, grouped by sector and by kind (where the path loses
+/// stability, where it regains it), each group sorted by g. Between two
+/// neighbouring tips of a group the responses of the parameters between
+/// the two samples have their tips (and are stable up to them); the locus
+/// joins the tips by a straight line in (g, ρ).
+pub fn fold_tip_loci(
+    layout: &PaiLayout,
+    k: usize,
+    samples: &[SampleResult],
+) -> Vec<Vec<(f64, f64)>> {
+    let r_of = |p: &PathPoint| if k == 0 { p.2 } else { p.1 };
+    // (sector, kind) -> tips.
+    let mut groups: Vec<((usize, bool), Vec<(f64, f64)>)> = Vec::new();
+    for s in samples {
+        let Some(st) = s.unstable.as_ref() else {
+            continue;
+        };
+        let rho = &s.rho[k];
+        let tips: Option<Vec<(bool, (f64, f64))>> = st
+            .iter()
+            .flat_map(|x| [(false, x.from), (true, x.to)])
+            .map(|(regain, p)| change_point(layout, rho, p.0, r_of(&p)).map(|c| (regain, c)))
+            .collect();
+        let Some(tips) = tips else { continue };
+        for (regain, (g, r)) in tips {
+            // Ends of contact runs (not folds) lie at the sector ends.
+            let sector = (g.floor() as usize).min(layout.parts.len().saturating_sub(1));
+            let key = (sector, regain);
+            match groups.iter_mut().find(|(k2, _)| *k2 == key) {
+                Some((_, v)) => v.push((g, r)),
+                None => groups.push((key, vec![(g, r)])),
+            }
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(_, mut v)| {
+            v.sort_by(|a, b| a.0.total_cmp(&b.0));
+            v
+        })
+        .filter(|v| v.len() >= 2)
+        .collect()
 }
 
 /// A sample's unstable intervals in one layout, if placed.
