@@ -30,8 +30,11 @@ fn case2() -> &'static UqResult {
     static C2: std::sync::OnceLock<UqResult> = std::sync::OnceLock::new();
     C2.get_or_init(|| {
         let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(2).unwrap()).unwrap();
+        // Order only (`--no-split`): the refinement this run is about
+        // (splitting: `one_variable_cases_against_ism_21_and_the_verification_set`).
         let s = UqSettings {
             tol: Some(CASE2_TOL),
+            split: false,
             ..UqSettings::default()
         };
         uq::run_uq(&space, &s, &|_, _| {}).unwrap()
@@ -91,7 +94,15 @@ fn adaptivity_raises_the_order_until_the_tolerance_holds() {
     for k in 0..2 {
         let rhos: Vec<&[f64]> = fs.iter().map(|s| s.rho[k].as_slice()).collect();
         let l = &r.nominal.layouts[k];
-        let e = uq::verify::rotor_error(k, l, &r.surrogates[k], &r.bounds[k], &fresh, &rhos, &[]);
+        let e = uq::verify::rotor_error(
+            k,
+            l,
+            &r.piecewise.rotor(k),
+            &r.bounds[k],
+            &fresh,
+            &rhos,
+            &[],
+        );
         eprintln!(
             "fresh {}: eta {:.4} % at {:?}, amplitude {:.4} % at {:?}",
             e.rotor, e.eta_max_percent, e.eta_at, e.amplitude_rel_max_percent, e.amplitude_rel_at
@@ -163,24 +174,27 @@ fn case_2_surrogate_against_ism_21() {
         include_unstable: true,
         ..UqSettings::default()
     };
+    // No verification set: this is about the surrogate against the ISM.
+    let s = UqSettings { verify: None, ..s };
     let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
     assert_eq!((r.order, r.points.len()), (4, 10));
-    let i = ism::run_ism(
-        &space,
-        &r.nominal,
-        &s.sweep,
-        &IsmSettings::default(),
-        &|_, _| {},
-    )
-    .unwrap();
-    assert!(i.complete && i.total == 21 && i.kept.len() == 21);
+    // The ISM of 21 samples over all solutions, swept once for the case-2
+    // tests (`one_variable`) on the same layouts (the same nominal).
+    let o = one_variable(2);
+    assert_eq!(o.grid.len(), 21);
+    for k in 0..2 {
+        let (a, b) = (&r.nominal.layouts[k], &o.run.nominal.layouts[k]);
+        assert!(a.len() == b.len() && a.r0 == b.r0);
+        assert!(a
+            .parts
+            .iter()
+            .zip(&b.parts)
+            .all(|(p, q)| p.omega0 == q.omega0));
+    }
     for (k, rotor) in CURVES.iter().enumerate() {
-        let e = ism::eta(
-            curve_name(*rotor),
-            &r.bounds[k],
-            &i.envelope.lo[k],
-            &i.envelope.hi[k],
-        );
+        let rhos: Vec<Vec<f64>> = o.ism.iter().map(|s| s.rho[k].clone()).collect();
+        let (lo, hi) = uq::chebyshev::envelope_of(&rhos);
+        let e = ism::eta(curve_name(*rotor), &r.bounds[k], &lo, &hi);
         eprintln!(
             "case 2 {}: max eta lower {:.4} % (sample {}), upper {:.4} % (sample {}), outside {:.4} %",
             e.rotor, e.lower_max_percent, e.lower_index, e.upper_max_percent, e.upper_index, e.max_outside_percent
@@ -190,14 +204,13 @@ fn case_2_surrogate_against_ism_21() {
             "{e:?}"
         );
         // Enclosure: every ISM sample curve within the bounds (to the tolerance).
-        for s in &i.kept {
+        for (g, s) in o.grid.iter().zip(&o.ism) {
             for j in 0..s.rho[k].len() {
                 let (lo, hi, v) = (r.bounds[k].rho_lo[j], r.bounds[k].rho_hi[j], s.rho[k][j]);
                 assert!(
                     v >= lo * (1.0 - 0.005) && v <= hi * (1.0 + 0.005),
-                    "{} sample {:?} j {j}",
+                    "{} sample {g:?} j {j}",
                     e.rotor,
-                    s.gamma
                 );
             }
         }
@@ -274,10 +287,12 @@ fn width(r: &UqResult, rotor: usize, part: usize) -> f64 {
 #[test]
 fn imbalance_cases_widen_their_own_peak() {
     // Parts: 0 start, 1 first peak, 2 between, 3 second peak, 4 end.
-    let c1 = run_case(1); // e2 (HP): mainly the first peak
+    // e2 (HP): mainly the first peak (the shared adaptive run over all
+    // solutions, `one_variable`).
+    let c1 = &one_variable(1).run;
     let c2 = case2(); // e1 (LP): mainly the second peak
     for k in 0..2 {
-        let (a1, b1) = (width(&c1, k, 1), width(&c1, k, 3));
+        let (a1, b1) = (width(c1, k, 1), width(c1, k, 3));
         let (a2, b2) = (width(c2, k, 1), width(c2, k, 3));
         eprintln!("rotor {k}: case 1 peaks {a1:.3e} {b1:.3e} m; case 2 peaks {a2:.3e} {b2:.3e} m");
         assert!(a1 > 1.5 * b1, "case 1 widens mainly the first peak");
@@ -689,6 +704,13 @@ fn adaptive_rounds_report() {
 /// amplitude error of the bounds [%], pointwise max η [%], pointwise max
 /// relative amplitude error [%]).
 fn against_ism(r: &UqResult, m: usize) -> [(f64, f64, f64, f64); 2] {
+    let (grid, samples) = ism_samples(r, m);
+    against_ism_samples(r, m, &grid, &samples)
+}
+
+/// The ISM grid of `m` samples per variable and its sweeps (over all
+/// solutions), on the layouts of `r`.
+fn ism_samples(r: &UqResult, m: usize) -> (Vec<Vec<f64>>, Vec<uq::SampleResult>) {
     let n = r.space.dim();
     let grid: Vec<Vec<f64>> = (0..m.pow(n as u32))
         .map(|i| ism::gamma_of(i, n, m))
@@ -702,6 +724,17 @@ fn against_ism(r: &UqResult, m: usize) -> [(f64, f64, f64, f64); 2] {
         false,
     )
     .unwrap();
+    (grid, samples)
+}
+
+/// [`against_ism`] on ISM sweeps already computed.
+fn against_ism_samples(
+    r: &UqResult,
+    m: usize,
+    grid: &[Vec<f64>],
+    samples: &[uq::SampleResult],
+) -> [(f64, f64, f64, f64); 2] {
+    let n = r.space.dim();
     [0, 1].map(|k| {
         let l = &r.nominal.layouts[k];
         let rhos: Vec<Vec<f64>> = samples.iter().map(|s| s.rho[k].clone()).collect();
@@ -716,7 +749,15 @@ fn against_ism(r: &UqResult, m: usize) -> [(f64, f64, f64, f64); 2] {
         };
         let amp_b = amp(&r.bounds[k].rho_lo, &lo).max(amp(&r.bounds[k].rho_hi, &hi));
         let refs: Vec<&[f64]> = rhos.iter().map(|v| v.as_slice()).collect();
-        let pe = uq::verify::rotor_error(k, l, &r.surrogates[k], &r.bounds[k], &grid, &refs, &[]);
+        let pe = uq::verify::rotor_error(
+            k,
+            l,
+            &r.piecewise.rotor(k),
+            &r.bounds[k],
+            grid,
+            &refs,
+            &[],
+        );
         eprintln!(
             "  {} vs ISM {m}^{n}: bounds eta lower {:.4} % (j {}), upper {:.4} % (j {}), amplitude {:.4} %; pointwise eta {:.4} % at {:?}, amplitude {:.3} um ({:.4} %) at {:?}",
             e.rotor,
@@ -756,9 +797,18 @@ fn nine_cases_against_ism_and_the_verification_set() {
     let mut failed = Vec::new();
     for n in cases {
         let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+        // Variants for the measurements of BENCHMARKS.md: UQ_SPLIT=0
+        // (order only), UQ_NODES=lobatto, UQ_BUDGET=N, UQ_ORDER=q.
+        let env = |k: &str| std::env::var(k).ok();
         let s = UqSettings {
             include_unstable: true,
             tol: Some(0.1),
+            split: env("UQ_SPLIT").is_none_or(|v| v != "0"),
+            nodes: env("UQ_NODES").map_or(Default::default(), |v| {
+                uq::chebyshev::Nodes::parse(&v).unwrap()
+            }),
+            budget: env("UQ_BUDGET").map(|v| v.parse().unwrap()),
+            order: env("UQ_ORDER").map(|v| v.parse().unwrap()),
             ..UqSettings::default()
         };
         let t = std::time::Instant::now();
@@ -771,6 +821,26 @@ fn nine_cases_against_ism_and_the_verification_set() {
             t.elapsed().as_secs_f64(),
             a.stop_reason
         );
+        for rd in &a.rounds {
+            eprintln!(
+                "  round: {} q = {} elements {} sweeps {} verification points {} err {:?}",
+                rd.refinement,
+                rd.order,
+                rd.elements,
+                rd.sweeps,
+                rd.verification_points,
+                rd.error_percent
+            );
+        }
+        for e in &r.piecewise.elements {
+            eprintln!(
+                "  element {:?}..{:?} q = {} ({} samples)",
+                e.cell.lo,
+                e.cell.hi,
+                e.cell.order,
+                e.samples.len()
+            );
+        }
         let v = r.verification.as_ref().unwrap();
         for e in &v.rotors {
             eprintln!(
@@ -809,26 +879,125 @@ fn nine_cases_against_ism_and_the_verification_set() {
     assert!(failed.is_empty(), "{failed:#?}");
 }
 
+/// A one-variable case with the default adaptive settings (`--tol 0.1 %`,
+/// the default budget, splitting on) over all solutions (as the ISM
+/// envelope), and the ISM of 21 samples on its layouts by independent
+/// sweeps: computed once per case for every test that looks at it.
+struct OneVariable {
+    run: UqResult,
+    grid: Vec<Vec<f64>>,
+    ism: Vec<uq::SampleResult>,
+}
+
+fn one_variable(n: u32) -> &'static OneVariable {
+    static RUNS: [std::sync::OnceLock<OneVariable>; 7] = [const { std::sync::OnceLock::new() }; 7];
+    RUNS[(n - 1) as usize].get_or_init(|| {
+        let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+        assert_eq!(space.dim(), 1, "case {n}");
+        let s = UqSettings {
+            include_unstable: true,
+            tol: Some(uq::adapt::DEFAULT_TOL_PERCENT),
+            ..UqSettings::default()
+        };
+        let run = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+        let (grid, ism) = ism_samples(&run, 21);
+        OneVariable { run, grid, ism }
+    })
+}
+
+/// The one-variable cases the CI checks against the ISM of 21 samples
+/// (the others, and n = 3 against 7³, in the ignored
+/// `nine_cases_against_ism_and_the_verification_set`; figures in
+/// BENCHMARKS.md "Interval UQ").
+const CI_CASES: [u32; 2] = [1, 2];
+
+/// Issue 13, "all nine cases: verified max error ≤ 0.5 % in both metrics,
+/// for both rotors, against an ISM of 21 samples, plus the verification
+/// set", for [`CI_CASES`]: η (Eq. 53) and the amplitude error at the same
+/// speed of the bounds against the ISM envelope, the surrogate's own error
+/// at every ISM sample and at every verification sample. And the
+/// multi-element mechanism on these runs: the elements tile the box, each
+/// is fitted to at least twice its terms, and the piecewise surrogate
+/// equals each element's own at that element's points.
+#[test]
+fn one_variable_cases_against_ism_21_and_the_verification_set() {
+    let mut split = 0;
+    for n in CI_CASES {
+        let o = one_variable(n);
+        let r = &o.run;
+        let a = &r.adaptivity;
+        eprintln!("case {n}: {} element(s), {}", a.elements, a.stop_reason);
+        // Elements: they tile [−1, 1] (sorted, adjacent, no gap).
+        let els = &r.piecewise.elements;
+        assert_eq!(els.len(), a.elements);
+        assert_eq!(els[0].cell.lo, vec![-1.0]);
+        assert_eq!(els[els.len() - 1].cell.hi, vec![1.0]);
+        for w in els.windows(2) {
+            assert_eq!(w[0].cell.hi, w[1].cell.lo, "case {n}");
+        }
+        for (ei, e) in els.iter().enumerate() {
+            assert!(
+                e.samples.len() >= 2 * e.surrogates[0].basis().len(),
+                "case {n}: {e:?}"
+            );
+            for &i in &e.samples {
+                let g = &r.points[i];
+                if r.piecewise.index_of(g) == ei {
+                    let own = e.surrogates[0].eval(&e.cell.local(g));
+                    assert_eq!(r.piecewise.eval(0, g), own);
+                }
+            }
+        }
+        split += usize::from(els.len() > 1);
+        let v = r.verification.as_ref().unwrap();
+        let ism = against_ism_samples(r, 21, &o.grid, &o.ism);
+        for k in 0..2 {
+            let (be, ba, pe, pa) = ism[k];
+            let e = &v.rotors[k];
+            eprintln!(
+                "case {n} {}: verification eta {:.4} % amplitude {:.4} %",
+                e.rotor, e.eta_max_percent, e.amplitude_rel_max_percent
+            );
+            // The issue's 0.5 %, both metrics, both rotors.
+            for x in [
+                be,
+                ba,
+                pe,
+                pa,
+                e.eta_max_percent,
+                e.amplitude_rel_max_percent,
+            ] {
+                assert!(
+                    x <= 0.5,
+                    "case {n} rotor {k}: {x} % ({be} {ba} {pe} {pa} {e:?})"
+                );
+            }
+        }
+    }
+    // The default refinement splits the box (both runs miss 0.1 % at
+    // first).
+    assert!(split > 0, "no run was split");
+}
+
 /// Issue 13, "case 2: η ≤ 0.11 % (the paper's figure)": the adaptive run
-/// (default `--tol 0.1 %` and budget; it stops at q = 6, 34 sweeps, when
-/// q = 7 would exceed the budget of 40) over all solutions, against the
-/// ISM of 21 samples (over all solutions, computed here by independent
-/// sweeps): η (Eq. 53) of both bounds of both rotors at most 0.11 %, and
+/// (default `--tol 0.1 %` and budget: the box is split once, q = 4 on
+/// both halves, 30 sweeps; a second split would exceed the budget of 40)
+/// over all solutions, against the ISM of 21 samples (over all solutions,
+/// computed by independent sweeps, shared with
+/// `one_variable_cases_against_ism_21_and_the_verification_set`): η (Eq. 53) of both bounds of both rotors at most 0.11 %, and
 /// in both metrics, at every ISM sample and every verification sample, the
 /// issue's 0.5 %.
 #[test]
 fn case_2_adaptive_bounds_meet_the_papers_eta_against_ism_21() {
-    let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(2).unwrap()).unwrap();
-    let s = UqSettings {
-        include_unstable: true,
-        tol: Some(uq::adapt::DEFAULT_TOL_PERCENT),
-        ..UqSettings::default()
-    };
-    let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+    let o = one_variable(2);
+    let r = &o.run;
     eprintln!("case 2: q = {}, {}", r.order, r.adaptivity.stop_reason);
     assert!(r.adaptivity.rounds.len() > 1, "{:?}", r.adaptivity);
     let v = r.verification.as_ref().unwrap();
-    for (k, (be, ba, pe, pa)) in against_ism(&r, 21).into_iter().enumerate() {
+    for (k, (be, ba, pe, pa)) in against_ism_samples(r, 21, &o.grid, &o.ism)
+        .into_iter()
+        .enumerate()
+    {
         // The paper's η for case 2 (Section 6): 0.11 %.
         assert!(be <= 0.11, "rotor {k}: bounds eta {be} %");
         // The issue's 0.5 % in both metrics: the bounds' amplitude error,

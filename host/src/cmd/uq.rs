@@ -161,8 +161,9 @@ pub struct Args {
     pub include_unstable: bool,
     /// Tolerance on the verified error, in percent (e.g. 0.1 or 0.1%):
     /// while the largest verified error (eta or the amplitude error, either
-    /// rotor) exceeds it, the surrogate order is raised and the new
-    /// collocation points are swept, within --budget. The run ends with the
+    /// rotor) exceeds it, the element holding the worst point is split in
+    /// two (or, with --no-split or when a split does not fit, its order is
+    /// raised) and the new collocation points are swept, within --budget. The run ends with the
     /// most accurate surrogate; uq.json reports every round and whether the
     /// budget ran out.
     #[arg(long, value_name = "PERCENT", default_value = "0.1")]
@@ -171,6 +172,15 @@ pub struct Args {
     /// round's; 0: one round, no refinement).
     #[arg(long, value_name = "SWEEPS")]
     pub budget: Option<usize>,
+    /// Refine by order only: do not split the box into elements
+    /// (multi-element Chebyshev, the default refinement of --tol).
+    #[arg(long)]
+    pub no_split: bool,
+    /// Node family of the collocation grids: gauss (zeros of T_m, the
+    /// paper's; default) or lobatto (Chebyshev-Lobatto, the ends +-1
+    /// included).
+    #[arg(long, value_name = "gauss|lobatto")]
+    pub nodes: Option<String>,
 }
 
 /// Parses `--tol`: a positive percentage, with or without `%`.
@@ -209,6 +219,10 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     settings.include_unstable = args.include_unstable;
     settings.tol = Some(parse_tol(&args.tol)?);
     settings.budget = args.budget;
+    settings.split = !args.no_split;
+    if let Some(n) = &args.nodes {
+        settings.nodes = crate::uq::chebyshev::Nodes::parse(n)?;
+    }
     let mut files = OutputSet::new(&args.out)?;
     files.owns(UQ_FILES);
     let res = run_surrogate(&space, &settings)?;

@@ -20,20 +20,28 @@
 //! the round with the smallest verified error (a higher order is not
 //! always better where the response is not smooth in γ, e.g. at a fold).
 //!
-//! The surrogate is one element over the whole box: the box is not split
-//! (multi-element Chebyshev is not implemented); raising the order is the
-//! only refinement.
+//! Refinement by splitting ([`super::UqSettings::split`], default on):
+//! the next round splits the element ([`super::element`]) that holds the
+//! worst verified point in two, along the variable its surrogate changes
+//! most at that angle sample, at the kink of ρ(γ) the samples show (or the
+//! middle), and sweeps both halves' collocation points; both halves'
+//! centres and the corners of the cut face join the verification set
+//! (the best round so far is measured on it again). When a split would
+//! exceed the budget, that element's order is raised instead if that
+//! fits. With splitting off, the single element's order is raised, round
+//! by round, as before.
 
 use std::time::Instant;
 
 use serde::Serialize;
 
 use super::chebyshev::{self, Basis};
+use super::element::{self, Cell, Piecewise};
 use super::verify::{self, Verification};
 use super::{exact, IntervalModel};
 use super::{
-    fallback, fit_rotor, nominal, resample, stable, widen_where, Bounds, SampleResult, SweepsFn,
-    Timings, UqResult, UqSettings,
+    fallback, nominal, resample, stable, widen_where, Bounds, SampleResult, SweepsFn, Timings,
+    UqResult, UqSettings,
 };
 use crate::error::HostError;
 use crate::pai::{curve_name, CURVES};
@@ -80,6 +88,14 @@ pub struct Round {
     /// The round's verified error: the largest of both metrics over both
     /// rotors [%] (`null` without a verification set).
     pub error_percent: Option<f64>,
+    /// Surrogate elements (sub-boxes) of the round.
+    pub elements: usize,
+    /// What this round refined: `"initial"`, `"order"` (an element's order
+    /// raised) or `"split"` (an element split in two).
+    pub refinement: String,
+    /// Verification points the round was measured on (the set grows with
+    /// every split).
+    pub verification_points: usize,
 }
 
 /// What the adaptive rounds did (`adaptivity` in `uq.json`).
@@ -95,9 +111,10 @@ pub struct Adaptivity {
     pub chosen_round: usize,
     /// The order of the result.
     pub final_order: usize,
-    /// Surrogate elements (sub-boxes) of the result: always 1 (the box is
-    /// not split).
+    /// Surrogate elements (sub-boxes) of the result (1: the box is not
+    /// split).
     pub elements: usize,
+
     /// The verified error of the result is at most `tol_percent`.
     pub tolerance_met: bool,
     /// The tolerance was not met and the next round would have exceeded
@@ -114,27 +131,193 @@ pub fn verified_error(v: &Verification) -> f64 {
     e.max(a)
 }
 
-fn same(a: &[f64], b: &[f64]) -> bool {
-    a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9)
-}
-
-/// The collocation points of `basis` not already in `have`.
-fn new_points(basis: &Basis, seed: u64, have: &[&[Vec<f64>]]) -> Vec<Vec<f64>> {
-    chebyshev::collocation_points(basis, seed)
-        .into_iter()
-        .filter(|p| !have.iter().any(|h| h.iter().any(|o| same(o, p))))
-        .collect()
+/// The points of `cells` (their collocation points) not already in `have`
+/// nor duplicated among themselves.
+fn new_points(
+    cells: &[&Cell],
+    settings: &UqSettings,
+    have: &[&[Vec<f64>]],
+) -> Result<Vec<Vec<f64>>, HostError> {
+    let mut out: Vec<Vec<f64>> = Vec::new();
+    for c in cells {
+        for p in c.collocation(settings.seed, settings.nodes)? {
+            let known = have.iter().any(|h| h.iter().any(|o| element::same(o, &p)))
+                || out.iter().any(|o| element::same(o, &p));
+            if !known {
+                out.push(p);
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// The state of one round kept for the result.
 struct Fitted {
-    order: usize,
-    surrogates: [super::Surrogate; 2],
+    piecewise: Piecewise,
+    cells: Vec<Cell>,
     bounds: [Bounds; 2],
     mask: Option<stable::StableMask>,
     stability_note: String,
     nominal_unstable: [Option<Vec<bool>>; 2],
     verification: Option<Verification>,
+}
+
+impl Fitted {
+    /// Measures the round's surrogate on the verification samples.
+    fn measure(
+        &mut self,
+        nom: &super::Nominal,
+        interior: usize,
+        vp: &[Vec<f64>],
+        vs: &[SampleResult],
+    ) {
+        let (r0, r1) = (self.piecewise.rotor(0), self.piecewise.rotor(1));
+        self.verification = Some(verify::measure(
+            nom,
+            &nom.rho,
+            &[&r0, &r1],
+            &self.bounds,
+            interior,
+            vp,
+            vs,
+        ));
+    }
+}
+
+/// The refinement of the next round (module docs): the cells after it,
+/// the new collocation points, the new verification points, and its name;
+/// `Err(reason)` when nothing fits the budget.
+struct Refinement {
+    cells: Vec<Cell>,
+    points: Vec<Vec<f64>>,
+    verify: Vec<Vec<f64>>,
+    kind: &'static str,
+}
+
+/// The worst verified point: (rotor, γ, angle sample).
+fn worst(v: &Verification) -> Option<(usize, Vec<f64>, usize)> {
+    let mut best: Option<(f64, usize, &verify::At)> = None;
+    for (k, r) in v.rotors.iter().enumerate() {
+        for (e, at) in [
+            (r.eta_max_percent, &r.eta_at),
+            (r.amplitude_rel_max_percent, &r.amplitude_rel_at),
+        ] {
+            if let Some(at) = at {
+                if best.as_ref().is_none_or(|b| e > b.0) {
+                    best = Some((e, k, at));
+                }
+            }
+        }
+    }
+    best.map(|(_, k, at)| (k, at.gamma.clone(), at.sample))
+}
+
+/// Chooses the next round's refinement (module docs).
+#[allow(clippy::too_many_arguments)]
+fn refine(
+    settings: &UqSettings,
+    f: &Fitted,
+    points: &[Vec<f64>],
+    samples: &[SampleResult],
+    vset: Option<&(Vec<Vec<f64>>, Vec<SampleResult>)>,
+    budget: usize,
+) -> Result<Refinement, String> {
+    let cells = &f.cells;
+    let vp: &[Vec<f64>] = vset.map_or(&[], |v| &v.0);
+    let (k, g, j) = f
+        .verification
+        .as_ref()
+        .and_then(worst)
+        .ok_or_else(|| "no verified error to refine".to_string())?;
+    let e = f.piecewise.index_of(&g);
+    let cell = &cells[e];
+    let have: [&[Vec<f64>]; 2] = [points, vp];
+    let mut why = Vec::new();
+    if settings.split {
+        let sens = element::sensitivity(&f.piecewise.elements[e].surrogates[k], j);
+        let d = (0..sens.len())
+            .max_by(|&a, &b| sens[a].total_cmp(&sens[b]))
+            .unwrap_or(0);
+        // The kink of ρ_j(γ) located by every real sample in the cell.
+        let mut pts = Vec::new();
+        let mut vals = Vec::new();
+        for (p, s) in points.iter().zip(samples) {
+            if cell.contains(p) {
+                pts.push(p.clone());
+                vals.push(s.rho[k][j]);
+            }
+        }
+        if let Some((vpts, vs)) = vset {
+            for (p, s) in vpts.iter().zip(vs) {
+                if cell.contains(p) {
+                    pts.push(p.clone());
+                    vals.push(s.rho[k][j]);
+                }
+            }
+        }
+        let at = element::kink(cell, d, &pts, &vals);
+        let (a, b) = cell.split(d, at);
+        let np = new_points(&[&a, &b], settings, &have).map_err(|e| e.to_string())?;
+        if points.len() + np.len() <= budget {
+            let mut extra: Vec<Vec<f64>> = Vec::new();
+            for p in [a.centre(), b.centre()]
+                .into_iter()
+                .chain(cell.face_corners(d, at))
+            {
+                let known = points
+                    .iter()
+                    .chain(vp)
+                    .chain(&np)
+                    .chain(&extra)
+                    .any(|o| element::same(o, &p))
+                    || p.iter().all(|x| x.abs() < 1e-12);
+                if !known {
+                    extra.push(p);
+                }
+            }
+            let mut next = cells.clone();
+            next[e] = a;
+            next.insert(e + 1, b);
+            return Ok(Refinement {
+                cells: next,
+                points: np,
+                verify: extra,
+                kind: "split",
+            });
+        }
+        why.push(format!(
+            "a split of element {e} at gamma_{d} = {at:.4} would need {} more sweeps ({} in all, budget {budget})",
+            np.len(),
+            points.len() + np.len()
+        ));
+    }
+    if cell.order + 1 > MAX_ORDER {
+        why.push(format!(
+            "element {e} is at the largest order {}",
+            cell.order
+        ));
+        return Err(why.join("; "));
+    }
+    let mut up = cell.clone();
+    up.order += 1;
+    let np = new_points(&[&up], settings, &have).map_err(|e| e.to_string())?;
+    if points.len() + np.len() > budget {
+        why.push(format!(
+            "order {} would need {} more sweeps ({} in all, budget {budget})",
+            up.order,
+            np.len(),
+            points.len() + np.len()
+        ));
+        return Err(why.join("; "));
+    }
+    let mut next = cells.clone();
+    next[e] = up;
+    Ok(Refinement {
+        cells: next,
+        points: np,
+        verify: Vec::new(),
+        kind: "order",
+    })
 }
 
 /// Samples `curves` at `pts` on the nominal layouts; on a sector error the
@@ -193,8 +376,9 @@ pub fn run(
     let mut nom = nominal(space, settings)?;
     let t_nom = t0.elapsed().as_secs_f64();
     let n = space.dim();
-    let mut q = settings.order.unwrap_or_else(|| super::default_order(n));
-    let mut basis = Basis::new(n, q)?;
+    let q0 = settings.order.unwrap_or_else(|| super::default_order(n));
+    Basis::new(n, q0)?;
+    let mut cells = vec![Cell::whole(n, q0)];
     let mut t = Timings {
         nominal_s: t_nom,
         ..Timings::default()
@@ -211,9 +395,11 @@ pub fn run(
     let mut fell_back = false;
     let mut rounds: Vec<Round> = Vec::new();
     let mut best: Option<(usize, f64, Fitted)> = None;
-    let mut next = chebyshev::collocation_points(&basis, settings.seed);
+    let mut next = cells[0].collocation(settings.seed, settings.nodes)?;
+    let mut extra_verify: Vec<Vec<f64>> = Vec::new();
+    let mut kind = "initial";
     let mut budget = usize::MAX;
-    let stop_reason;
+    let mut stop_reason = String::new();
     let mut exhausted = false;
     loop {
         // Sweeps of the new collocation points.
@@ -255,15 +441,14 @@ pub fn run(
         t.samples_s += t1.elapsed().as_secs_f64();
         // Fit.
         let t2 = Instant::now();
-        let [s0, s1] = [0, 1].map(|r| fit_rotor(&basis, &points, &samples, r));
-        let surrogates = [s0?, s1?];
+        let piecewise = Piecewise::fit(&cells, &points, &samples)?;
         t.fit_s += t2.elapsed().as_secs_f64();
         // Bounds, over stable solutions unless asked otherwise.
         let t3 = Instant::now();
-        let mut fitted = bounds_of(&nom, &basis, &points, &samples, surrogates)?;
-        fitted.order = q;
+        let mut fitted = bounds_of(&nom, piecewise, &cells, &points, &samples)?;
         t.bounds_s += t3.elapsed().as_secs_f64();
-        // Verification: swept once, measured every round.
+        // Verification: swept once (and at the new points of every split),
+        // measured every round.
         let t5 = Instant::now();
         if let Some(interior) = settings.verify {
             if vset.is_none() {
@@ -278,25 +463,38 @@ pub fn run(
                 )?;
                 vset = Some((vp, vs));
             }
-            if let Some((vp, vs)) = &vset {
-                let mut v = verify::measure(
-                    &nom,
-                    &nom.rho,
-                    &fitted.surrogates,
-                    &fitted.bounds,
-                    interior,
-                    vp,
-                    vs,
-                );
-                t.verify_s += t5.elapsed().as_secs_f64();
+            if let Some((vp, vs)) = vset.as_mut() {
+                if !extra_verify.is_empty() {
+                    let es = super::run_samples_assessed(
+                        space,
+                        &nom,
+                        &settings.sweep,
+                        &extra_verify,
+                        &|_| {},
+                        !settings.include_unstable,
+                    )?;
+                    vp.append(&mut extra_verify);
+                    vs.extend(es);
+                    // The best round so far, on the grown set.
+                    if let Some(b) = best.as_mut() {
+                        b.2.measure(&nom, interior, vp, vs);
+                        b.1 =
+                            b.2.verification
+                                .as_ref()
+                                .map_or(f64::INFINITY, verified_error);
+                    }
+                }
+                fitted.measure(&nom, interior, vp, vs);
+            }
+            t.verify_s += t5.elapsed().as_secs_f64();
+            if let Some(v) = fitted.verification.as_mut() {
                 v.elapsed_s = t.verify_s;
-                fitted.verification = Some(v);
             }
         }
         let err = fitted.verification.as_ref().map(verified_error);
         rounds.push(Round {
-            order: q,
-            terms: basis.len(),
+            order: cells.iter().map(|c| c.order).max().unwrap_or(q0),
+            terms: cells.iter().map(|c| chebyshev::n_terms(n, c.order)).sum(),
             new_sweeps,
             sweeps: points.len(),
             rotors: fitted.verification.as_ref().map(|v| {
@@ -308,48 +506,48 @@ pub fn run(
                 })
             }),
             error_percent: err,
+            elements: cells.len(),
+            refinement: kind.to_string(),
+            verification_points: fitted.verification.as_ref().map_or(0, |v| v.points.len()),
         });
         let e = err.unwrap_or(f64::INFINITY);
+        // Next round? Refined from this round's cells (each round keeps
+        // every sweep so far); the result is the best round.
+        let step = match (settings.tol, err) {
+            (Some(tol), Some(e)) if e > tol => Some(
+                refine(settings, &fitted, &points, &samples, vset.as_ref(), budget)
+                    .map_err(|why| format!("verified error {e:.4} % > tol {tol} %; {why}")),
+            ),
+            (Some(tol), Some(e)) => {
+                stop_reason = format!("verified error {e:.4} % <= tol {tol} %");
+                None
+            }
+            _ => {
+                stop_reason = if settings.verify.is_none() {
+                    "one round: no verification set".to_string()
+                } else {
+                    "one round: no tolerance".to_string()
+                };
+                None
+            }
+        };
         if best.as_ref().is_none_or(|b| e < b.1) {
             best = Some((rounds.len() - 1, e, fitted));
         }
-        // Next round?
-        let (Some(tol), Some(e)) = (settings.tol, err) else {
-            stop_reason = if settings.verify.is_none() {
-                "one round: no verification set".to_string()
-            } else {
-                "one round: no tolerance".to_string()
-            };
-            break;
-        };
-        if e <= tol {
-            stop_reason = format!("verified error {e:.4} % <= tol {tol} %");
-            break;
+        match step {
+            None => break,
+            Some(Err(why)) => {
+                exhausted = true;
+                stop_reason = why;
+                break;
+            }
+            Some(Ok(r)) => {
+                cells = r.cells;
+                next = r.points;
+                extra_verify = r.verify;
+                kind = r.kind;
+            }
         }
-        if q + 1 > MAX_ORDER {
-            exhausted = true;
-            stop_reason = format!("verified error {e:.4} % > tol {tol} % at the largest order {q}");
-            break;
-        }
-        let nb = Basis::new(n, q + 1)?;
-        let have: Vec<&[Vec<f64>]> = match &vset {
-            Some((vp, _)) => vec![&points, vp],
-            None => vec![&points],
-        };
-        let np = new_points(&nb, settings.seed, &have);
-        if points.len() + np.len() > budget {
-            exhausted = true;
-            stop_reason = format!(
-                "verified error {e:.4} % > tol {tol} %; order {} would need {} more sweeps ({} in all, budget {budget})",
-                q + 1,
-                np.len(),
-                points.len() + np.len()
-            );
-            break;
-        }
-        q += 1;
-        basis = nb;
-        next = np;
     }
     let Some((chosen, best_err, f)) = best else {
         return Err(HostError::Pai {
@@ -369,14 +567,16 @@ pub fn run(
     }
     t.nominal_solve_s = t4.elapsed().as_secs_f64();
     let Fitted {
-        order,
-        surrogates,
+        piecewise,
+        cells,
         mut bounds,
         mask,
         stability_note,
         nominal_unstable,
         verification,
     } = f;
+    let order = piecewise.max_order();
+    let surrogates = piecewise.elements[0].surrogates.clone();
     widen_where(&mut bounds, &nom.rho, &nominal_unstable);
     stable::widen_by_samples(&mut bounds, &nom.layouts, &samples);
     if settings.exact_nominal {
@@ -388,7 +588,7 @@ pub fn run(
         budget_sweeps: budget,
         chosen_round: chosen,
         final_order: order,
-        elements: 1,
+        elements: cells.len(),
         tolerance_met: met,
         budget_exhausted: exhausted && !met,
         stop_reason,
@@ -408,6 +608,7 @@ pub fn run(
         points,
         samples,
         surrogates,
+        piecewise,
         bounds,
         verification,
         stable: mask,
@@ -418,15 +619,72 @@ pub fn run(
     })
 }
 
-/// The surrogates' bounds, restricted to stable solutions when the nominal
-/// was assessed (`nom.unstable` set).
+/// The bounds of every element ([`element_bounds`]), merged
+/// ([`element::merge`]).
 fn bounds_of(
     nom: &super::Nominal,
-    basis: &Basis,
+    piecewise: Piecewise,
+    cells: &[Cell],
     points: &[Vec<f64>],
     samples: &[SampleResult],
-    surrogates: [super::Surrogate; 2],
 ) -> Result<Fitted, HostError> {
+    let mut parts = Vec::new();
+    let mut notes = Vec::new();
+    let mut nominal_unstable: [Option<Vec<bool>>; 2] = [None, None];
+    for el in &piecewise.elements {
+        let local = el.local_points(points);
+        let own: Vec<SampleResult>;
+        let subset: &[SampleResult] = if el.samples.len() == samples.len() {
+            samples
+        } else {
+            own = el.samples.iter().map(|&i| samples[i].clone()).collect();
+            &own
+        };
+        let holds_nominal = el.cell.contains(&vec![0.0; el.cell.lo.len()]);
+        let (b, m, note, nu) = element_bounds(nom, &el.surrogates, &local, subset, holds_nominal)?;
+        if !note.is_empty() {
+            notes.push(note);
+        }
+        if nu.iter().any(|u| u.is_some()) {
+            nominal_unstable = nu;
+        }
+        parts.push((b, m));
+    }
+    let any_note = !notes.is_empty();
+    let (bounds, mask) = element::merge(parts);
+    Ok(Fitted {
+        piecewise,
+        cells: cells.to_vec(),
+        bounds,
+        mask: if any_note { None } else { mask },
+        stability_note: notes.first().cloned().unwrap_or_default(),
+        nominal_unstable,
+        verification: None,
+    })
+}
+
+/// One element's bounds and stability mask, with the stability note and
+/// the nominal's unstable angle samples.
+type ElementBounds = (
+    [Bounds; 2],
+    Option<stable::StableMask>,
+    String,
+    [Option<Vec<bool>>; 2],
+);
+
+/// The bounds of one element's surrogates (in its local coordinates, with
+/// its samples at `points`), restricted to stable solutions when the
+/// nominal was assessed (`nom.unstable` set); `holds_nominal`: the
+/// nominal (γ = 0) is in the element, so where it is stable a stable
+/// solution exists there.
+fn element_bounds(
+    nom: &super::Nominal,
+    surrogates: &[super::Surrogate; 2],
+    points: &[Vec<f64>],
+    samples: &[SampleResult],
+    holds_nominal: bool,
+) -> Result<ElementBounds, HostError> {
+    let basis = surrogates[0].basis();
     let mut bounds = [0, 1].map(|r| {
         let (lo, hi) = surrogates[r].bounds();
         Bounds {
@@ -448,14 +706,14 @@ fn bounds_of(
             points,
             samples,
             &nom.layouts,
-            &surrogates,
+            surrogates,
             &mut bounds,
         ) {
             Ok(Some(mut m)) => {
-                // The nominal is in the box: where it is stable, a stable
-                // solution exists.
+                // The nominal is in the element: where it is stable, a
+                // stable solution exists.
                 for k in 0..2 {
-                    if let Some(u) = &nominal_unstable[k] {
+                    if let Some(u) = nominal_unstable[k].as_ref().filter(|_| holds_nominal) {
                         for (s, &un) in m.stable[k].iter_mut().zip(u) {
                             *s |= !un;
                         }
@@ -478,13 +736,5 @@ fn bounds_of(
             }
         }
     }
-    Ok(Fitted {
-        order: basis.order(),
-        surrogates,
-        bounds,
-        mask,
-        stability_note,
-        nominal_unstable,
-        verification: None,
-    })
+    Ok((bounds, mask, stability_note, nominal_unstable))
 }

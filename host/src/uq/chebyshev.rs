@@ -43,6 +43,52 @@ pub fn chebyshev_nodes(m: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Zeros-and-ends nodes (Chebyshev–Lobatto, the extrema of T_{m−1}):
+/// cos(kπ/(m−1)), k = 0 … m−1 (descending, ±1 included; m ≥ 2).
+pub fn lobatto_nodes(m: usize) -> Vec<f64> {
+    if m < 2 {
+        return vec![0.0; m];
+    }
+    (0..m)
+        .map(|k| (k as f64 * std::f64::consts::PI / (m - 1) as f64).cos())
+        .collect()
+}
+
+/// The node family of the collocation grid (`uq --nodes`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Nodes {
+    /// Zeros of T_m ([`chebyshev_nodes`], the paper's): the outermost
+    /// node is cos(π/(2m)) < 1, so the corners of the box are extrapolated.
+    #[default]
+    Gauss,
+    /// Chebyshev–Lobatto points ([`lobatto_nodes`]): the ends ±1 are
+    /// nodes, so the corners are collocation candidates.
+    Lobatto,
+}
+
+impl Nodes {
+    /// The m nodes of this family.
+    pub fn nodes(self, m: usize) -> Vec<f64> {
+        match self {
+            Nodes::Gauss => chebyshev_nodes(m),
+            Nodes::Lobatto => lobatto_nodes(m),
+        }
+    }
+
+    /// Parses `gauss` or `lobatto`.
+    pub fn parse(s: &str) -> Result<Self, HostError> {
+        match s {
+            "gauss" => Ok(Nodes::Gauss),
+            "lobatto" => Ok(Nodes::Lobatto),
+            other => Err(HostError::InvalidOption {
+                option: "--nodes",
+                message: format!("expected `gauss` or `lobatto`, got `{other}`"),
+            }),
+        }
+    }
+}
+
 /// The total-degree basis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Basis {
@@ -180,11 +226,17 @@ pub fn node_order(n: usize, q: usize) -> usize {
     m
 }
 
-/// The 2n̂ collocation points (see the module docs), deterministic in `seed`.
+/// The 2n̂ collocation points (see the module docs), deterministic in `seed`,
+/// from the zeros of T_m ([`Nodes::Gauss`]).
 pub fn collocation_points(basis: &Basis, seed: u64) -> Vec<Vec<f64>> {
+    collocation_points_with(basis, seed, Nodes::Gauss)
+}
+
+/// [`collocation_points`] on the tensor grid of the node family `family`.
+pub fn collocation_points_with(basis: &Basis, seed: u64, family: Nodes) -> Vec<Vec<f64>> {
     let (n, q) = (basis.dim(), basis.order());
     let m = node_order(n, q);
-    let nodes = chebyshev_nodes(m);
+    let nodes = family.nodes(m);
     let total = m.pow(n as u32);
     let need = 2 * basis.len();
     let point = |mut k: usize| -> Vec<f64> {

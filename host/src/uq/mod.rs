@@ -19,9 +19,10 @@
 //!    the nominal and the collocation samples (each where it is stable,
 //!    [`stable::widen_by_samples`]), and back to (ω1, r) for the lower and
 //!    upper curves;
-//! 8. with a tolerance ([`UqSettings::tol`]), steps 2–4 and 6 again at a
-//!    higher order while the verified error exceeds it, within a budget
-//!    of sweeps ([`adapt`]).
+//! 8. with a tolerance ([`UqSettings::tol`]), steps 2–4 and 6 again while
+//!    the verified error exceeds it, within a budget of sweeps
+//!    ([`adapt`]): the box split into elements ([`element`], multi-element
+//!    Chebyshev) or an element's order raised.
 //!
 //! [`ism`] is the interval scanning method (tensor grid, envelope, error
 //! ratio η), with a resumable checkpoint for large grids.
@@ -29,6 +30,7 @@
 pub mod adapt;
 pub mod chebyshev;
 pub mod checkpoint;
+pub mod element;
 pub mod exact;
 pub mod indicator;
 pub mod interval;
@@ -113,6 +115,13 @@ pub struct UqSettings {
     /// Budget of collocation sweeps over all adaptive rounds (`--budget`);
     /// `None`: [`adapt::default_budget`] of the first round's.
     pub budget: Option<usize>,
+    /// Adaptive rounds split the box into elements ([`element`]) before
+    /// raising an order (`--no-split` turns it off: order only). Default
+    /// `true`.
+    pub split: bool,
+    /// The node family of the collocation grids (`--nodes`). Default
+    /// [`chebyshev::Nodes::Gauss`].
+    pub nodes: chebyshev::Nodes,
 }
 
 impl Default for UqSettings {
@@ -128,6 +137,8 @@ impl Default for UqSettings {
             include_unstable: false,
             tol: None,
             budget: None,
+            split: true,
+            nodes: chebyshev::Nodes::default(),
         }
     }
 }
@@ -323,14 +334,19 @@ pub struct UqResult {
     pub space: IntervalModel,
     /// Nominal response and layouts.
     pub nominal: Nominal,
-    /// The basis order q.
+    /// The basis order q (the largest over the elements, `piecewise`).
     pub order: usize,
     /// The collocation points γ.
     pub points: Vec<Vec<f64>>,
     /// Per collocation point: ρ for both rotors.
     pub samples: Vec<SampleResult>,
-    /// Surrogates, r_h then r_l.
+    /// Surrogates, r_h then r_l, of the first element (in its local
+    /// coordinate; the whole box when it is not split: see `piecewise`).
     pub surrogates: [Surrogate; 2],
+    /// Every element of the (possibly split) box and its surrogates
+    /// ([`element::Piecewise`]; one element over [−1, 1]^n unless an
+    /// adaptive round split it).
+    pub piecewise: element::Piecewise,
     /// Bounds, r_h then r_l: the surrogate's, widened to hold the nominal
     /// and the collocation samples.
     pub bounds: [Bounds; 2],

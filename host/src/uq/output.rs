@@ -181,6 +181,26 @@ pub struct UqDoc {
     /// both metrics, the chosen round, and whether the budget ran out.
     #[serde(skip_deserializing)]
     pub adaptivity: Option<super::adapt::Adaptivity>,
+    /// The surrogate's elements (sub-boxes of [−1, 1]^n, each with its own
+    /// Chebyshev collocation; one over the whole box unless an adaptive
+    /// round split it, [`super::element`]). Absent in older files.
+    #[serde(default, skip_deserializing)]
+    pub elements: Vec<ElementDoc>,
+}
+
+/// One surrogate element in `uq.json` (`elements[]`).
+#[derive(Debug, Serialize)]
+pub struct ElementDoc {
+    /// Lower corner in γ.
+    pub gamma_lo: Vec<f64>,
+    /// Upper corner in γ.
+    pub gamma_hi: Vec<f64>,
+    /// Surrogate order q.
+    pub order: usize,
+    /// Basis terms n̂.
+    pub terms: usize,
+    /// Collocation samples fitted (those inside the element).
+    pub samples: usize,
 }
 
 /// Largest band width per sector of rotor `k` \[m\].
@@ -296,6 +316,18 @@ pub fn uq_doc(res: &UqResult, case: Option<u32>, seed: u64) -> UqDoc {
         stability_note: res.stability_note.clone(),
         indicator: res.indicator.as_ref().map(|b| b.doc()),
         adaptivity: Some(res.adaptivity.clone()),
+        elements: res
+            .piecewise
+            .elements
+            .iter()
+            .map(|e| ElementDoc {
+                gamma_lo: e.cell.lo.clone(),
+                gamma_hi: e.cell.hi.clone(),
+                order: e.cell.order,
+                terms: e.surrogates[0].basis().len(),
+                samples: e.samples.len(),
+            })
+            .collect(),
     }
 }
 

@@ -78,6 +78,21 @@ pub fn verification_points(n: usize, interior: usize, exclude: &[Vec<f64>]) -> V
     pts
 }
 
+/// A surrogate of one rotor's radii over the box: ρ̃ at every angle sample
+/// at γ. The verification measures any of them: one Chebyshev element
+/// ([`Surrogate`]) or the multi-element surrogate of a split box
+/// ([`super::element::RotorPiecewise`]).
+pub trait RhoAt: Sync {
+    /// ρ̃ at every angle sample at `gamma` ∈ [−1, 1]^n.
+    fn rho_at(&self, gamma: &[f64]) -> Vec<f64>;
+}
+
+impl RhoAt for Surrogate {
+    fn rho_at(&self, gamma: &[f64]) -> Vec<f64> {
+        self.eval(gamma)
+    }
+}
+
 /// Where an error maximum occurs.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct At {
@@ -210,7 +225,7 @@ pub fn amplitude_errors(l: &PaiLayout, rho_s: &[f64], rho: &[f64]) -> Vec<Option
 pub fn rotor_error(
     k: usize,
     l: &PaiLayout,
-    sur: &Surrogate,
+    sur: &(impl RhoAt + ?Sized),
     bounds: &Bounds,
     points: &[Vec<f64>],
     rhos: &[&[f64]],
@@ -230,7 +245,7 @@ pub fn rotor_error(
         max_outside_percent: 0.0,
     };
     for (i, (g, rho)) in points.iter().zip(rhos).enumerate() {
-        let rs = sur.eval(g);
+        let rs = sur.rho_at(g);
         let skip = |j: usize| {
             unstable
                 .get(i)
@@ -297,7 +312,7 @@ pub fn verify(
     let mut v = measure(
         nom,
         nominal_rho,
-        surrogates,
+        &[&surrogates[0], &surrogates[1]],
         bounds,
         interior,
         &pts,
@@ -315,7 +330,7 @@ pub fn verify(
 pub fn measure(
     nom: &Nominal,
     nominal_rho: &[Vec<f64>; 2],
-    surrogates: &[Surrogate; 2],
+    surrogates: &[&dyn RhoAt; 2],
     bounds: &[Bounds; 2],
     interior: usize,
     pts: &[Vec<f64>],
@@ -334,7 +349,7 @@ pub fn measure(
         };
         let mut unstable = vec![mask(nom.unstable.as_ref(), &nominal_rho[k])];
         unstable.extend(samples.iter().map(|s| mask(s.unstable.as_ref(), &s.rho[k])));
-        rotor_error(k, l, &surrogates[k], &bounds[k], &all, &rhos, &unstable)
+        rotor_error(k, l, surrogates[k], &bounds[k], &all, &rhos, &unstable)
     });
     Verification {
         interior,
