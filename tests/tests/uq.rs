@@ -424,11 +424,12 @@ fn bad_input_is_reported_clearly() {
 
 #[test]
 fn a_sample_curve_that_cannot_be_made_single_valued_fails_the_run() {
-    // e2 ± 60 %: at γ = −1 the first peak never reaches any level the
-    // nominal curve's sectors could share, even with automatic origins.
+    // e1 ± 60 %: no origin sees the second hump single-valued both for
+    // e1 × 0.4 and for the shallow unstable branch of e1 × 1.6, even with
+    // automatic origins at different heights (tests/tests/uq_topology.rs).
     let space = IntervalModel::new(
         RotorParams::REFERENCE,
-        vec![Uncertain::new(Field::E2, 0.6).unwrap()],
+        vec![Uncertain::new(Field::E1, 0.6).unwrap()],
     )
     .unwrap();
     let e = uq::run_uq(&space, &UqSettings::default(), &|_, _| {}).unwrap_err();

@@ -228,11 +228,21 @@ fn e1_40_percent_gives_continuous_bounds_that_hold_direct_sweeps() {
 }
 
 /// `uq --uncertain e1=60%`, the issue's interval: the box holds samples
-/// whose rub bands merge (dip floor 0.264 mm at e1 × 1.6) and samples
-/// whose second peak stays at 0.198 mm (e1 × 0.4): no level r0 is crossed
-/// equally often by all of them except below every dip, where one sector
-/// holds both humps and is not single-valued at the second fold. Does not
-/// hold yet (issue 13): run with `--ignored`.
+/// whose dip floor reaches 0.264 mm (e1 × 1.6) and samples whose second
+/// peak stays at 0.198 mm (e1 × 0.4), so no common level r0 has four
+/// crossings; origins at different heights give every sample the same
+/// five sectors (as for e1 from 0.4 to 1.0 above), but no single origin
+/// sees the second hump single-valued for all of them: the samples above
+/// e1 × 1.3 have a shallow unstable middle branch (scaled slope ≈ 0.5)
+/// that turns back from any origin below ≈ 0.19 mm at 1040 rad/s, while
+/// the hump of e1 × 0.4 lies below 0.198 mm (scanned: no origin in
+/// 960–1085 rad/s × 0.10–0.20 mm works for e1 × {0.4, …, 1.6}). One
+/// element over the whole box therefore cannot hold it; split at γ = 0
+/// (box splitting, issue 13's multi-element Chebyshev) the lower half
+/// needs origins at different heights (shown above) and the upper half has
+/// a common level (dip floors ≤ 0.264 mm, second peaks ≥ 0.327 mm, first
+/// peaks ≥ 0.298 mm). Does not hold with one element: run with
+/// `--ignored`.
 #[test]
 #[ignore]
 fn e1_60_percent_gives_continuous_bounds_that_hold_direct_sweeps() {
@@ -302,7 +312,6 @@ fn bounds_hold_the_nominal_in_all_nine_cases() {
     }
 }
 
-
 /// `uq` over e1 from 0.4 to 1.0 times its nominal (nominal 0.7 × e1,
 /// β = 3/7): the box holds samples that do not rub at the second peak
 /// (0.198 mm at e1 × 0.4, against δ = 0.28 mm) and samples whose dip
@@ -346,4 +355,3 @@ fn e1_low() -> &'static UqResult {
         uq::run_uq(&space, &UqSettings::default(), &|_, _| {}).unwrap()
     })
 }
-

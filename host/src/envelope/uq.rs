@@ -82,7 +82,11 @@ pub(super) fn rub_sectors(
     let lo: Vec<f64> = rho_lo.iter().map(|v| (v - guard).max(0.0)).collect();
     let hi: Vec<f64> = rho_hi.iter().map(|v| v + guard).collect();
     let ok = |j: usize| stable.is_none_or(|s| s.get(j).copied().unwrap_or(true));
-    let step = if n >= 2 { alpha[n - 1] - alpha[n - 2] } else { 0.0 };
+    let step = if n >= 2 {
+        alpha[n - 1] - alpha[n - 2]
+    } else {
+        0.0
+    };
     let extrapolate = |v: &[f64], a: usize, b: usize| 2.0 * v[a] - v[b];
     let mut out = Vec::new();
     let mut j = 0;

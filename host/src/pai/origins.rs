@@ -414,9 +414,18 @@ fn layout_at_heights(
         for v in &nodes {
             let inside = v.iter().filter(|p| p.0 >= wa && p.0 <= wb);
             let e = if above {
-                inside.fold((f64::NEG_INFINITY, 0.0), |m, p| if p.1 > m.0 { (p.1, p.0) } else { m })
+                inside.fold((f64::NEG_INFINITY, 0.0), |m, p| {
+                    if p.1 > m.0 {
+                        (p.1, p.0)
+                    } else {
+                        m
+                    }
+                })
             } else {
-                inside.fold((f64::INFINITY, 0.0), |m, p| if p.1 < m.0 { (p.1, p.0) } else { m })
+                inside.fold(
+                    (f64::INFINITY, 0.0),
+                    |m, p| if p.1 < m.0 { (p.1, p.0) } else { m },
+                )
             };
             if !e.0.is_finite() {
                 return Err(fail(format!(

@@ -259,12 +259,7 @@ pub(crate) fn polar(origin: &SectorParams, omega: f64, r: f64, above: bool) -> (
 /// [−3π/2, π/2) below (a crossing on the boundary piece to the left lies
 /// near ±π, and may lie beyond it). A point at the origin's own ordinate
 /// takes the angle of [`polar`].
-pub(crate) fn polar_sloped(
-    origin: &SectorParams,
-    omega: f64,
-    r: f64,
-    above: bool,
-) -> (f64, f64) {
+pub(crate) fn polar_sloped(origin: &SectorParams, omega: f64, r: f64, above: bool) -> (f64, f64) {
     let (theta, rho) = origin.to_polar(omega, r);
     let y = (r - origin.r0) * origin.a_scale;
     if y == 0.0 {

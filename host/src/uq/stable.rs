@@ -285,6 +285,9 @@ pub fn widen_by_samples(
     }
 }
 
+/// (sector, regains stability) of a fold tip.
+type TipKind = (usize, bool);
+
 /// The loci of the samples' fold tips in rotor `k`'s layout: the located
 /// change points (g, ρ) ([`change_point`]) of every sample whose change
 /// points are placed, grouped by sector and by kind (where the path loses
@@ -299,7 +302,7 @@ pub fn fold_tip_loci(
 ) -> Vec<Vec<(f64, f64)>> {
     let r_of = |p: &PathPoint| if k == 0 { p.2 } else { p.1 };
     // (sector, kind) -> tips.
-    let mut groups: Vec<((usize, bool), Vec<(f64, f64)>)> = Vec::new();
+    let mut groups: Vec<(TipKind, Vec<(f64, f64)>)> = Vec::new();
     for s in samples {
         let Some(st) = s.unstable.as_ref() else {
             continue;
