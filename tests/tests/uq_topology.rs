@@ -355,3 +355,79 @@ fn e1_low() -> &'static UqResult {
         uq::run_uq(&space, &UqSettings::default(), &|_, _| {}).unwrap()
     })
 }
+
+/// `envelope export --from-uq DIR` of a run whose origins lie at different
+/// heights ([`e1_low`]): the envelope rebuilt from the run's files
+/// (`uq.json` with its per-sector `r0_origins`, `bounds.csv`,
+/// `indicator.csv`) equals the one built from the run in memory. Checked at
+/// every angle sample of the nominal and of each collocation sample (points
+/// on and near the band edges) and on a grid over the band, by the
+/// envelope's own check: the same verdict, margins within 1e-15 m (the
+/// files hold the numbers to the last bit; the closing ray of a sector is
+/// one uniform step past its last sample in both). With one `r0` per rotor
+/// the sectors of the lower origins were placed at the first origin's
+/// height.
+#[test]
+fn envelope_from_the_run_directory_equals_the_in_memory_one_for_origins_at_different_heights() {
+    use dualrub::core::envelope::Precision;
+    use dualrub::envelope::{from_uq_dir, from_uq_result, UqEnvelopeOptions};
+    let res = e1_low();
+    assert!(!res.nominal.layouts[0].is_level());
+    let dir = std::env::temp_dir().join(format!("dualrub-topo-uqdir-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let doc = uq::output::uq_doc(res, None, 0);
+    std::fs::write(dir.join("uq.json"), serde_json::to_string(&doc).unwrap()).unwrap();
+    std::fs::write(dir.join("bounds.csv"), uq::output::bounds_csv(res)).unwrap();
+    if let Some(t) = &res.indicator {
+        std::fs::write(dir.join(uq::indicator::FILE), t.csv()).unwrap();
+    }
+    let opts = UqEnvelopeOptions {
+        precision: Precision::F64,
+        rotors: vec![Rotor::Hp, Rotor::Lp],
+        samples: 64,
+    };
+    let mem = from_uq_result(res, &opts).unwrap();
+    let files = from_uq_dir(&dir, &opts);
+    std::fs::remove_dir_all(&dir).ok();
+    let files = files.unwrap();
+    assert_eq!(mem.guard_bands, files.guard_bands);
+    let (mut compared, mut differ) = (0usize, Vec::new());
+    for (k, rotor) in [Rotor::Hp, Rotor::Lp].into_iter().enumerate() {
+        let id = dualrub::core::envelope::BandId::new(rotor, dualrub::core::envelope::Kind::Rub);
+        let (a, b) = (mem.band(id).unwrap(), files.band(id).unwrap());
+        let l = &res.nominal.layouts[k];
+        let mut pts: Vec<(f64, f64)> = Vec::new();
+        for rho in std::iter::once(&res.nominal.rho[k]).chain(res.samples.iter().map(|s| &s.rho[k]))
+        {
+            pts.extend((0..l.len()).map(|j| l.to_cartesian(j, rho[j])));
+        }
+        let (w_lo, w_hi) = pts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.0), b.max(p.0))
+            });
+        let r_hi = pts.iter().map(|p| p.1).fold(0.0, f64::max);
+        for i in 0..=60 {
+            for m in 0..=40 {
+                let w = w_lo + (w_hi - w_lo) * i as f64 / 60.0;
+                pts.push((w, 1.2 * r_hi * m as f64 / 40.0));
+            }
+        }
+        for (w, r) in pts {
+            let (va, vb) = (a.check(w, r), b.check(w, r));
+            let ((a1, a2), (b1, b2)) = (va.distances(), vb.distances());
+            compared += 1;
+            if va.code() != vb.code() || (a1 - b1).abs() > 1e-15 || (a2 - b2).abs() > 1e-15 {
+                differ.push((rotor, w, r, va, vb));
+            }
+        }
+    }
+    assert!(compared > 10_000, "{compared}");
+    // A point exactly on an edge may go either way by round-off.
+    assert!(
+        differ.len() <= 2,
+        "{} differ, e.g. {:?}",
+        differ.len(),
+        &differ[..differ.len().min(3)]
+    );
+}

@@ -57,6 +57,55 @@ pub(super) fn pai_sector(
     }
 }
 
+/// The sectors of one PAI part (origin ω0, r0 and the layout's A) from its
+/// angle samples `alpha` and bounds ρ_lo, ρ_hi ([`rub_sectors`]); the one
+/// route of the in-memory result ([`band_from_uq`]) and of a run's
+/// directory ([`super::uq_dir`]). When the layout's origins lie at
+/// different heights (`level` false), neighbouring sectors meet on a
+/// sloped line, where both edge cells can miss a point of the line by
+/// round-off; the part then starts 1e-9 rad before its first sample (the
+/// first sample's bounds repeated).
+pub(super) fn part_sectors(
+    (omega0, r0, a_scale): (f64, f64, f64),
+    alpha: &[f64],
+    (rho_lo, rho_hi): (&[f64], &[f64]),
+    alpha_end: f64,
+    stable: Option<&[bool]>,
+    guard: f64,
+    level: bool,
+) -> Vec<SectorData> {
+    if level || alpha.is_empty() {
+        return rub_sectors(
+            omega0, r0, a_scale, alpha, rho_lo, rho_hi, alpha_end, stable, guard,
+        );
+    }
+    let first = |v: &[f64]| {
+        let mut w = Vec::with_capacity(v.len() + 1);
+        w.push(v[0]);
+        w.extend_from_slice(v);
+        w
+    };
+    let mut a = first(alpha);
+    a[0] = alpha[0] - 1e-9 * (alpha_end - alpha[0]).signum();
+    let st = stable.filter(|s| !s.is_empty()).map(|s| {
+        let mut w = Vec::with_capacity(s.len() + 1);
+        w.push(s[0]);
+        w.extend_from_slice(s);
+        w
+    });
+    rub_sectors(
+        omega0,
+        r0,
+        a_scale,
+        &a,
+        &first(rho_lo),
+        &first(rho_hi),
+        alpha_end,
+        st.as_deref(),
+        guard,
+    )
+}
+
 /// The sectors of one PAI part from its uniform angle samples `alpha`
 /// (path order) and bounds, widened by the guard band `guard` (ρ units:
 /// ρ_lo − guard, clamped at 0, and ρ_hi + guard) and, where `stable` is
@@ -164,30 +213,16 @@ pub fn band_from_uq(res: &crate::uq::UqResult, rotor: Rotor) -> Result<BandData,
         };
         let n = part.samples;
         let step = (part.alpha_end - part.alpha_start) / n as f64;
-        let mut alpha: Vec<f64> = (0..n).map(|i| part.alpha_start + i as f64 * step).collect();
-        let (mut lo, mut hi) = (lo.to_vec(), hi.to_vec());
-        let mut st = stable.and_then(|s| s.get(part.offset..part.offset + n).map(<[bool]>::to_vec));
-        if !layout.is_level() && n > 0 {
-            // Origins at different heights: neighbouring sectors meet on a
-            // sloped line, where both edge cells can miss a point of the
-            // line by round-off; the part starts 1e-9 rad before α_start.
-            alpha.insert(0, part.alpha_start - 1e-9 * step.signum());
-            lo.insert(0, lo[0]);
-            hi.insert(0, hi[0]);
-            if let Some(s) = st.as_mut() {
-                s.insert(0, s[0]);
-            }
-        }
-        sectors.extend(rub_sectors(
-            part.omega0,
-            part.r0,
-            layout.a_scale,
+        let alpha: Vec<f64> = (0..n).map(|i| part.alpha_start + i as f64 * step).collect();
+        let st = stable.and_then(|s| s.get(part.offset..part.offset + n));
+        sectors.extend(part_sectors(
+            (part.omega0, part.r0, layout.a_scale),
             &alpha,
-            &lo,
-            &hi,
+            (lo, hi),
             part.alpha_end,
-            st.as_deref(),
+            st,
             guard,
+            layout.is_level(),
         ));
     }
     Ok(BandData {
@@ -206,6 +241,22 @@ pub fn healthy_band_for_uq(
     space: &crate::uq::IntervalModel,
     rotor: Rotor,
     r0: f64,
+    a_scale: f64,
+    samples: usize,
+) -> Result<BandData, HostError> {
+    healthy_band_at_levels(space, rotor, &[r0], a_scale, samples)
+}
+
+/// [`healthy_band_for_uq`] with the first of `levels` (polar-origin
+/// ordinates r0 \[m\], tried in order) that every linear response crosses
+/// like the nominal. The healthy band's polar layout is its own: when the
+/// rub layout's origins lie at different heights (`r0_origins`), no single
+/// one of them need suit all linear responses, and the others are tried.
+/// The error is the last level's when none does.
+pub fn healthy_band_at_levels(
+    space: &crate::uq::IntervalModel,
+    rotor: Rotor,
+    levels: &[f64],
     a_scale: f64,
     samples: usize,
 ) -> Result<BandData, HostError> {
@@ -254,10 +305,24 @@ pub fn healthy_band_for_uq(
         .zip(&curves)
         .map(|(n, c)| (n.as_str(), c.as_slice()))
         .collect();
-    Ok(BandData {
-        id: BandId::new(rotor, Kind::Healthy),
-        sectors: polar_sectors(&list, r0, a_scale, samples)?,
-    })
+    let mut last = None;
+    for &r0 in levels {
+        match polar_sectors(&list, r0, a_scale, samples) {
+            Ok(sectors) => {
+                return Ok(BandData {
+                    id: BandId::new(rotor, Kind::Healthy),
+                    sectors,
+                })
+            }
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.unwrap_or_else(|| HostError::EnvelopeBuild {
+        message: format!(
+            "healthy band of {}: no polar-origin level given",
+            rotor.name()
+        ),
+    }))
 }
 
 /// Options of [`from_uq_case`] and `from_uq_dir`.
@@ -309,8 +374,20 @@ pub fn from_uq_result(
             .map_or((model.params().delta, DEFAULT_A_SCALE), |s| {
                 (s.r0, s.a_scale)
             });
+        let mut levels = vec![r0];
+        for s in &rub.sectors {
+            if !levels.contains(&s.r0) {
+                levels.push(s.r0);
+            }
+        }
         bands.push(rub);
-        bands.push(healthy_band_for_uq(space, rotor, r0, a, opts.samples)?);
+        bands.push(healthy_band_at_levels(
+            space,
+            rotor,
+            &levels,
+            a,
+            opts.samples,
+        )?);
     }
     let mut set = EnvelopeSet::new(opts.precision, bands)?;
     if let Some(g) = crate::uq::guard_band_rho(res) {

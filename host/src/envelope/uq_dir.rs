@@ -10,7 +10,7 @@ use dualrub_core::envelope::{BandId, Kind, Rotor};
 use dualrub_core::Field;
 use serde::Deserialize;
 
-use super::uq::{healthy_band_for_uq, rub_sectors, UqEnvelopeOptions};
+use super::uq::{healthy_band_at_levels, part_sectors, UqEnvelopeOptions};
 use super::{BandData, EnvelopeSet};
 use crate::error::HostError;
 use crate::pai::{curve_name, rotor_of_curve};
@@ -101,13 +101,13 @@ pub fn read_bounds_csv(text: &str) -> Result<BoundsByPart, String> {
 /// Envelopes from the output directory of any `dualrub uq` run:
 /// `DIR/bounds.csv` (columns `rotor, origin, alpha, rho_lo, rho_hi` and
 /// optionally `sample`, per angle sample: `read_bounds_csv`) and
-/// `DIR/uq.json` ([`UqDoc`]: per rotor `r0`, `a_scale`, `omega0` of the
+/// `DIR/uq.json` ([`UqDoc`]: per rotor `r0` (per sector `r0_origins`), `a_scale`, `omega0` of the
 /// layouts; the nominal `parameters` and the `uncertain` list). The rub
 /// envelope per rotor is the surrogate bounds (sectors closed at α_end, one
 /// uniform step past the last sample: `pai_sector`), widened by the
 /// verified guard band (`guard_band_rho` of uq.json) and without the angle
 /// samples whose `stable` is false (`rub_sectors`); the healthy band is
-/// rebuilt from the interval model as for `--case` ([`healthy_band_for_uq`]).
+/// rebuilt from the interval model as for `--case` ([`healthy_band_at_levels`]).
 ///
 /// As [`super::from_uq_result`]: each rub band's guard band (format v2) is
 /// `guard_band_rho` / A of its rotor, and with the HP rotor the predicted
@@ -151,6 +151,7 @@ pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, 
             .find(|l| rotor_of_curve(l.rotor) == Some(rotor))
             .ok_or_else(|| bad(format!("uq.json has no layout for {name}")))?;
         let (r0, a_scale) = (layout.r0, layout.a_scale);
+        let level = layout.r0_origins.iter().all(|&v| v == r0);
         let mut sectors = Vec::new();
         for (k, &w0) in layout.omega0.iter().enumerate() {
             let part = rows
@@ -169,26 +170,31 @@ pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, 
                 .unwrap_or(0.0);
             let lo: Vec<f64> = part.iter().map(|r| r[1]).collect();
             let hi: Vec<f64> = part.iter().map(|r| r[2]).collect();
-            sectors.extend(rub_sectors(
-                w0,
-                r0,
-                a_scale,
+            let r0k = layout.r0_origins.get(k).copied().unwrap_or(r0);
+            sectors.extend(part_sectors(
+                (w0, r0k, a_scale),
                 &alpha,
-                &lo,
-                &hi,
+                (&lo, &hi),
                 end,
                 stable.get(&(name.to_string(), k)).map(|v| v.as_slice()),
                 guard,
+                level,
             ));
         }
         bands.push(BandData {
             id: BandId::new(rotor, Kind::Rub),
             sectors,
         });
-        bands.push(healthy_band_for_uq(
+        let mut levels = vec![r0];
+        for &v in &layout.r0_origins {
+            if !levels.contains(&v) {
+                levels.push(v);
+            }
+        }
+        bands.push(healthy_band_at_levels(
             &space,
             rotor,
-            r0,
+            &levels,
             a_scale,
             opts.samples,
         )?);

@@ -75,8 +75,14 @@ pub struct LayoutDoc {
     /// `r_h` or `r_l`.
     #[serde(deserialize_with = "de::curve")]
     pub rotor: KnownName,
-    /// Origin ordinate r0 \[m\].
+    /// Origin ordinate r0 \[m\] (of the first origin when the origins lie
+    /// at different heights: `r0_origins`).
     pub r0: f64,
+    /// Origin ordinate r0 per sector \[m\], in the order of `omega0` (all
+    /// equal to `r0` unless the origins lie at different heights). Absent
+    /// in runs before 2026-12-18: then every sector has `r0`.
+    #[serde(default)]
+    pub r0_origins: Vec<f64>,
     /// Amplification [rad/s per metre].
     pub a_scale: f64,
     /// Origin speeds ω0 [rad/s].
@@ -247,6 +253,7 @@ pub fn uq_doc(res: &UqResult, case: Option<u32>, seed: u64) -> UqDoc {
                 LayoutDoc {
                     rotor: curve_name(l.rotor),
                     r0: l.r0,
+                    r0_origins: l.parts.iter().map(|p| p.r0).collect(),
                     a_scale: l.a_scale,
                     omega0: l.parts.iter().map(|p| p.omega0).collect(),
                     samples: l.parts.iter().map(|p| p.samples).collect(),
