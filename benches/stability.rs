@@ -6,7 +6,9 @@
 //! Instruction counts (load-independent): with `STABILITY_ONCE=1` the
 //! binary runs the default sweep and its stability post-pass once, outside
 //! criterion, e.g.
-//! `STABILITY_ONCE=1 valgrind --tool=callgrind --toggle-collect='*stability_pass*' target/release/deps/stability-<hash> --bench`.
+//! `STABILITY_ONCE=1 RAYON_NUM_THREADS=1 valgrind --tool=callgrind --toggle-collect='*stability_pass*' target/release/deps/stability-<hash> --bench`
+//! (the post-pass runs on rayon: `--toggle-collect` follows only the
+//! calling thread, hence one thread; the instruction count is the same).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dualrub::continuation::{sweep, Silent, SweepSettings};
