@@ -8,7 +8,7 @@
 //! criterion, e.g.
 //! `STABILITY_ONCE=1 RAYON_NUM_THREADS=1 valgrind --tool=callgrind --toggle-collect='*stability_pass*' target/release/deps/stability-<hash> --bench`
 //! (the post-pass runs on rayon: `--toggle-collect` follows only the
-//! calling thread, hence one thread; the instruction count is the same).
+//! calling thread, hence one thread; the count is the same to 1e-5).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dualrub::continuation::{sweep, Silent, SweepSettings};

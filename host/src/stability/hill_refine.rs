@@ -5,8 +5,8 @@
 
 use super::*;
 
-/// What both refinements work from: the current iterate (s, unit x) and
-/// T(s) factorised at a shift, with the blocks of T'(s) when asked for.
+/// T factorised at a shift (`t` holds the factors) and, when asked for,
+/// the blocks of T' there: what both refinements solve with.
 struct Factorised {
     t: Vec<C64>,
     lu: ComplexLu,
