@@ -357,20 +357,21 @@ fn e1_low() -> &'static UqResult {
 }
 
 /// `envelope export --from-uq DIR` of a run whose origins lie at different
-/// heights ([`e1_low`]): the envelope rebuilt from the run's files
-/// (`uq.json` with its per-sector `r0_origins`, `bounds.csv`,
-/// `indicator.csv`) equals the one built from the run in memory. Checked at
-/// every angle sample of the nominal and of each collocation sample (points
-/// on and near the band edges) and on a grid over the band, by the
-/// envelope's own check: the same verdict, margins within 1e-15 m (the
-/// files hold the numbers to the last bit; the closing ray of a sector is
-/// one uniform step past its last sample in both). With one `r0` per rotor
-/// the sectors of the lower origins were placed at the first origin's
-/// height.
+/// heights ([`e1_low`]): the rub band rebuilt from the run's files
+/// (`uq.json` with its per-sector `r0_origins`, `bounds.csv`) equals the
+/// one built from the run in memory ([`band_from_uq`]). Checked at every
+/// angle sample of the nominal and of each collocation sample (points on
+/// and near the band edges) and on a grid over the band, by the envelope's
+/// own check: the same verdict, margins within 1e-15 m (the files hold the
+/// numbers to the last bit). With one `r0` per rotor the sectors of the
+/// lower origins were placed at the first origin's height. The whole
+/// export needs a healthy band too, and the linear responses of this box
+/// (e1 × 0.4 … 1.0) cross no single level alike: both routes fail with the
+/// same error, which names the level and the curve.
 #[test]
 fn envelope_from_the_run_directory_equals_the_in_memory_one_for_origins_at_different_heights() {
     use dualrub::core::envelope::Precision;
-    use dualrub::envelope::{from_uq_dir, from_uq_result, UqEnvelopeOptions};
+    use dualrub::envelope::{from_uq_dir, from_uq_result, rub_band_from_uq_dir, UqEnvelopeOptions};
     let res = e1_low();
     assert!(!res.nominal.layouts[0].is_level());
     let dir = std::env::temp_dir().join(format!("dualrub-topo-uqdir-{}", std::process::id()));
@@ -386,15 +387,25 @@ fn envelope_from_the_run_directory_equals_the_in_memory_one_for_origins_at_diffe
         rotors: vec![Rotor::Hp, Rotor::Lp],
         samples: 64,
     };
-    let mem = from_uq_result(res, &opts).unwrap();
-    let files = from_uq_dir(&dir, &opts);
+    let whole = (from_uq_result(res, &opts), from_uq_dir(&dir, &opts));
+    let files: Vec<_> = [Rotor::Hp, Rotor::Lp]
+        .into_iter()
+        .map(|r| rub_band_from_uq_dir(&dir, r))
+        .collect();
     std::fs::remove_dir_all(&dir).ok();
-    let files = files.unwrap();
-    assert_eq!(mem.guard_bands, files.guard_bands);
+    match whole {
+        (Ok(_), Ok(_)) => {}
+        (Err(a), Err(b)) => {
+            let (a, b) = (a.to_string(), b.to_string());
+            assert!(a.contains("crosses r0"), "{a}");
+            assert!(b.ends_with(&a) || b.contains(&a), "{b} / {a}");
+        }
+        (a, b) => panic!("the routes disagree: {:?} / {:?}", a.err(), b.err()),
+    }
     let (mut compared, mut differ) = (0usize, Vec::new());
     for (k, rotor) in [Rotor::Hp, Rotor::Lp].into_iter().enumerate() {
-        let id = dualrub::core::envelope::BandId::new(rotor, dualrub::core::envelope::Kind::Rub);
-        let (a, b) = (mem.band(id).unwrap(), files.band(id).unwrap());
+        let a = band_from_uq(res, rotor).unwrap();
+        let b = files[k].as_ref().unwrap();
         let l = &res.nominal.layouts[k];
         let mut pts: Vec<(f64, f64)> = Vec::new();
         for rho in std::iter::once(&res.nominal.rho[k]).chain(res.samples.iter().map(|s| &s.rho[k]))

@@ -45,7 +45,7 @@ pub use uq::{
     band_from_uq, from_uq_case, from_uq_result, healthy_band_at_levels, healthy_band_for_uq,
     UqEnvelopeOptions,
 };
-pub use uq_dir::from_uq_dir;
+pub use uq_dir::{from_uq_dir, rub_band_from_uq_dir};
 
 pub use crate::pai::polyline::{origin_speeds, split_at_level, Part};
 

@@ -145,46 +145,9 @@ pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, 
     let mut guards = Vec::new();
     for &rotor in &opts.rotors {
         let name = curve_name(rotor);
-        let layout = doc
-            .layouts
-            .iter()
-            .find(|l| rotor_of_curve(l.rotor) == Some(rotor))
-            .ok_or_else(|| bad(format!("uq.json has no layout for {name}")))?;
+        let layout = layout_of(&doc, rotor).map_err(&bad)?;
         let (r0, a_scale) = (layout.r0, layout.a_scale);
-        let level = layout.r0_origins.iter().all(|&v| v == r0);
-        let mut sectors = Vec::new();
-        for (k, &w0) in layout.omega0.iter().enumerate() {
-            let part = rows
-                .get(&(name.to_string(), k))
-                .ok_or_else(|| bad(format!("bounds.csv has no samples of {name} sector {k}")))?;
-            let alpha: Vec<f64> = part.iter().map(|r| r[0]).collect();
-            let end = match alpha.as_slice() {
-                [.., a, b] => 2.0 * b - a,
-                _ => return Err(bad(format!("{name} sector {k}: fewer than 2 samples"))),
-            };
-            let guard = doc
-                .guard_band_rho
-                .as_ref()
-                .and_then(|g| g.get(name))
-                .copied()
-                .unwrap_or(0.0);
-            let lo: Vec<f64> = part.iter().map(|r| r[1]).collect();
-            let hi: Vec<f64> = part.iter().map(|r| r[2]).collect();
-            let r0k = layout.r0_origins.get(k).copied().unwrap_or(r0);
-            sectors.extend(part_sectors(
-                (w0, r0k, a_scale),
-                &alpha,
-                (&lo, &hi),
-                end,
-                stable.get(&(name.to_string(), k)).map(|v| v.as_slice()),
-                guard,
-                level,
-            ));
-        }
-        bands.push(BandData {
-            id: BandId::new(rotor, Kind::Rub),
-            sectors,
-        });
+        bands.push(rub_band(&doc, &rows, &stable, rotor).map_err(&bad)?);
         let mut levels = vec![r0];
         for &v in &layout.r0_origins {
             if !levels.contains(&v) {
@@ -216,6 +179,80 @@ pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, 
             .map_err(|e| bad(format!("{file}: {e}")))?;
     }
     Ok(set)
+}
+
+/// The layout of `rotor` in a run's `uq.json`.
+fn layout_of(doc: &UqDoc, rotor: Rotor) -> Result<&crate::uq::output::LayoutDoc, String> {
+    doc.layouts
+        .iter()
+        .find(|l| rotor_of_curve(l.rotor) == Some(rotor))
+        .ok_or_else(|| format!("uq.json has no layout for {}", curve_name(rotor)))
+}
+
+/// The rub band of `rotor` from a run's documents: one part per origin
+/// (`omega0`, its `r0_origins` height), the angle samples and bounds of
+/// `bounds.csv`, widened by the guard band, unstable samples left out
+/// ([`part_sectors`], as [`super::band_from_uq`] does in memory).
+fn rub_band(
+    doc: &UqDoc,
+    rows: &BoundsByPart,
+    stable: &StableByPart,
+    rotor: Rotor,
+) -> Result<BandData, String> {
+    let name = curve_name(rotor);
+    let layout = layout_of(doc, rotor)?;
+    let (r0, a_scale) = (layout.r0, layout.a_scale);
+    let level = layout.r0_origins.iter().all(|&v| v == r0);
+    let mut sectors = Vec::new();
+    for (k, &w0) in layout.omega0.iter().enumerate() {
+        let part = rows
+            .get(&(name.to_string(), k))
+            .ok_or_else(|| format!("bounds.csv has no samples of {name} sector {k}"))?;
+        let alpha: Vec<f64> = part.iter().map(|r| r[0]).collect();
+        let end = match alpha.as_slice() {
+            [.., a, b] => 2.0 * b - a,
+            _ => return Err(format!("{name} sector {k}: fewer than 2 samples")),
+        };
+        let guard = doc
+            .guard_band_rho
+            .as_ref()
+            .and_then(|g| g.get(name))
+            .copied()
+            .unwrap_or(0.0);
+        let lo: Vec<f64> = part.iter().map(|r| r[1]).collect();
+        let hi: Vec<f64> = part.iter().map(|r| r[2]).collect();
+        let r0k = layout.r0_origins.get(k).copied().unwrap_or(r0);
+        sectors.extend(part_sectors(
+            (w0, r0k, a_scale),
+            &alpha,
+            (&lo, &hi),
+            end,
+            stable.get(&(name.to_string(), k)).map(|v| v.as_slice()),
+            guard,
+            level,
+        ));
+    }
+    Ok(BandData {
+        id: BandId::new(rotor, Kind::Rub),
+        sectors,
+    })
+}
+
+/// The rub band of `rotor` from the output directory of a `dualrub uq` run
+/// (`DIR/uq.json` and `DIR/bounds.csv`), as [`from_uq_dir`] builds it,
+/// without the healthy band.
+pub fn rub_band_from_uq_dir(dir: &Path, rotor: Rotor) -> Result<BandData, HostError> {
+    let read = |name: &str| {
+        let path = dir.join(name);
+        crate::input::read_text_capped(&path, crate::input::UQ_TEXT_MAX_BYTES)
+    };
+    let bad = |message: String| HostError::EnvelopeBuild {
+        message: format!("UQ run in `{}`: {message}", dir.display()),
+    };
+    let doc: UqDoc =
+        serde_json::from_str(&read("uq.json")?).map_err(|e| bad(format!("uq.json: {e}")))?;
+    let (rows, stable) = read_bounds_csv_stable(&read("bounds.csv")?).map_err(bad)?;
+    rub_band(&doc, &rows, &stable, rotor).map_err(bad)
 }
 
 #[cfg(test)]
