@@ -115,16 +115,9 @@ pub fn read_bounds_csv(text: &str) -> Result<BoundsByPart, String> {
 /// `indicator` object ([`crate::uq::indicator::read_csv`]); an older run
 /// without it gives no table.
 pub fn from_uq_dir(dir: &Path, opts: &UqEnvelopeOptions) -> Result<EnvelopeSet, HostError> {
-    let read = |name: &str| {
-        let path = dir.join(name);
-        crate::input::read_text_capped(&path, crate::input::UQ_TEXT_MAX_BYTES)
-    };
-    let bad = |message: String| HostError::EnvelopeBuild {
-        message: format!("UQ run in `{}`: {message}", dir.display()),
-    };
-    let doc: UqDoc =
-        serde_json::from_str(&read("uq.json")?).map_err(|e| bad(format!("uq.json: {e}")))?;
-    let (rows, stable) = read_bounds_csv_stable(&read("bounds.csv")?).map_err(bad)?;
+    let read = |name: &str| read_in(dir, name);
+    let bad = |message: String| bad_in(dir, message);
+    let (doc, rows, stable) = read_run(dir)?;
     // The interval model, for the healthy band.
     let mut params = dualrub_core::RotorParams::REFERENCE;
     for (k, v) in &doc.parameters {
@@ -242,17 +235,30 @@ fn rub_band(
 /// (`DIR/uq.json` and `DIR/bounds.csv`), as [`from_uq_dir`] builds it,
 /// without the healthy band.
 pub fn rub_band_from_uq_dir(dir: &Path, rotor: Rotor) -> Result<BandData, HostError> {
-    let read = |name: &str| {
-        let path = dir.join(name);
-        crate::input::read_text_capped(&path, crate::input::UQ_TEXT_MAX_BYTES)
-    };
-    let bad = |message: String| HostError::EnvelopeBuild {
+    let (doc, rows, stable) = read_run(dir)?;
+    rub_band(&doc, &rows, &stable, rotor).map_err(|m| bad_in(dir, m))
+}
+
+/// File `name` of the run directory `dir` (size-capped).
+fn read_in(dir: &Path, name: &str) -> Result<String, HostError> {
+    crate::input::read_text_capped(&dir.join(name), crate::input::UQ_TEXT_MAX_BYTES)
+}
+
+/// An envelope-build error about the run in `dir`.
+fn bad_in(dir: &Path, message: String) -> HostError {
+    HostError::EnvelopeBuild {
         message: format!("UQ run in `{}`: {message}", dir.display()),
-    };
-    let doc: UqDoc =
-        serde_json::from_str(&read("uq.json")?).map_err(|e| bad(format!("uq.json: {e}")))?;
-    let (rows, stable) = read_bounds_csv_stable(&read("bounds.csv")?).map_err(bad)?;
-    rub_band(&doc, &rows, &stable, rotor).map_err(bad)
+    }
+}
+
+/// A run directory's `uq.json` and `bounds.csv` (bounds and stable flags
+/// per part).
+fn read_run(dir: &Path) -> Result<(UqDoc, BoundsByPart, StableByPart), HostError> {
+    let doc: UqDoc = serde_json::from_str(&read_in(dir, "uq.json")?)
+        .map_err(|e| bad_in(dir, format!("uq.json: {e}")))?;
+    let (rows, stable) =
+        read_bounds_csv_stable(&read_in(dir, "bounds.csv")?).map_err(|m| bad_in(dir, m))?;
+    Ok((doc, rows, stable))
 }
 
 #[cfg(test)]
