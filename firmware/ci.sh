@@ -112,7 +112,7 @@ fi
 
 if [ "${FIRMWARE_COMPARE:-1}" != 0 ]; then
   say "compare with the host (dualrub solve / dualrub envelope check)"
-  (cd .. && DUALRUB_FIRMWARE_OUT="$log" cargo test -q -p dualrub-tests \
+  (cd .. && DUALRUB_FIRMWARE_OUT="$log" cargo test -q --workspace \
      --test envelope_firmware -- --include-ignored --nocapture)
 fi
 say "ok"

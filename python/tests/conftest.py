@@ -14,6 +14,10 @@ REPO = Path(__file__).resolve().parents[2]
 # not results: excluded from the equality checks.
 TIMING_KEYS = {"elapsed_s", "ism_elapsed_s", "surrogate_elapsed_s", "timings"}
 
+# Samples per variable of the case-2 ISM that the Python, Dask and CLI
+# routes are compared on (case 2 has one variable).
+ISM_SAMPLES = 11
+
 
 def cli_path() -> Path:
     p = os.environ.get("DUALRUB_CLI")
@@ -46,9 +50,13 @@ def strip(doc, drop=()):
 
 @pytest.fixture(scope="session")
 def cli_ism_case2(tmp_path_factory):
-    """`dualrub ism --case 2` (21 samples) output directory."""
+    """`dualrub ism --case 2 --samples ISM_SAMPLES` output directory.
+
+    11 samples, not the CLI's default 21: the equality checks of the
+    Python and Dask routes against the CLI do not depend on the count,
+    and each 21-sample ISM cost CI about 7 s (five of them ran)."""
     d = tmp_path_factory.mktemp("cli_ism2")
-    run_cli("ism", "--case", "2", "--out", d, "--no-plots", "--no-checkpoint")
+    run_cli("ism", "--case", "2", "--samples", ISM_SAMPLES, "--out", d, "--no-plots", "--no-checkpoint")
     return json.loads((d / "ism.json").read_text())
 
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import dualrub
-from conftest import run_cli, strip
+from conftest import ISM_SAMPLES, run_cli, strip
 
 REF = dualrub.Rotor.reference()
 
@@ -105,10 +105,10 @@ def test_uq_uncertain_dict_equals_cli(tmp_path):
 
 
 def test_ism_case2_equals_cli(tmp_path, cli_ism_case2):
-    r = dualrub.ism(REF, case=2, out=tmp_path, plots=False)
+    r = dualrub.ism(REF, case=2, samples=ISM_SAMPLES, out=tmp_path, plots=False)
     drop = ("checkpoint",)
     assert strip(r.info, drop) == strip(cli_ism_case2, drop)
-    assert r.info["computed"] == 21 and r.info["resumed"] == 0
+    assert r.info["computed"] == ISM_SAMPLES and r.info["resumed"] == 0
 
 
 def test_envelope_from_uq_equals_cli_export_and_check(tmp_path):

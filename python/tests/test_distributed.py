@@ -18,7 +18,7 @@ distributed = pytest.importorskip("distributed")
 import dualrub
 import dualrub.distributed as dd
 from ckpt import record_indices
-from conftest import run_cli, strip
+from conftest import ISM_SAMPLES, run_cli, strip
 
 REF = dualrub.Rotor.reference()
 HERE = Path(__file__).resolve().parent
@@ -50,12 +50,12 @@ def test_distributed_uq_case2_equals_cli(client, tmp_path, cli_uq_case2):
 
 
 def test_distributed_ism_case2_equals_cli(client, tmp_path, cli_ism_case2):
-    r = dd.ism(REF, case=2, samples=21, client=client, out=tmp_path, plots=False)
+    r = dd.ism(REF, case=2, samples=ISM_SAMPLES, client=client, out=tmp_path, plots=False)
     on_disk = json.loads((tmp_path / "ism.json").read_text())
     assert on_disk == r.info
     assert strip(r.info, DROP) == strip(cli_ism_case2, DROP)
-    assert r.info["computed"] == 21 and r.info["resumed"] == 0
-    _once_each(tmp_path / "ism.checkpoint", 21)
+    assert r.info["computed"] == ISM_SAMPLES and r.info["resumed"] == 0
+    _once_each(tmp_path / "ism.checkpoint", ISM_SAMPLES)
 
 
 def test_worker_killed_mid_run(client, tmp_path, cli_ism_case2):
@@ -67,7 +67,7 @@ def test_worker_killed_mid_run(client, tmp_path, cli_ism_case2):
 
     def run():
         try:
-            result["r"] = dd.ism(REF, case=2, samples=21, client=client, out=tmp_path, plots=False, batch_size=1)
+            result["r"] = dd.ism(REF, case=2, samples=ISM_SAMPLES, client=client, out=tmp_path, plots=False, batch_size=1)
         except BaseException as e:  # reported below
             result["e"] = e
 
@@ -88,8 +88,8 @@ def test_worker_killed_mid_run(client, tmp_path, cli_ism_case2):
     assert "e" not in result, result.get("e")
     done_at_kill = result["r"].info
     assert strip(done_at_kill, DROP) == strip(cli_ism_case2, DROP)
-    assert done_at_kill["computed"] == 21
-    _once_each(ck, 21)
+    assert done_at_kill["computed"] == ISM_SAMPLES
+    _once_each(ck, ISM_SAMPLES)
     # The killed worker was replaced by its nanny.
     deadline = time.time() + 60
     while len(client.scheduler_info()["workers"]) < 2 and time.time() < deadline:
@@ -116,15 +116,15 @@ def test_client_killed_and_rerun_resumes(tmp_path, cli_ism_case2):
     finally:
         p.wait(60)
     before = record_indices(ck)
-    assert 4 <= len(before) < 21, len(before)
+    assert 4 <= len(before) < ISM_SAMPLES, len(before)
     assert not (out / "ism.json").exists()
     r = subprocess.run(cmd, cwd=HERE, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-3000:]
     info = json.loads((out / "ism.json").read_text())
     assert info["resumed"] == len(before)
-    assert info["computed"] == 21 - len(before)
+    assert info["computed"] == ISM_SAMPLES - len(before)
     assert strip(info, DROP) == strip(cli_ism_case2, DROP)
-    _once_each(ck, 21)
+    _once_each(ck, ISM_SAMPLES)
 
 
 def test_guided_batches_cover_every_sample_once():
