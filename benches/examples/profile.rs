@@ -6,7 +6,12 @@
 //! linear guess, repeated), `sweep` (the default 0–1500 rad/s sweep),
 //! `periodic` (the periodic sub-problem: e2 = 0, δ = 2.6e-4, 300–1500 rad/s),
 //! `uq` (the sweep of one UQ / ISM sample: the reference rotor with the UQ
-//! step cap, `dualrub::uq::uq_sweep_settings`).
+//! step cap, `dualrub::uq::uq_sweep_settings`), `sample` (one assessed UQ
+//! sample sweep, `dualrub::uq::sample_sweep_assessed`: the sweep, its curve
+//! and the Hill verdicts of its unstable stretches, as `dualrub cases`
+//! repeats it; arguments `sample REPS CASE γ…`, default case 2 at γ = 0.3;
+//! profile it alone with `RAYON_NUM_THREADS=1 valgrind --tool=callgrind
+//! --toggle-collect='dualrub::uq::sample::sample_sweep_assessed*'`).
 
 use dualrub::continuation::{sweep, Silent, SweepSettings};
 use dualrub_benches::periodic_model;
@@ -73,6 +78,36 @@ fn main() {
                     b.stats.continuation_points,
                     b.stats.newton_iterations,
                     b.stats.factorisations
+                );
+            }
+        }
+        "sample" => {
+            let case: u32 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(2);
+            let vars = dualrub::uq::case(case).expect("case");
+            let n = vars.len();
+            let mut gamma: Vec<f64> = args[4.min(args.len())..]
+                .iter()
+                .map(|s| s.parse().expect("gamma"))
+                .collect();
+            gamma.resize(n, 0.3);
+            let space = dualrub::uq::IntervalModel::new(*model.params(), vars).expect("space");
+            let settings = dualrub::uq::UqSettings::default();
+            let nom = dualrub::uq::nominal(&space, &settings).expect("nominal");
+            for _ in 0..reps {
+                let s = dualrub::uq::sample_sweep_assessed(
+                    &space,
+                    &nom,
+                    &settings.sweep,
+                    black_box(&gamma),
+                    true,
+                )
+                .expect("sample");
+                let st = s.unstable.as_deref().unwrap_or(&[]);
+                eprintln!(
+                    "case {case} gamma {gamma:?}: {} curve bands, {} unstable stretches {:?}",
+                    s.rub_bands.len(),
+                    st.len(),
+                    st.iter().map(|x| (x.from.0, x.to.0)).collect::<Vec<_>>()
                 );
             }
         }

@@ -30,7 +30,15 @@ pub(super) struct Engine<'m> {
     /// Largest jump of dω/ds seen across one contact event (starts at
     /// 0.01, only grows): bounds how far dω/ds can move over m events.
     pub(super) event_jump: f64,
+    /// The last row of the bordered matrix whose LU factors `bordered` and
+    /// `piv` hold (`None` while `bordered` holds an unfactored matrix):
+    /// the chord start of [`Engine::on_segment_near`].
+    factored_row: Option<Vec<f64>>,
 }
+
+/// Chord iterations on held factors before [`Engine::correct_from`]
+/// factorises afresh.
+const CHORD_MAX: u32 = 4;
 
 /// A converged corrector: the scaled state and the tangent there.
 pub(super) struct Corrected {
@@ -84,6 +92,7 @@ impl<'m> Engine<'m> {
             factorisations: 0,
             trig: Vec::new(),
             event_jump: 0.01,
+            factored_row: None,
         }
     }
 
@@ -178,6 +187,7 @@ impl<'m> Engine<'m> {
         let (u, omega) = self.unscale(y);
         check_speed(omega)?;
         self.prepare(omega, true)?;
+        self.factored_row = None;
         let mut sys = self.ws.condensed_system();
         sys.residual_jacobian(&u, &mut self.g, &mut self.jac);
         sys.omega_derivative(&u, &mut self.gw);
@@ -194,12 +204,20 @@ impl<'m> Engine<'m> {
         Ok(())
     }
 
+    /// LU-factorises the bordered matrix built by [`Engine::bordered_at`]
+    /// (last row `row`) in place; `None` if singular.
+    fn factor(&mut self, row: &[f64]) -> Option<()> {
+        lu::factor(&mut self.bordered, NB, &mut self.piv).ok()?;
+        self.factorisations += 1;
+        self.factored_row = Some(row.to_vec());
+        Some(())
+    }
+
     /// Unit tangent at ỹ (oriented along `prev`).
     pub(super) fn tangent(&mut self, y: &[f64], prev: &[f64]) -> Result<Vec<f64>, CoreError> {
         self.bordered_at(y, prev)?;
-        lu::factor(&mut self.bordered, NB, &mut self.piv)
-            .map_err(|_| CoreError::SingularJacobian { iteration: 0 })?;
-        self.factorisations += 1;
+        self.factor(prev)
+            .ok_or(CoreError::SingularJacobian { iteration: 0 })?;
         let mut t = vec![0.0; NB];
         t[NQ] = 1.0;
         lu::solve(&self.bordered, NB, &self.piv, &mut t);
@@ -229,15 +247,30 @@ impl<'m> Engine<'m> {
         settings: &SweepSettings,
         exact_tangent: bool,
     ) -> Option<Corrected> {
-        let mut y = yp.to_vec();
+        self.correct_from(yp, yp, tau, settings, exact_tangent, 0)
+    }
+
+    /// The corrector of [`Engine::correct`] on the hyperplane ⟂ `tau`
+    /// through `yp`, started at `y` (on or near the path), after `done`
+    /// chord iterations spent before it; the iteration cap counts from
+    /// there.
+    fn correct_from(
+        &mut self,
+        y: &[f64],
+        yp: &[f64],
+        tau: &[f64],
+        settings: &SweepSettings,
+        exact_tangent: bool,
+        done: u32,
+    ) -> Option<Corrected> {
+        let mut y = y.to_vec();
         let mut last = f64::INFINITY;
         let mut refactor = true;
         let mut factorisations = 0u32;
         for it in 1..=settings.corrector_iterations {
             if refactor {
                 self.bordered_at(&y, tau).ok()?;
-                lu::factor(&mut self.bordered, NB, &mut self.piv).ok()?;
-                self.factorisations += 1;
+                self.factor(tau)?;
                 factorisations += 1;
             } else {
                 self.residual_at(&y).ok()?;
@@ -263,27 +296,104 @@ impl<'m> Engine<'m> {
             }
             last = step;
             if step <= settings.tolerance * (1.0 + inf_norm(&y)) {
-                if exact_tangent {
-                    self.bordered_at(&y, tau).ok()?;
-                    lu::factor(&mut self.bordered, NB, &mut self.piv).ok()?;
-                    self.factorisations += 1;
-                }
-                let mut t = vec![0.0; NB];
-                t[NQ] = 1.0;
-                lu::solve(&self.bordered, NB, &self.piv, &mut t);
-                normalise(&mut t);
-                if !t.iter().all(|v| v.is_finite()) {
-                    return None;
-                }
-                return Some(Corrected {
-                    y,
-                    tangent: t,
-                    iterations: it as u32,
-                    factorisations,
-                });
+                return self.converged(y, tau, exact_tangent, done + it as u32, factorisations);
             }
         }
         None
+    }
+
+    /// The corrector's result at the converged `y`: the tangent from a
+    /// fresh factorisation there (`exact_tangent`) or from the held factors.
+    fn converged(
+        &mut self,
+        y: Vec<f64>,
+        tau: &[f64],
+        exact_tangent: bool,
+        iterations: u32,
+        factorisations: u32,
+    ) -> Option<Corrected> {
+        if exact_tangent {
+            self.bordered_at(&y, tau).ok()?;
+            self.factor(tau)?;
+        }
+        let mut t = vec![0.0; NB];
+        t[NQ] = 1.0;
+        lu::solve(&self.bordered, NB, &self.piv, &mut t);
+        normalise(&mut t);
+        if !t.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        Some(Corrected {
+            y,
+            tangent: t,
+            iterations,
+            factorisations,
+        })
+    }
+
+    /// [`Engine::on_segment`] started at `start` (a point near the path
+    /// point sought, e.g. interpolated between two path points of the
+    /// segment that bracket it) instead of the predictor y0 + s t0, and
+    /// first iterated on the factors the engine holds when they are of a
+    /// bordered matrix with last row `t0` (the exact tangent's at a nearby
+    /// point of this segment): chord iterations while they contract as the
+    /// corrector's own do (each correction ≤ 0.3 × the previous one), up
+    /// to [`CHORD_MAX`]; then fresh factorisations as in
+    /// [`Engine::correct`]. The point meets the same convergence test, on
+    /// the same hyperplane, and its tangent is exact (a fresh factorisation
+    /// there), so it is the path point of [`Engine::on_segment`] to the
+    /// corrector's tolerance.
+    pub(super) fn on_segment_near(
+        &mut self,
+        y0: &[f64],
+        t0: &[f64],
+        s: f64,
+        start: &[f64],
+        settings: &SweepSettings,
+    ) -> Option<Corrected> {
+        let yp: Vec<f64> = y0.iter().zip(t0).map(|(a, t)| a + s * t).collect();
+        let mut y = start.to_vec();
+        let mut done = 0u32;
+        let mut chord = None;
+        if self.factored_row.as_deref() == Some(t0) {
+            let mut last = f64::INFINITY;
+            while done < CHORD_MAX {
+                if self.residual_at(&y).is_err() {
+                    break;
+                }
+                self.iterations += 1;
+                done += 1;
+                let c: f64 = (0..NB).map(|i| t0[i] * (y[i] - yp[i])).sum();
+                for i in 0..NQ {
+                    self.rhs[i] = -self.g[i];
+                }
+                self.rhs[NQ] = -c;
+                lu::solve(&self.bordered, NB, &self.piv, &mut self.rhs);
+                let step = inf_norm(&self.rhs);
+                if !step.is_finite() || step > last {
+                    break;
+                }
+                for (yi, d) in y.iter_mut().zip(&self.rhs) {
+                    *yi += d;
+                }
+                if step <= settings.tolerance * (1.0 + inf_norm(&y)) {
+                    chord = Some(y.clone());
+                    break;
+                }
+                if step > 0.3 * last {
+                    break;
+                }
+                last = step;
+            }
+        }
+        let mut c = match chord {
+            Some(y) => self.converged(y, t0, true, done, 0)?,
+            None => self.correct_from(&y, &yp, t0, settings, true, done)?,
+        };
+        if dot(&c.tangent, t0) < 0.0 {
+            c.tangent.iter_mut().for_each(|v| *v = -*v);
+        }
+        Some(c)
     }
 
     /// The path point at arc distance `s` from `y0` along the segment with

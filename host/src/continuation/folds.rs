@@ -23,7 +23,9 @@ pub(super) struct Sample {
 /// an event by a jump, so the segment is split recursively (at the middle
 /// of the events predicted from the grid gaps r − δ of the two ends,
 /// interpolated linearly) until no interval holds events at more than one
-/// place: this finds fold pairs narrower than a step.
+/// place: this finds fold pairs narrower than a step. Each sample point is
+/// started between its two bracketing samples, on the factors already
+/// held ([`Engine::on_segment_near`]).
 pub(super) fn segment_samples(
     eng: &mut Engine<'_>,
     (y0, t0): (&[f64], &[f64]),
@@ -75,7 +77,16 @@ pub(super) fn segment_samples(
                 m = 0.5 * (lo_s + hi.s);
             }
             budget -= 1;
-            if let Some(c) = eng.on_segment(y0, t0, m, settings) {
+            // Started between the two bracketing samples (both on the
+            // path), on the factors of the last one's exact tangent.
+            let f = (m - lo_s) / (hi.s - lo_s);
+            let start: Vec<f64> = out[out.len() - 1]
+                .y
+                .iter()
+                .zip(&hi.y)
+                .map(|(a, b)| a + f * (b - a))
+                .collect();
+            if let Some(c) = eng.on_segment_near(y0, t0, m, &start, settings) {
                 let g_m = eng.grid_gaps(&c.y);
                 stack.push((hi, g_hi));
                 stack.push((

@@ -471,6 +471,22 @@ pub fn analyse(model: &RotorModel, omega1: f64, u: &[f64]) -> Result<Stability, 
     Ok(Tracker::homotopy(model, &op)?.stability(&op))
 }
 
+/// The stability verdict alone (`analyse(model, omega1, u)?.stable`) at
+/// less cost where the point is a saddle: det T(0) < 0 means an odd number
+/// of positive real exponents (module docs), so the point is unstable
+/// whatever the families do, and the contact homotopy (most of
+/// [`analyse`]'s cost) is skipped; otherwise the full analysis decides.
+/// Used for the one-verdict-per-segment assessment of UQ samples
+/// ([`crate::uq::stable::unstable_stretches`]), whose middle branches
+/// between two folds are such saddles.
+pub fn is_stable(model: &RotorModel, omega1: f64, u: &[f64]) -> Result<bool, HostError> {
+    let op = operator_at(model, omega1, u)?;
+    if op.kernel_norm() > 0.0 && op.det_sign(0.0, 1.0).is_some_and(|(sign, _)| sign < 0.0) {
+        return Ok(false);
+    }
+    Ok(Tracker::homotopy(model, &op)?.stability(&op).stable)
+}
+
 /// Number of unknowns of the condensed Hill problem and harmonics used.
 pub const HILL_SIZE: (usize, usize) = (HILL_LEN, HILL_HARMONICS);
 

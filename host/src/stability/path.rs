@@ -131,6 +131,43 @@ mod tests {
         assert_eq!(one, changes(st, kept));
     }
 
+    /// The verdict-only route ([`super::super::is_stable`]: det T(0) < 0
+    /// decides a saddle without the contact homotopy) against the verdicts
+    /// followed point by point ([`assess_path`]): the same at every
+    /// unstable contact point of the band (the middle branch of the
+    /// hysteresis loop, all decided by det T(0)) and at the stable contact
+    /// points next to it (full analysis).
+    #[test]
+    fn verdict_only_route_agrees_with_the_followed_verdicts() {
+        let model = RotorModel::reference();
+        let (b, st, _) = band();
+        let contact: Vec<usize> = (0..b.points.len())
+            .filter(|&i| b.points[i].in_contact && b.points[i].contact_points > 0)
+            .collect();
+        let unstable: Vec<usize> = contact.iter().copied().filter(|&i| !st[i].stable).collect();
+        assert!(unstable.len() >= 2, "{} unstable points", unstable.len());
+        // The stable neighbours of the first and the last unstable point.
+        let (first, last) = (unstable[0], unstable[unstable.len() - 1]);
+        let mut check = unstable.clone();
+        check.extend(
+            [first - 1, last + 1]
+                .into_iter()
+                .filter(|i| contact.contains(i)),
+        );
+        assert!(check.len() > unstable.len(), "no stable contact neighbour");
+        for i in check {
+            let p = &b.points[i];
+            if !st[i].stable {
+                // A saddle: decided by det T(0) alone.
+                let op = operator_at(&model, p.omega1, &p.u).unwrap();
+                let (sign, _) = op.det_sign(0.0, 1.0).unwrap();
+                assert!(sign < 0.0, "omega1 = {}: det T(0) > 0", p.omega1);
+            }
+            let v = super::super::is_stable(&model, p.omega1, &p.u).unwrap();
+            assert_eq!(v, st[i].stable, "omega1 = {}", p.omega1);
+        }
+    }
+
     /// The centred copies followed from the previous path point by
     /// residual inverse iteration ([`super::super::centred`]) against
     /// Newton's method from the shifted followed copy (the route of a

@@ -81,7 +81,7 @@ pub struct StableMask {
 ///
 /// Per run of contact points, the run is cut at the sweep's located folds
 /// ([`Branch::folds`], root-solved on the path) into segments, and each
-/// segment's verdict is the Hill verdict ([`crate::stability::analyse`]) at
+/// segment's verdict is the Hill verdict ([`crate::stability::is_stable`]) at
 /// its middle path point (by arc length); a segment without a path point
 /// strictly inside takes the opposite verdict of the previous one (a fold
 /// turns one real exponent through zero). An unstable segment is a stretch
@@ -134,7 +134,7 @@ pub fn unstable_stretches(model: &RotorModel, branch: &Branch) -> Result<Vec<Str
                         .total_cmp(&(q.arc_length - mid).abs())
                 });
             let stable = match (inner, prev) {
-                (Some(p), _) => crate::stability::analyse(model, p.omega1, &p.u)?.stable,
+                (Some(p), _) => crate::stability::is_stable(model, p.omega1, &p.u)?,
                 (None, Some(v)) => !v,
                 (None, None) => true,
             };
