@@ -271,17 +271,36 @@ fn delta_20_percent_gives_continuous_bounds() {
     eprintln!("delta 20 %: largest bound step / curve step {worst:.3}");
 }
 
-/// Case 8 (e2, C3, K_c ± 10 %), a cheap part of the 7³ claim: every 29th
-/// sample of the 7³ ISM grid (12 real sweeps spread over the box) lies
-/// inside the guard-banded envelope at every stable angle sample.
+/// Case 8 (e2, C3, K_c ± 10 %), a cheap part of the 7³ claim: the box
+/// corner γ = [−1, 1, −1] (e2 −10 %, C3 +10 %, K_c −10 %; an ISM and a
+/// verification sample) and every 29th sample of the 7³ ISM grid (12 real
+/// sweeps spread over the box) lie inside the guard-banded envelope at
+/// every stable angle sample. At the corner's last stable angle samples
+/// before its fold tip (r_h, ≈ 1102 rad/s) the change surrogate predicted
+/// it unstable, so its ρ̃ was left out of the constrained min/max and it
+/// lay 0.22 µm outside ("between"); the verified placement error
+/// (`stable::placement`, reported as `verification.stable_placement`)
+/// now lets it count there.
 #[test]
 fn case_8_ism_subset_lies_inside_the_guard_banded_envelope() {
     let res = case8();
-    let g: Vec<Vec<f64>> = (0..343).step_by(29).map(|i| gamma_of(i, 3, 7)).collect();
-    assert_eq!(g.len(), 12);
+    let mut g = vec![vec![-1.0, 1.0, -1.0]];
+    g.extend((0..343).step_by(29).map(|i| gamma_of(i, 3, 7)));
+    assert_eq!(g.len(), 13);
     let checked = contained(res, &g);
-    assert!(checked > 12 * 8000, "{checked}");
+    assert!(checked > 13 * 8000, "{checked}");
     continuous(res, "case 8");
+    let p = res
+        .verification
+        .as_ref()
+        .and_then(|v| v.stable_placement.as_ref())
+        .expect("case 8 places its stable part by the change surrogate");
+    eprintln!("case 8: stable placement {p:?}");
+    // One collocation sample has two unstable stretches (the others one):
+    // the conservative rule, which the verification samples join; the
+    // corner above is one of the angle samples it gains.
+    assert_eq!(p.any_sample_elements, res.piecewise.elements.len(), "{p:?}");
+    assert!(p.gained_stable[0] > 0, "{p:?}");
 }
 
 /// Issue 13, "case 8: every 7³ ISM sample curve lies inside the

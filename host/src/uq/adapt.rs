@@ -570,13 +570,26 @@ pub fn run(
         piecewise,
         cells,
         mut bounds,
-        mask,
+        mut mask,
         stability_note,
         nominal_unstable,
-        verification,
+        mut verification,
     } = f;
     let order = piecewise.max_order();
     let surrogates = piecewise.elements[0].surrogates.clone();
+    // The stable part of the box at fold tips, verified (stable::placement).
+    if let (Some(m), Some(v), Some((vp, vs))) = (mask.as_mut(), verification.as_mut(), &vset) {
+        v.stable_placement = stable::placement::verify(
+            &mut bounds,
+            m,
+            &nom.layouts,
+            &piecewise,
+            &points,
+            &samples,
+            vp,
+            vs,
+        );
+    }
     widen_where(&mut bounds, &nom.rho, &nominal_unstable);
     stable::widen_by_samples(&mut bounds, &nom.layouts, &samples);
     if settings.exact_nominal {

@@ -23,11 +23,16 @@
 //!   predicted g_j is stable, kept within the bounds over the whole box
 //!   (method `"change-surrogate"`), and widened to its neighbouring angle
 //!   samples' (the fold tips between two rays stay inside the chords).
+//!   After the verification sweeps the placement itself is verified
+//!   ([`placement`]): the change surrogate's error at the verification
+//!   samples widens the stable part of the box at every stretch end.
 //! * When the count differs between samples (stability topology changes in
 //!   the box) or a change point cannot be placed, the rule is the
 //!   conservative one (method `"any-sample"`): angle j keeps the full
 //!   bounds if any collocation sample is stable there, and has no stable
 //!   solution only if none is.
+
+pub mod placement;
 
 use dualrub_core::RotorModel;
 use nalgebra::DMatrix;
@@ -409,111 +414,165 @@ pub fn restrict(
             mask.stable[k] = vec![true; m];
             continue;
         }
-        // Surrogate of the change coordinates (g_a, g_b per stretch).
-        let vals = DMatrix::from_fn(samples.len(), 2 * nc, |i, c| {
-            let iv = intervals[k][i].as_ref().expect("placed");
-            if c % 2 == 0 {
-                iv[c / 2].0
-            } else {
-                iv[c / 2].1
-            }
-        });
-        let changes = Surrogate::fit(basis, points, &vals).map_err(|e| e.to_string())?;
-        let (clo, chi) = changes.bounds();
-        // Per angle: 0 = stable for every γ, 1 = for none, 2 = partly.
-        let class: Vec<u8> = g
-            .iter()
-            .map(|&gj| {
-                let mut c = 0u8;
-                for s in 0..nc {
-                    let (a_lo, a_hi, b_lo, b_hi) =
-                        (clo[2 * s], chi[2 * s], clo[2 * s + 1], chi[2 * s + 1]);
-                    if gj > a_hi && gj < b_lo {
-                        return 1;
-                    }
-                    if gj > a_lo && gj < b_hi {
-                        c = 2;
-                    }
-                }
-                c
-            })
-            .collect();
-        let partial: Vec<usize> = (0..m).filter(|&j| class[j] == 2).collect();
-        let full: Vec<(f64, f64)> = (0..m)
-            .map(|j| (bounds[k].rho_lo[j], bounds[k].rho_hi[j]))
-            .collect();
-        let mut cons: Vec<Option<(f64, f64)>> = vec![None; m];
-        let mut st: Vec<bool> = class.iter().map(|&c| c != 1).collect();
-        if !partial.is_empty() {
-            let n = basis.dim();
-            let q = GRID[(n.max(1) - 1).min(3)];
-            let total = q.pow(n as u32);
-            let grid: Vec<Vec<f64>> = (0..total)
-                .map(|mut idx| {
-                    (0..n)
-                        .map(|_| {
-                            let v = -1.0 + 2.0 * (idx % q) as f64 / (q - 1) as f64;
-                            idx /= q;
-                            v
-                        })
-                        .collect()
-                })
-                .collect();
-            let gv: Vec<Vec<f64>> = grid.iter().map(|p| changes.eval(p)).collect();
-            let ivs: Vec<Vec<(f64, f64)>> = gv
-                .iter()
-                .map(|c| (0..nc).map(|s| (c[2 * s], c[2 * s + 1])).collect())
-                .collect();
-            for &j in &partial {
-                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-                for (p, iv) in grid.iter().zip(&ivs) {
-                    if !inside(g[j], iv) {
-                        let v = surrogates[k].eval_one(j, p);
-                        lo = lo.min(v);
-                        hi = hi.max(v);
-                    }
-                }
-                if lo <= hi {
-                    // A part of the box: within the bounds over all of it.
-                    let (flo, fhi) = full[j];
-                    cons[j] = Some((lo.max(flo), hi.min(fhi).max(lo.max(flo))));
-                } else {
-                    st[j] = false;
-                }
-            }
-            // The envelope joins neighbouring angle samples by chords, and
-            // the stable part of the box changes between them: where the
-            // samples' fold tips lie along a ray (case 2, r_h sector 3) the
-            // stable bound drops from one angle sample to the next, and the
-            // chord would cut off the fold tips in between. Each constrained
-            // sample therefore also holds its neighbours' stable bounds (in
-            // the same sector), within its own bounds over the whole box.
-            for &j in &partial {
-                let Some((mut lo, mut hi)) = cons[j] else {
-                    continue;
-                };
-                let part = l.angle(j).0;
-                for i in [j.wrapping_sub(1), j + 1] {
-                    if i >= m || l.angle(i).0 != part {
-                        continue;
-                    }
-                    let v = match cons[i] {
-                        Some(c) => Some(c),
-                        None if class[i] == 0 => Some(full[i]),
-                        None => None,
-                    };
-                    if let Some((a, b)) = v {
-                        lo = lo.min(a).max(full[j].0);
-                        hi = hi.max(b).min(full[j].1);
-                    }
-                }
-                bounds[k].rho_lo[j] = lo;
-                bounds[k].rho_hi[j] = hi;
-                mask.constrained[k] += 1;
-            }
-        }
+        let changes = fit_changes(basis, points, &intervals[k], nc)?;
+        let (st, constrained) = constrain(l, &surrogates[k], &changes, nc, 0.0, &mut bounds[k]);
+        mask.constrained[k] = constrained;
         mask.unstable[k] = st.iter().filter(|s| !**s).count();
         mask.stable[k] = st;
     }
     Ok(Some(mask))
+}
+
+/// The Chebyshev surrogate of the change coordinates (g_a, g_b per
+/// stretch, `nc` stretches) of samples at `points` with placed intervals
+/// `iv` (one rotor).
+pub(crate) fn fit_changes(
+    basis: &Basis,
+    points: &[Vec<f64>],
+    iv: &[Intervals],
+    nc: usize,
+) -> Result<Surrogate, String> {
+    let vals = DMatrix::from_fn(iv.len(), 2 * nc, |i, c| {
+        let v = iv[i].as_ref().map_or(
+            f64::NAN,
+            |v| {
+                if c % 2 == 0 {
+                    v[c / 2].0
+                } else {
+                    v[c / 2].1
+                }
+            },
+        );
+        v
+    });
+    if vals.iter().any(|v| !v.is_finite()) {
+        return Err("a change point is not placed".into());
+    }
+    Surrogate::fit(basis, points, &vals).map_err(|e| e.to_string())
+}
+
+/// The constrained min/max of rotor surrogate `sur` (layout `l`) over the
+/// stable part of the box predicted by the change surrogate `changes`
+/// (`nc` stretches), into `b` (which holds the bounds over the whole box):
+/// a γ counts as stable at angle sample j unless its predicted interval,
+/// shrunk by `margin` (path-coordinate units) at both ends, holds g_j
+/// (margin 0: the prediction itself; a verified placement error:
+/// [`placement`]). Returns the per-angle stable flags and the number of
+/// angle samples whose bounds were constrained (module docs).
+pub(crate) fn constrain(
+    l: &PaiLayout,
+    sur: &Surrogate,
+    changes: &Surrogate,
+    nc: usize,
+    margin: f64,
+    b: &mut Bounds,
+) -> (Vec<bool>, usize) {
+    let m = l.len();
+    let g: Vec<f64> = (0..m).map(|j| sample_coordinate(l, j)).collect();
+    let shrink = |a: f64, z: f64| (a + margin, z - margin);
+    let (clo, chi) = changes.bounds();
+    // Per angle: 0 = stable for every γ, 1 = for none, 2 = partly.
+    let class: Vec<u8> = g
+        .iter()
+        .map(|&gj| {
+            let mut c = 0u8;
+            for s in 0..nc {
+                let (a_lo, b_hi) = shrink(clo[2 * s], chi[2 * s + 1]);
+                let (a_hi, b_lo) = shrink(chi[2 * s], clo[2 * s + 1]);
+                if gj > a_hi && gj < b_lo {
+                    return 1;
+                }
+                if gj > a_lo && gj < b_hi {
+                    c = 2;
+                }
+            }
+            c
+        })
+        .collect();
+    let partial: Vec<usize> = (0..m).filter(|&j| class[j] == 2).collect();
+    let full: Vec<(f64, f64)> = (0..m).map(|j| (b.rho_lo[j], b.rho_hi[j])).collect();
+    let mut cons: Vec<Option<(f64, f64)>> = vec![None; m];
+    let mut st: Vec<bool> = class.iter().map(|&c| c != 1).collect();
+    let mut constrained = 0;
+    if partial.is_empty() {
+        return (st, constrained);
+    }
+    let n = sur.basis().dim();
+    let q = GRID[(n.max(1) - 1).min(3)];
+    let total = q.pow(n as u32);
+    let grid: Vec<Vec<f64>> = (0..total)
+        .map(|mut idx| {
+            (0..n)
+                .map(|_| {
+                    let v = -1.0 + 2.0 * (idx % q) as f64 / (q - 1) as f64;
+                    idx /= q;
+                    v
+                })
+                .collect()
+        })
+        .collect();
+    let ivs: Vec<Vec<(f64, f64)>> = grid
+        .iter()
+        .map(|p| {
+            let c = changes.eval(p);
+            (0..nc).map(|s| shrink(c[2 * s], c[2 * s + 1])).collect()
+        })
+        .collect();
+    // ρ̃ at every grid point for a block of angle samples at a time: one
+    // matrix product (design × coefficient columns).
+    let design = sur.basis().design(&grid);
+    for block in partial.chunks(128) {
+        let cols = DMatrix::from_fn(sur.coef.nrows(), block.len(), |t, c| {
+            sur.coef[(t, block[c])]
+        });
+        let vals = &design * &cols;
+        for (c, &j) in block.iter().enumerate() {
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for (p, iv) in ivs.iter().enumerate() {
+                if !inside(g[j], iv) {
+                    let v = vals[(p, c)];
+                    lo = lo.min(v);
+                    hi = hi.max(v);
+                }
+            }
+            if lo <= hi {
+                // A part of the box: within the bounds over all of it.
+                let (flo, fhi) = full[j];
+                cons[j] = Some((lo.max(flo), hi.min(fhi).max(lo.max(flo))));
+            } else {
+                st[j] = false;
+            }
+        }
+    }
+    // The envelope joins neighbouring angle samples by chords, and the
+    // stable part of the box changes between them: where the samples' fold
+    // tips lie along a ray (case 2, r_h sector 3) the stable bound drops
+    // from one angle sample to the next, and the chord would cut off the
+    // fold tips in between. Each constrained sample therefore also holds
+    // its neighbours' stable bounds (in the same sector), within its own
+    // bounds over the whole box.
+    for &j in &partial {
+        let Some((mut lo, mut hi)) = cons[j] else {
+            continue;
+        };
+        let part = l.angle(j).0;
+        for i in [j.wrapping_sub(1), j + 1] {
+            if i >= m || l.angle(i).0 != part {
+                continue;
+            }
+            let v = match cons[i] {
+                Some(c) => Some(c),
+                None if class[i] == 0 => Some(full[i]),
+                None => None,
+            };
+            if let Some((a, z)) = v {
+                lo = lo.min(a).max(full[j].0);
+                hi = hi.max(z).min(full[j].1);
+            }
+        }
+        b.rho_lo[j] = lo;
+        b.rho_hi[j] = hi;
+        constrained += 1;
+    }
+    (st, constrained)
 }

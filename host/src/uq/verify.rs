@@ -152,6 +152,10 @@ pub struct Verification {
     pub rotors: [RotorError; 2],
     /// Wall time of the verification sweeps and comparison \[s\].
     pub elapsed_s: f64,
+    /// The verified placement of the stable part of the box at fold tips
+    /// ([`super::stable::placement`]); `null` when no element places it by
+    /// the change surrogate.
+    pub stable_placement: Option<super::stable::placement::Placement>,
 }
 
 impl Verification {
@@ -357,6 +361,7 @@ pub fn measure(
         points: all,
         rotors,
         elapsed_s: 0.0,
+        stable_placement: None,
     }
 }
 
