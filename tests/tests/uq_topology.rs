@@ -305,13 +305,15 @@ fn case_8_ism_subset_lies_inside_the_guard_banded_envelope() {
 
 /// Issue 13, "case 8: every 7³ ISM sample curve lies inside the
 /// guard-banded envelope (polar test on every angle sample)". 343 sweeps:
-/// run with `--ignored` (time in the report).
+/// run with `--ignored` (BENCHMARKS.md "Case 8 containment": passes, 29
+/// min under load).
 #[test]
 #[ignore]
 fn case_8_full_ism_7_lies_inside_the_guard_banded_envelope() {
     let res = case8();
     let g: Vec<Vec<f64>> = (0..343).map(|i| gamma_of(i, 3, 7)).collect();
     let checked = contained(res, &g);
+    eprintln!("case 8, 7³ ISM: {checked} points checked, all inside");
     assert!(checked > 343 * 8000, "{checked}");
 }
 
