@@ -50,6 +50,16 @@ fn bad_input_fails_cleanly() {
         &dualrub(&["ism", "--case", "2", "--samples", "1", "--out", out]),
         &["--samples"],
     );
+    // `ism` takes `uq`'s adaptive options (off by default): checked before
+    // any sweep.
+    assert_fails_naming(
+        &dualrub(&["ism", "--case", "2", "--tol=abc", "--out", out]),
+        &["--tol", "abc"],
+    );
+    assert_fails_naming(
+        &dualrub(&["ism", "--case", "2", "--budget", "5", "--out", out]),
+        &["--tol"],
+    );
     // Origins under which the deterministic curve is not single-valued.
     assert_fails_naming(
         &dualrub(&[

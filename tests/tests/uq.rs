@@ -888,6 +888,59 @@ struct OneVariable {
     run: UqResult,
     grid: Vec<Vec<f64>>,
     ism: Vec<uq::SampleResult>,
+    /// Case 2 only: the ISM sweeps with their stability verdicts (for the
+    /// ISM over stable solutions, [`case2_stable`]); empty otherwise.
+    ism_assessed: Vec<uq::SampleResult>,
+}
+
+/// Case 2's collocation sweeps with their stability verdicts, by γ: the
+/// adaptive runs over all solutions ([`one_variable`]) and over stable
+/// ones ([`case2_stable`]) refine alike (the verified error is the
+/// surrogate's pointwise error, whatever the bounds are over), so the
+/// second sweeps none of these again.
+static CASE2_SWEEPS: std::sync::Mutex<Vec<(Vec<f64>, uq::SampleResult)>> =
+    std::sync::Mutex::new(Vec::new());
+
+/// The case-2 sweeps at `points` (those not in [`CASE2_SWEEPS`] swept,
+/// assessed, and added), without their stability verdicts unless
+/// `stability` (a run over all solutions gets what an unassessed sweep
+/// gives).
+fn case2_sweeps(
+    space: &IntervalModel,
+    nom: &uq::Nominal,
+    points: &[Vec<f64>],
+    stability: bool,
+) -> Result<Vec<uq::SampleResult>, HostError> {
+    let mut cache = CASE2_SWEEPS.lock().unwrap();
+    let missing: Vec<Vec<f64>> = points
+        .iter()
+        .filter(|p| !cache.iter().any(|(g, _)| g == *p))
+        .cloned()
+        .collect();
+    let fresh = uq::run_samples_assessed(
+        space,
+        nom,
+        &UqSettings::default().sweep,
+        &missing,
+        &|_| {},
+        true,
+    )?;
+    cache.extend(missing.into_iter().zip(fresh));
+    Ok(points
+        .iter()
+        .map(|p| {
+            let s = cache.iter().find(|(g, _)| g == p).unwrap().1.clone();
+            if stability {
+                s
+            } else {
+                uq::SampleResult {
+                    unstable: None,
+                    indicator: Vec::new(),
+                    ..s
+                }
+            }
+        })
+        .collect())
 }
 
 fn one_variable(n: u32) -> &'static OneVariable {
@@ -900,9 +953,109 @@ fn one_variable(n: u32) -> &'static OneVariable {
             tol: Some(uq::adapt::DEFAULT_TOL_PERCENT),
             ..UqSettings::default()
         };
-        let run = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
-        let (grid, ism) = ism_samples(&run, 21);
-        OneVariable { run, grid, ism }
+        if n != 2 {
+            let run = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+            let (grid, ism) = ism_samples(&run, 21);
+            return OneVariable {
+                run,
+                grid,
+                ism,
+                ism_assessed: Vec::new(),
+            };
+        }
+        let run = uq::run_uq_with(&space, &s, &|nom, pts| {
+            case2_sweeps(&space, nom, pts, false)
+        })
+        .unwrap();
+        // The 21 ISM sweeps, assessed once: without their verdicts for the
+        // ISM over all solutions, with them for the one over stable ones.
+        let grid: Vec<Vec<f64>> = (0..21).map(|i| ism::gamma_of(i, 1, 21)).collect();
+        let ism_assessed = uq::run_samples_assessed(
+            &space,
+            &run.nominal,
+            &UqSettings::default().sweep,
+            &grid,
+            &|_| {},
+            true,
+        )
+        .unwrap();
+        let ism = ism_assessed
+            .iter()
+            .map(|s| uq::SampleResult {
+                unstable: None,
+                indicator: Vec::new(),
+                ..s.clone()
+            })
+            .collect();
+        OneVariable {
+            run,
+            grid,
+            ism,
+            ism_assessed,
+        }
+    })
+}
+
+/// Case 2 as `dualrub uq --case 2` runs it (the default `--tol 0.1 %` and
+/// budget, bounds over stable solutions), and the ISM of 21 samples over
+/// stable solutions as `dualrub ism --case 2 --samples 21 --tol 0.1`
+/// builds it: each ISM sweep (shared with [`one_variable`]) left out of the
+/// envelope at the angle samples where it is unstable (its unstable
+/// stretches placed in the layout, [`uq::stable::intervals`]; a sample
+/// whose change points cannot be placed counts everywhere, as the ISM's
+/// rule).
+struct Case2Stable {
+    run: UqResult,
+    ism: ism::IsmResult,
+}
+
+fn case2_stable() -> &'static Case2Stable {
+    static C: std::sync::OnceLock<Case2Stable> = std::sync::OnceLock::new();
+    C.get_or_init(|| {
+        let o = one_variable(2);
+        let space = o.run.space.clone();
+        let s = UqSettings {
+            tol: Some(uq::adapt::DEFAULT_TOL_PERCENT),
+            ..UqSettings::default()
+        };
+        let run =
+            uq::run_uq_with(&space, &s, &|nom, pts| case2_sweeps(&space, nom, pts, true)).unwrap();
+        let l = &run.nominal.layouts;
+        let mut envelope = ism::Envelope::new(l[0].len(), l[1].len());
+        let mut kept = Vec::new();
+        let mut unplaced = 0;
+        for (g, smp) in o.grid.iter().zip(&o.ism_assessed) {
+            let st = smp.unstable.as_ref().unwrap();
+            let mask: [Option<Vec<bool>>; 2] = [0, 1].map(|k| {
+                if st.is_empty() {
+                    return None;
+                }
+                let m = uq::stable::intervals(&l[k], k, st, &smp.rho[k])
+                    .map(|iv| uq::stable::unstable_samples(&l[k], &iv));
+                unplaced += usize::from(m.is_none());
+                m
+            });
+            envelope.add_stable(&smp.rho, &mask);
+            kept.push(ism::KeptSample {
+                gamma: g.clone(),
+                rho: smp.rho.clone(),
+                unstable: mask,
+            });
+        }
+        let ism = ism::IsmResult {
+            samples: 21,
+            total: 21,
+            envelope,
+            computed: 21,
+            resumed: 0,
+            complete: true,
+            kept,
+            rub_bands: Vec::new(),
+            over_stable: true,
+            unplaced,
+            elapsed_s: 0.0,
+        };
+        Case2Stable { run, ism }
     })
 }
 
@@ -1008,5 +1161,167 @@ fn case_2_adaptive_bounds_meet_the_papers_eta_against_ism_21() {
         for x in [ba, pe, pa, e.eta_max_percent, e.amplitude_rel_max_percent] {
             assert!(x <= 0.5, "rotor {k}: {x} % ({be} {ba} {pe} {pa} {e:?})");
         }
+    }
+}
+
+/// Diagnostic: where the bounds over stable solutions (the CLI default,
+/// `--tol 0.1 %`) miss the stable ISM of `UQ_M` samples per variable
+/// (default 21) in case `UQ_CASE` (default 2): at the worst angle samples
+/// of η, the bounds, the ISM envelope, each element's own min/max, the
+/// collocation and ISM samples' ρ and stability there, and the surrogate's
+/// value at each ISM sample.
+#[test]
+#[ignore = "diagnostic: UQ_CASE=2 UQ_M=21 cargo test -p dualrub-tests --test suite -- --ignored --nocapture diagnose_stable_eta"]
+fn diagnose_stable_eta_against_ism() {
+    let env = |k: &str| std::env::var(k).ok();
+    let n: u32 = env("UQ_CASE").map_or(2, |v| v.parse().unwrap());
+    let m: usize = env("UQ_M").map_or(21, |v| v.parse().unwrap());
+    let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+    let s = UqSettings {
+        tol: Some(env("UQ_TOL").map_or(0.1, |v| v.parse().unwrap())),
+        budget: env("UQ_BUDGET").map(|v| v.parse().unwrap()),
+        ..UqSettings::default()
+    };
+    let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+    eprintln!("case {n}: {}", r.adaptivity.stop_reason);
+    for e in &r.piecewise.elements {
+        eprintln!(
+            "  element {:?}..{:?} q = {}",
+            e.cell.lo, e.cell.hi, e.cell.order
+        );
+    }
+    if let Some(v) = &r.verification {
+        for e in &v.rotors {
+            eprintln!(
+                "  verified {}: eta {:.4} % at {:?} (rho {:.4}), amp {:.4} % at {:?}",
+                e.rotor,
+                e.eta_max_percent,
+                e.eta_at,
+                e.eta_at_rho,
+                e.amplitude_rel_max_percent,
+                e.amplitude_rel_at
+            );
+        }
+    }
+    let ir = ism::run_ism(
+        &space,
+        &r.nominal,
+        &s.sweep,
+        &IsmSettings {
+            samples: m,
+            ..IsmSettings::default()
+        },
+        &|_, _| {},
+    )
+    .unwrap();
+    let eta = ism::eta_reports(&r, &ir);
+    for (k, e) in eta.iter().enumerate() {
+        let l = &r.nominal.layouts[k];
+        eprintln!(
+            "{}: eta lower {:.4} % (j {}), upper {:.4} % (j {}), outside {:.4} %; mask {:?}",
+            e.rotor,
+            e.lower_max_percent,
+            e.lower_index,
+            e.upper_max_percent,
+            e.upper_index,
+            e.max_outside_percent,
+            r.stable
+                .as_ref()
+                .map(|m| (m.method, m.constrained[k], m.unstable[k]))
+        );
+        // The five worst angle samples of each side.
+        for (side, v) in [("lower", &e.eta_lo), ("upper", &e.eta_hi)] {
+            let mut idx: Vec<usize> = (0..v.len()).filter(|&j| v[j].is_finite()).collect();
+            idx.sort_by(|&a, &b| v[b].total_cmp(&v[a]));
+            for &j in idx.iter().take(3) {
+                let (part, _) = l.angle(j);
+                let (w, a) = l.to_cartesian(j, r.nominal.rho[k][j]);
+                eprintln!(
+                    "  {side} j {j} (sector {part}, nominal at {w:.2} rad/s, r {:.3} um): eta {:.4} %; bounds [{:.6}, {:.6}], ISM [{:.6}, {:.6}], ISM unstable at {} of {}, mask stable {:?}",
+                    a * 1e6,
+                    v[j],
+                    r.bounds[k].rho_lo[j],
+                    r.bounds[k].rho_hi[j],
+                    ir.envelope.lo[k][j],
+                    ir.envelope.hi[k][j],
+                    ir.envelope.unstable_at[k][j],
+                    ir.envelope.count,
+                    r.stable.as_ref().map(|m| m.stable[k][j])
+                );
+                for (ei, el) in r.piecewise.elements.iter().enumerate() {
+                    let (lo, hi) = el.surrogates[k].bounds();
+                    eprintln!(
+                        "    element {ei}: surrogate min/max [{:.6}, {:.6}]",
+                        lo[j], hi[j]
+                    );
+                }
+                for (g, sm) in r.points.iter().zip(&r.samples) {
+                    let u = uq::stable::sample_intervals(l, k, sm)
+                        .map(|iv| uq::stable::unstable_samples(l, &iv)[j]);
+                    eprintln!("    colloc {g:?}: rho {:.6} unstable {u:?}", sm.rho[k][j]);
+                }
+                for ks in &ir.kept {
+                    let sur = r.piecewise.eval(k, &ks.gamma)[j];
+                    eprintln!(
+                        "    ism {:?}: rho {:.6} unstable {:?} surrogate {:.6} ({:+.4} %)",
+                        ks.gamma,
+                        ks.rho[k][j],
+                        ks.unstable[k].as_ref().map(|u| u[j]),
+                        sur,
+                        (sur - ks.rho[k][j]) / ks.rho[k][j] * 100.0
+                    );
+                }
+                for locus in uq::stable::fold_tip_loci(l, k, &r.samples) {
+                    let g = uq::stable::sample_coordinate(l, j);
+                    if locus.first().is_some_and(|p| p.0 <= g)
+                        && locus.last().is_some_and(|p| p.0 >= g)
+                    {
+                        eprintln!("    fold-tip locus over g_j {g:.5}: {locus:?}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Issue 13, "case 2: η ≤ 0.11 % (the paper's figure)", over stable
+/// solutions (the default of `uq` and `ism`): the default adaptive run
+/// against the ISM of 21 samples over stable solutions ([`case2_stable`]),
+/// with the stability-boundary angles (some ISM samples stable, others
+/// not) left out of η as `ism` does ([`ism::eta_reports`]). Its sweeps
+/// are those of the run over all solutions (shared): this test adds the
+/// verification sweeps of the stable run and the Hill verdicts.
+#[test]
+fn case_2_stable_bounds_meet_the_papers_eta_against_the_stable_ism_21() {
+    let c = case2_stable();
+    let (r, all) = (&c.run, &one_variable(2).run);
+    // The same refinement as over all solutions (the verified error does
+    // not depend on what the bounds are over): same collocation points.
+    assert_eq!(r.points, all.points);
+    assert!(r.stable.is_some(), "{}", r.stability_note);
+    assert!(r.adaptivity.rounds.len() > 1, "{:?}", r.adaptivity);
+    for e in ism::eta_reports(r, &c.ism) {
+        eprintln!(
+            "case 2 over stable solutions {}: eta lower {:.4} % (j {}), upper {:.4} % (j {}), outside {:.4} %; boundary angles {}, their containment {:.4} %",
+            e.rotor,
+            e.lower_max_percent,
+            e.lower_index,
+            e.upper_max_percent,
+            e.upper_index,
+            e.max_outside_percent,
+            e.boundary.angles,
+            e.boundary.max_outside_percent
+        );
+        // The paper's η for case 2 (Section 6): 0.11 %.
+        assert!(
+            e.lower_max_percent <= 0.11 && e.upper_max_percent <= 0.11,
+            "{}: {:.4} / {:.4} %",
+            e.rotor,
+            e.lower_max_percent,
+            e.upper_max_percent
+        );
+        // Containment, at every angle with a stable ISM sample (boundary
+        // angles included): within the issue's 0.5 %.
+        assert!(e.max_outside_percent <= 0.5, "{e:?}");
     }
 }

@@ -62,6 +62,10 @@ pub struct Args {
     /// only, so that eta compares like with like; see README).
     #[arg(long)]
     pub include_unstable: bool,
+    /// Adaptive surrogate options (`--tol`, `--budget`, `--no-split`,
+    /// `--nodes`, as `uq`'s; default one round).
+    #[command(flatten)]
+    pub adapt: super::uq::AdaptArgs,
 }
 
 /// Runs `dualrub ism`.
@@ -70,6 +74,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     // The ISM run follows its surrogate run (`ism::over_stable`): both over
     // stable solutions unless --include-unstable.
     settings.include_unstable = args.include_unstable;
+    args.adapt.apply(&mut settings)?;
     if !(2..=1001).contains(&args.samples) {
         return Err(HostError::InvalidOption {
             option: "--samples",

@@ -183,6 +183,42 @@ pub struct Args {
     pub nodes: Option<String>,
 }
 
+/// The adaptive options of `dualrub ism`: those of `uq` (same names and
+/// meanings), but off by default (one round, as before), so that an ISM run
+/// can measure the surrogate `uq` builds by default (`--tol 0.1`).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct AdaptArgs {
+    /// Tolerance on the verified error of the surrogate, in percent, as
+    /// `uq --tol` (adaptive rounds within --budget). Default: one round
+    /// (`uq`'s default is 0.1).
+    #[arg(long, value_name = "PERCENT")]
+    pub tol: Option<String>,
+    /// Most collocation sweeps over all rounds, as `uq --budget`.
+    #[arg(long, value_name = "SWEEPS", requires = "tol")]
+    pub budget: Option<usize>,
+    /// Refine by order only, as `uq --no-split`.
+    #[arg(long, requires = "tol")]
+    pub no_split: bool,
+    /// Node family of the collocation grids, as `uq --nodes`.
+    #[arg(long, value_name = "gauss|lobatto")]
+    pub nodes: Option<String>,
+}
+
+impl AdaptArgs {
+    /// Sets the adaptive options of `settings`.
+    pub fn apply(&self, settings: &mut UqSettings) -> Result<(), HostError> {
+        if let Some(t) = &self.tol {
+            settings.tol = Some(parse_tol(t)?);
+            settings.budget = self.budget;
+            settings.split = !self.no_split;
+        }
+        if let Some(n) = &self.nodes {
+            settings.nodes = crate::uq::chebyshev::Nodes::parse(n)?;
+        }
+        Ok(())
+    }
+}
+
 /// Parses `--tol`: a positive percentage, with or without `%`.
 pub fn parse_tol(s: &str) -> Result<f64, HostError> {
     let t = s.trim();

@@ -378,6 +378,11 @@ pub struct IsmDoc {
     pub surrogate_samples: usize,
     /// Surrogate run time \[s\].
     pub surrogate_elapsed_s: f64,
+    /// Elements (sub-boxes) of the surrogate (1: one round or no split).
+    pub surrogate_elements: usize,
+    /// The surrogate's tolerance on the verified error [%] (`ism --tol`;
+    /// `null`: one round).
+    pub surrogate_tol_percent: Option<f64>,
     /// max η (Eq. 53) per rotor and bound.
     pub max_eta_percent: BTreeMap<&'static str, EtaDoc>,
     /// Largest relative amount by which an ISM sample lies outside the
@@ -425,6 +430,8 @@ pub fn ism_doc(
         surrogate_order: res.order,
         surrogate_samples: res.points.len(),
         surrogate_elapsed_s: res.timings.total_s,
+        surrogate_elements: res.piecewise.elements.len(),
+        surrogate_tol_percent: res.adaptivity.tol_percent,
         max_eta_percent: eta
             .iter()
             .map(|e| {
