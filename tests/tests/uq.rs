@@ -1325,3 +1325,78 @@ fn case_2_stable_bounds_meet_the_papers_eta_against_the_stable_ism_21() {
         assert!(e.max_outside_percent <= 0.5, "{e:?}");
     }
 }
+
+/// Diagnostic: the surrogate of the default adaptive run of case `UQ_CASE`
+/// (over all solutions, as `nine_cases_against_ism_and_the_verification_set`)
+/// against a real sweep at `UQ_GAMMA` (comma-separated), rotor `UQ_ROTOR`,
+/// at the angle samples `UQ_J` ± 12: ρ, ρ̃, η, the point (ω, r) of both
+/// curves and the amplitude error at the same speed.
+#[test]
+#[ignore = "diagnostic: UQ_CASE=6 UQ_GAMMA=-0.9 UQ_ROTOR=0 UQ_J=7000 cargo test -p dualrub-tests --test suite -- --ignored --nocapture diagnose_point"]
+fn diagnose_point() {
+    let env = |k: &str| std::env::var(k).ok();
+    let n: u32 = env("UQ_CASE").map_or(6, |v| v.parse().unwrap());
+    let g: Vec<f64> = env("UQ_GAMMA")
+        .unwrap_or_else(|| "-0.9".into())
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let k: usize = env("UQ_ROTOR").map_or(0, |v| v.parse().unwrap());
+    let jc: Option<usize> = env("UQ_J").map(|v| v.parse().unwrap());
+    let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+    let s = UqSettings {
+        include_unstable: true,
+        tol: Some(0.1),
+        budget: env("UQ_BUDGET").map(|v| v.parse().unwrap()),
+        ..UqSettings::default()
+    };
+    let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+    eprintln!("case {n}: {}", r.adaptivity.stop_reason);
+    for e in &r.piecewise.elements {
+        eprintln!(
+            "  element {:?}..{:?} q = {}",
+            e.cell.lo, e.cell.hi, e.cell.order
+        );
+    }
+    let smp = uq::sample_rho_assessed(&space, &r.nominal, &s.sweep, &g, false).unwrap();
+    let l = &r.nominal.layouts[k];
+    let rs = r.piecewise.eval(k, &g);
+    let amps = uq::verify::amplitude_errors(l, &rs, &smp.rho[k]);
+    eprintln!("element {} at {g:?}", r.piecewise.index_of(&g));
+    let arg = |v: Vec<f64>| {
+        (0..v.len())
+            .max_by(|&a, &b| v[a].total_cmp(&v[b]))
+            .unwrap_or(0)
+    };
+    let j_eta = arg((0..l.len())
+        .map(|j| ((rs[j] - smp.rho[k][j]) / smp.rho[k][j]).abs())
+        .collect());
+    let j_amp = arg(amps.iter().map(|a| a.map_or(0.0, |(d, a)| d / a)).collect());
+    eprintln!("max eta at j {j_eta}, max amplitude error at j {j_amp}");
+    let centres: Vec<usize> = jc.map_or(vec![j_eta, j_amp], |j| vec![j]);
+    for &jc in &centres {
+        eprintln!("around j {jc}:");
+        for j in jc.saturating_sub(12)..(jc + 13).min(l.len()) {
+            let (w, a) = l.to_cartesian(j, smp.rho[k][j]);
+            let (ws, as_) = l.to_cartesian(j, rs[j]);
+            eprintln!(
+            "  j {j} sector {}: rho {:.5} sur {:.5} ({:+.4} %); sample ({w:.3}, {:.4} um), surrogate ({ws:.3}, {:.4} um); amplitude error {:?}",
+            l.angle(j).0,
+            smp.rho[k][j],
+            rs[j],
+            (rs[j] - smp.rho[k][j]) / smp.rho[k][j] * 100.0,
+            a * 1e6,
+            as_ * 1e6,
+            amps[j].map(|(d, a)| format!("{:.3} um ({:.3} %)", d * 1e6, d / a * 100.0))
+        );
+        }
+    }
+    // ρ_j at the centre angles: the collocation samples.
+    for (p, sm) in r.points.iter().zip(&r.samples) {
+        let v: Vec<String> = centres
+            .iter()
+            .map(|&j| format!("{:.5}", sm.rho[k][j]))
+            .collect();
+        eprintln!("  colloc {p:?}: rho_j {v:?}");
+    }
+}

@@ -206,11 +206,18 @@ fn r_at_speed(s: &[(f64, f64)], j: usize, w: f64, r_ref: f64, window: usize) -> 
 pub fn amplitude_errors(l: &PaiLayout, rho_s: &[f64], rho: &[f64]) -> Vec<Option<(f64, f64)>> {
     let mut out = vec![None; l.len()];
     for p in &l.parts {
-        let r = p.offset..p.offset + p.samples;
-        let s: Vec<(f64, f64)> = r.clone().map(|j| l.to_cartesian(j, rho_s[j])).collect();
-        for j in r {
+        // The sector's surrogate points and the neighbouring sectors'
+        // adjacent ones: the path runs on across a sector join (the last
+        // sample of a sector and the first of the next are neighbours on
+        // it), and without the segment across the join a sample next to
+        // it finds the curve only further away (case 9: 7.2 µm where the
+        // join segment gives 0.1 µm).
+        let lo = p.offset.saturating_sub(1);
+        let hi = (p.offset + p.samples + 1).min(l.len());
+        let s: Vec<(f64, f64)> = (lo..hi).map(|j| l.to_cartesian(j, rho_s[j])).collect();
+        for j in p.offset..p.offset + p.samples {
             let (w, a) = l.to_cartesian(j, rho[j]);
-            if let Some(rs) = r_at_speed(&s, j - p.offset, w, a, 64) {
+            if let Some(rs) = r_at_speed(&s, j - lo, w, a, 64) {
                 out[j] = Some(((rs - a).abs(), a.abs()));
             }
         }
@@ -384,6 +391,54 @@ mod tests {
         // then 1/4, 3/4 → γ = −0.5, 0.5.
         let q = verification_points(1, 2, &[]);
         assert!(close(&q[2], &[-0.5]) && close(&q[3], &[0.5]), "{q:?}");
+    }
+
+    /// Two sectors of a level layout (r0 = 0, A = 1): a quarter circle
+    /// above r0 seen from ω0 = 0, then below r0 from ω0 = 2; every
+    /// surrogate radius 1, so the path crosses r0 at ω = 1 between the
+    /// last sample of sector 0, (cos π/8, sin π/8), and the first of sector
+    /// 1, (1, 0). A sample 5 % further out at that last angle sample lies
+    /// at a speed beyond sector 0's own points: its amplitude error at the
+    /// same speed is on the segment across the join (linear interpolation,
+    /// by hand), not missing.
+    #[test]
+    fn amplitude_errors_see_the_segment_across_a_sector_join() {
+        use std::f64::consts::PI;
+        let part =
+            |omega0: f64, a0: f64, a1: f64, offset: usize, above: bool| crate::pai::PartLayout {
+                omega0,
+                alpha_start: a0,
+                alpha_end: a1,
+                samples: 4,
+                offset,
+                above,
+                r0: 0.0,
+            };
+        let l = PaiLayout {
+            rotor: dualrub_core::envelope::Rotor::Hp,
+            a_scale: 1.0,
+            r0: 0.0,
+            parts: vec![
+                part(0.0, PI / 2.0, 0.0, 0, true),
+                part(2.0, PI, 1.5 * PI, 4, false),
+            ],
+        };
+        let rho_s = vec![1.0; 8];
+        let mut rho = rho_s.clone();
+        rho[3] = 1.05;
+        let e = amplitude_errors(&l, &rho_s, &rho);
+        let (c, s) = ((PI / 8.0).cos(), (PI / 8.0).sin());
+        let (w, a) = (1.05 * c, 1.05 * s);
+        let on_join = s + (0.0 - s) * (w - c) / (1.0 - c);
+        let (d, r) = e[3].expect("the join segment spans the speed");
+        assert!(
+            (d - (a - on_join)).abs() < 1e-12 && (r - a).abs() < 1e-12,
+            "{d} {r}"
+        );
+        // Elsewhere the curves coincide.
+        for (j, x) in e.iter().enumerate().filter(|(j, _)| *j != 3) {
+            assert!(x.is_some_and(|(d, _)| d < 1e-12), "{j}: {x:?}");
+        }
     }
 
     /// A polyline r = 2ω sampled coarsely: the interpolated r at a speed
