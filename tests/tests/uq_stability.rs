@@ -177,10 +177,20 @@ fn case_2_ism_samples_lie_inside_the_guard_banded_envelope() {
     ];
     let m = 21;
     let mut checked = 0;
-    for i in 0..m {
-        let gamma = gamma_of(i, 1, m);
-        let s = uq::sample_rho_assessed(space, nom, &UqSettings::default().sweep, &gamma, true)
-            .unwrap();
+    // The 21 sweeps in parallel (the library's runner): run one after the
+    // other they were this binary's longest test, alone at the end of CI's
+    // test run.
+    let gammas: Vec<Vec<f64>> = (0..m).map(|i| gamma_of(i, 1, m)).collect();
+    let samples = uq::run_samples_assessed(
+        space,
+        nom,
+        &UqSettings::default().sweep,
+        &gammas,
+        &|_| {},
+        true,
+    )
+    .unwrap();
+    for (gamma, s) in gammas.iter().zip(&samples) {
         for k in 0..2 {
             let l = &nom.layouts[k];
             let iv = intervals(l, k, s.unstable.as_ref().unwrap(), &s.rho[k]).unwrap();
