@@ -42,6 +42,8 @@ mod sweep;
 mod sweep_features;
 #[path = "uq.rs"]
 mod uq;
+#[path = "uq_accuracy.rs"]
+mod uq_accuracy;
 #[path = "uq_stability.rs"]
 mod uq_stability;
 #[path = "uq_topology.rs"]

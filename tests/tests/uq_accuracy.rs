@@ -1,0 +1,958 @@
+//! Issue 13, accuracy of the interval UQ: the nine cases' nominal against
+//! `solve` and their verification sets, the surrogate bounds against the
+//! interval scanning method (ISM) case by case, the paper's η for case 2,
+//! and diagnostics of the worst points. Split from `uq.rs` (general UQ
+//! behaviour and bad input).
+
+use dualrub::core::RotorParams;
+use dualrub::pai::{curve_name, CURVES};
+use dualrub::uq::ism::{self, IsmSettings};
+use dualrub::uq::{self, IntervalModel, UqResult, UqSettings};
+use dualrub::HostError;
+
+/// The nine cases with the default settings, computed once for the tests
+/// that look at all of them.
+fn nine_cases() -> &'static [UqResult] {
+    static NINE: std::sync::OnceLock<Vec<UqResult>> = std::sync::OnceLock::new();
+    // With the root-solved nominal (`--exact-nominal`), which the
+    // nominal-vs-solve check is about.
+    let settings = UqSettings {
+        exact_nominal: true,
+        ..UqSettings::default()
+    };
+    NINE.get_or_init(|| {
+        (1..=9)
+            .map(|n| {
+                let space =
+                    IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+                uq::run_uq(&space, &settings, &|_, _| {}).unwrap()
+            })
+            .collect()
+    })
+}
+
+/// Issue 13: r of `solve` at `omega` on the branch nearest to (omega, r):
+/// the solution from the linear guess, and those continued from the three
+/// path points of the nominal sweep nearest to (omega, r) in the scaled
+/// plane (so that every branch of a hysteresis loop is reachable); the
+/// candidate closest to `r`. NaN when none converges.
+fn solve_near(
+    model: &dualrub::core::RotorModel,
+    ws: &mut dualrub::core::Workspace64,
+    pts: &[dualrub::continuation::BranchPoint],
+    k: usize,
+    omega: f64,
+    r: f64,
+    a_scale: f64,
+) -> f64 {
+    use dualrub::core::{solve, Guess, NewtonOptions};
+    let opts = NewtonOptions::default_for::<f64>();
+    let amp = |s: &dualrub::core::Solution| if k == 0 { s.r_h } else { s.r_l };
+    let mut best = f64::NAN;
+    let mut take = |v: f64| {
+        if best.is_nan() || (v - r).abs() < (best - r).abs() {
+            best = v;
+        }
+    };
+    if let Ok(s) = solve(model, ws, omega, Guess::Linear, &opts) {
+        take(amp(&s));
+    }
+    let d = |p: &dualrub::continuation::BranchPoint| {
+        let pr = if k == 0 { p.r_h } else { p.r_l };
+        (p.omega1 - omega).hypot(a_scale * (pr - r))
+    };
+    let mut near: Vec<&dualrub::continuation::BranchPoint> =
+        pts.iter().filter(|p| p.in_contact).collect();
+    near.sort_by(|p, q| d(p).total_cmp(&d(q)));
+    for p in near.into_iter().take(3) {
+        ws.condensed_mut().copy_from_slice(&p.u);
+        if let Ok(s) = solve(model, ws, omega, Guess::Current, &opts) {
+            take(amp(&s));
+        }
+    }
+    best
+}
+
+/// Issue 13, "accuracy at the solver's level": in all nine cases the
+/// nominal curve of `bounds.csv` (rho_nominal, back to (ω, r)) agrees with
+/// `dualrub_core::solve` at the same speed to 1e-6 relative (the issue's
+/// figure; the PAI interpolation alone was off by up to 8.4e-5), checked
+/// at every 5th angle sample and every sample in 700..=800 rad/s (where the
+/// interpolation error was largest), and the bounds contain it at every
+/// angle sample (exact comparison: they are widened to hold it).
+#[test]
+#[ignore = "long (nine UQ runs with verification; several minutes on a loaded 2-core machine): cargo test -p dualrub-tests --test suite -- --ignored uq_accuracy::"]
+fn nominal_agrees_with_solve_and_lies_inside_the_bounds_in_all_nine_cases() {
+    let mut ws = Box::new(dualrub::core::Workspace64::new());
+    for (r, n) in nine_cases().iter().zip(1..) {
+        let csv = uq::output::bounds_csv(r);
+        let mut lines = csv.lines();
+        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+        let (c_rot, c_j, c_lo, c_hi, c_nom) = (
+            col("rotor"),
+            col("sample"),
+            col("rho_lo"),
+            col("rho_hi"),
+            col("rho_nominal"),
+        );
+        let mut worst: f64 = 0.0;
+        let mut unsolved = 0;
+        for line in lines {
+            let f: Vec<&str> = line.split(',').collect();
+            let k = if f[c_rot] == "r_h" { 0 } else { 1 };
+            let j: usize = f[c_j].parse().unwrap();
+            let v = |c: usize| f[c].parse::<f64>().unwrap();
+            let (lo, hi, nom) = (v(c_lo), v(c_hi), v(c_nom));
+            assert!(
+                lo <= nom && nom <= hi,
+                "case {n} {} sample {j}: nominal {nom} outside [{lo}, {hi}]",
+                f[c_rot]
+            );
+            let l = &r.nominal.layouts[k];
+            let (w, a) = l.to_cartesian(j, nom);
+            if !j.is_multiple_of(25) && !(700.0..=800.0).contains(&w) {
+                continue;
+            }
+            let s = solve_near(
+                &r.nominal.model,
+                &mut ws,
+                &r.nominal.branch.points,
+                k,
+                w,
+                a,
+                l.a_scale,
+            );
+            if s.is_nan() {
+                // No regular solution at this speed: a fold tip (the
+                // Jacobian at fixed speed is singular there).
+                unsolved += 1;
+                continue;
+            }
+            let rel = (a - s).abs() / s.abs();
+            worst = worst.max(rel);
+            assert!(
+                rel <= 1e-6,
+                "case {n} {} sample {j} at {w} rad/s: bounds.csv nominal r = {a:e}, solve {s:e} ({rel:e} relative)",
+                f[c_rot]
+            );
+        }
+        eprintln!(
+            "case {n}: nominal vs solve worst {worst:.2e} relative; {unsolved} checked samples at fold tips without a regular solution"
+        );
+        // At most a couple of samples per fold tip (2 folds, 2 rotors).
+        assert!(
+            unsolved <= 8,
+            "case {n}: {unsolved} samples without a solution"
+        );
+    }
+}
+
+/// Issue 13, "verification": the verification set holds the nominal, all
+/// 2^n corners and the default number of Halton points; the bounds hold
+/// every corner's real response (recomputed here by an independent sweep
+/// at each corner); and the verified error of the nine cases, in both
+/// metrics and for both rotors, is at most the issue's 0.5 %.
+#[test]
+#[ignore = "long (nine UQ runs with verification; several minutes on a loaded 2-core machine): cargo test -p dualrub-tests --test suite -- --ignored uq_accuracy::"]
+fn verification_set_in_all_nine_cases() {
+    for (r, n) in nine_cases().iter().zip(1..) {
+        let v = r.verification.as_ref().expect("verification on by default");
+        let dim = r.space.dim();
+        assert_eq!(v.points.len(), 1 + (1 << dim) + uq::verify::DEFAULT_VERIFY);
+        for c in uq::verify::corners(dim) {
+            assert!(v.points.contains(&c), "case {n}: corner {c:?} missing");
+        }
+        if n == 2 {
+            // Independent sweeps at the corners: inside the bounds.
+            for c in uq::verify::corners(dim) {
+                let s = uq::sample_rho_assessed(
+                    &r.space,
+                    &r.nominal,
+                    &UqSettings::default().sweep,
+                    &c,
+                    false,
+                )
+                .unwrap();
+                for k in 0..2 {
+                    for (j, &x) in s.rho[k].iter().enumerate() {
+                        assert!(
+                            r.bounds[k].rho_lo[j] <= x && x <= r.bounds[k].rho_hi[j],
+                            "case 2 corner {c:?} rotor {k} sample {j}"
+                        );
+                    }
+                }
+            }
+        }
+        for e in &v.rotors {
+            eprintln!(
+                "case {n} {}: verified max eta {:.4} %, amplitude {:.3} um ({:.4} %), outside {:.4} %",
+                e.rotor,
+                e.eta_max_percent,
+                e.amplitude_max_m * 1e6,
+                e.amplitude_rel_max_percent,
+                e.max_outside_percent
+            );
+        }
+        for e in &v.rotors {
+            assert!(
+                e.eta_max_percent <= 0.5 && e.amplitude_rel_max_percent <= 0.5,
+                "case {n}: {e:?}"
+            );
+        }
+    }
+}
+
+/// Diagnostic: the adaptive rounds of the cases in `UQ_CASES` (default
+/// all nine), with the tolerance `UQ_TOL` (default 0.1 %).
+#[test]
+#[ignore = "diagnostic (nine adaptive UQ runs): UQ_CASES=1,2 cargo test -p dualrub-tests --test suite -- --ignored --nocapture uq_accuracy::adaptive_rounds_report"]
+fn adaptive_rounds_report() {
+    let cases: Vec<u32> = std::env::var("UQ_CASES")
+        .unwrap_or_else(|_| "1,2,3,4,5,6,7,8,9".into())
+        .split(',')
+        .map(|c| c.parse().unwrap())
+        .collect();
+    let tol = std::env::var("UQ_TOL").map_or(0.1, |t| t.parse().unwrap());
+    for n in cases {
+        let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+        let s = UqSettings {
+            tol: Some(tol),
+            ..UqSettings::default()
+        };
+        let t = std::time::Instant::now();
+        let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+        eprintln!(
+            "case {n}: {:.1} s, {}",
+            t.elapsed().as_secs_f64(),
+            r.adaptivity.stop_reason
+        );
+        for rd in &r.adaptivity.rounds {
+            eprintln!(
+                "  q = {} sweeps {} err {:?}",
+                rd.order, rd.sweeps, rd.error_percent
+            );
+            for e in rd.rotors.iter().flatten() {
+                eprintln!(
+                    "    {}: eta {:.4} %, amp {:.3} um ({:.4} %)",
+                    e.rotor,
+                    e.eta_max_percent,
+                    e.amplitude_max_m * 1e6,
+                    e.amplitude_rel_max_percent
+                );
+            }
+        }
+        if let Some(v) = &r.verification {
+            for e in &v.rotors {
+                eprintln!(
+                    "  chosen {}: eta at {:?}; amp_rel at {:?}",
+                    e.rotor, e.eta_at, e.amplitude_rel_at
+                );
+            }
+        }
+    }
+}
+
+/// The errors of a UQ run `r` against an ISM grid of `m` samples per
+/// variable (over all solutions, as `r`'s bounds must then be): η (Eq. 53)
+/// and the amplitude error at the same speed of the bounds against the ISM
+/// envelope, and the surrogate's own error at every grid sample, both
+/// rotors. Returns per rotor (max η of the bounds [%], max relative
+/// amplitude error of the bounds [%], pointwise max η [%], pointwise max
+/// relative amplitude error [%]).
+fn against_ism(r: &UqResult, m: usize) -> [(f64, f64, f64, f64); 2] {
+    let (grid, samples) = ism_samples(r, m);
+    against_ism_samples(r, m, &grid, &samples)
+}
+
+/// The ISM grid of `m` samples per variable and its sweeps (over all
+/// solutions), on the layouts of `r`.
+fn ism_samples(r: &UqResult, m: usize) -> (Vec<Vec<f64>>, Vec<uq::SampleResult>) {
+    let n = r.space.dim();
+    let grid: Vec<Vec<f64>> = (0..m.pow(n as u32))
+        .map(|i| ism::gamma_of(i, n, m))
+        .collect();
+    let samples = uq::run_samples_assessed(
+        &r.space,
+        &r.nominal,
+        &UqSettings::default().sweep,
+        &grid,
+        &|_| {},
+        false,
+    )
+    .unwrap();
+    (grid, samples)
+}
+
+/// [`against_ism`] on ISM sweeps already computed.
+fn against_ism_samples(
+    r: &UqResult,
+    m: usize,
+    grid: &[Vec<f64>],
+    samples: &[uq::SampleResult],
+) -> [(f64, f64, f64, f64); 2] {
+    let n = r.space.dim();
+    [0, 1].map(|k| {
+        let l = &r.nominal.layouts[k];
+        let rhos: Vec<Vec<f64>> = samples.iter().map(|s| s.rho[k].clone()).collect();
+        let (lo, hi) = uq::chebyshev::envelope_of(&rhos);
+        let e = ism::eta(curve_name(CURVES[k]), &r.bounds[k], &lo, &hi);
+        let amp = |b: &[f64], i: &[f64]| {
+            uq::verify::amplitude_errors(l, b, i)
+                .into_iter()
+                .flatten()
+                .map(|(d, a)| d / a * 100.0)
+                .fold(0.0, f64::max)
+        };
+        let amp_b = amp(&r.bounds[k].rho_lo, &lo).max(amp(&r.bounds[k].rho_hi, &hi));
+        let refs: Vec<&[f64]> = rhos.iter().map(|v| v.as_slice()).collect();
+        let pe = uq::verify::rotor_error(
+            k,
+            l,
+            &r.piecewise.rotor(k),
+            &r.bounds[k],
+            grid,
+            &refs,
+            &[],
+        );
+        eprintln!(
+            "  {} vs ISM {m}^{n}: bounds eta lower {:.4} % (j {}), upper {:.4} % (j {}), amplitude {:.4} %; pointwise eta {:.4} % at {:?}, amplitude {:.3} um ({:.4} %) at {:?}",
+            e.rotor,
+            e.lower_max_percent,
+            e.lower_index,
+            e.upper_max_percent,
+            e.upper_index,
+            amp_b,
+            pe.eta_max_percent,
+            pe.eta_at,
+            pe.amplitude_max_m * 1e6,
+            pe.amplitude_rel_max_percent,
+            pe.amplitude_rel_at
+        );
+        (
+            e.lower_max_percent.max(e.upper_max_percent),
+            amp_b,
+            pe.eta_max_percent,
+            pe.amplitude_rel_max_percent,
+        )
+    })
+}
+
+/// Issue 13, "all nine cases: verified max error <= 0.5 % in both metrics,
+/// for both rotors, against an ISM of 21 samples per variable for n <= 2
+/// and 7^3 for n = 3, plus the verification set". Adaptive runs (tol
+/// 0.1 %, default budget) over all solutions, as the ISM envelope. The
+/// figures are recorded in BENCHMARKS.md ("Interval UQ").
+#[test]
+#[ignore = "long (nine adaptive UQ runs and 833 ISM sweeps; tens of minutes on a loaded 2-core machine): UQ_CASES=1,2 cargo test -p dualrub-tests --test suite -- --ignored --nocapture uq_accuracy::nine_cases_against_ism"]
+fn nine_cases_against_ism_and_the_verification_set() {
+    let cases: Vec<u32> = std::env::var("UQ_CASES")
+        .unwrap_or_else(|_| "1,2,3,4,5,6,7,8,9".into())
+        .split(',')
+        .map(|c| c.parse().unwrap())
+        .collect();
+    let mut failed = Vec::new();
+    for n in cases {
+        let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+        // Variants for the measurements of BENCHMARKS.md: UQ_SPLIT=0
+        // (order only), UQ_NODES=lobatto, UQ_BUDGET=N, UQ_ORDER=q.
+        let env = |k: &str| std::env::var(k).ok();
+        let s = UqSettings {
+            include_unstable: true,
+            tol: Some(0.1),
+            split: env("UQ_SPLIT").is_none_or(|v| v != "0"),
+            nodes: env("UQ_NODES").map_or(Default::default(), |v| {
+                uq::chebyshev::Nodes::parse(&v).unwrap()
+            }),
+            budget: env("UQ_BUDGET").map(|v| v.parse().unwrap()),
+            order: env("UQ_ORDER").map(|v| v.parse().unwrap()),
+            ..UqSettings::default()
+        };
+        let t = std::time::Instant::now();
+        let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+        let a = &r.adaptivity;
+        eprintln!(
+            "case {n}: q = {} ({} sweeps), {:.1} s; {}",
+            r.order,
+            r.points.len(),
+            t.elapsed().as_secs_f64(),
+            a.stop_reason
+        );
+        for rd in &a.rounds {
+            eprintln!(
+                "  round: {} q = {} elements {} sweeps {} verification points {} err {:?}",
+                rd.refinement,
+                rd.order,
+                rd.elements,
+                rd.sweeps,
+                rd.verification_points,
+                rd.error_percent
+            );
+        }
+        for e in &r.piecewise.elements {
+            eprintln!(
+                "  element {:?}..{:?} q = {} ({} samples)",
+                e.cell.lo,
+                e.cell.hi,
+                e.cell.order,
+                e.samples.len()
+            );
+        }
+        let v = r.verification.as_ref().unwrap();
+        for e in &v.rotors {
+            eprintln!(
+                "  {} verification set: eta {:.4} % at {:?}, amplitude {:.3} um ({:.4} %) at {:?}",
+                e.rotor,
+                e.eta_max_percent,
+                e.eta_at,
+                e.amplitude_max_m * 1e6,
+                e.amplitude_rel_max_percent,
+                e.amplitude_rel_at
+            );
+        }
+        let m = if space.dim() <= 2 { 21 } else { 7 };
+        let ism = against_ism(&r, m);
+        for k in 0..2 {
+            let (be, ba, pe, pa) = ism[k];
+            let ve = &v.rotors[k];
+            let worst = be
+                .max(ba)
+                .max(pe)
+                .max(pa)
+                .max(ve.eta_max_percent)
+                .max(ve.amplitude_rel_max_percent);
+            if worst > 0.5 {
+                failed.push(format!("case {n} {}: {worst:.4} %", ve.rotor));
+            }
+            if n == 2 && be > 0.11 {
+                failed.push(format!(
+                    "case 2 {}: bounds eta {be:.4} % > 0.11 %",
+                    ve.rotor
+                ));
+            }
+        }
+    }
+    // The issue's figure: 0.5 % in both metrics (0.11 % for case 2's η).
+    assert!(failed.is_empty(), "{failed:#?}");
+}
+
+/// A one-variable case with the default adaptive settings (`--tol 0.1 %`,
+/// the default budget, splitting on) over all solutions (as the ISM
+/// envelope), and the ISM of 21 samples on its layouts by independent
+/// sweeps: computed once per case for every test that looks at it.
+pub(crate) struct OneVariable {
+    pub(crate) run: UqResult,
+    pub(crate) grid: Vec<Vec<f64>>,
+    pub(crate) ism: Vec<uq::SampleResult>,
+    /// Case 2 only: the ISM sweeps with their stability verdicts (for the
+    /// ISM over stable solutions, [`case2_stable`]); empty otherwise.
+    ism_assessed: Vec<uq::SampleResult>,
+}
+
+/// Case 2's collocation sweeps with their stability verdicts, by γ: the
+/// adaptive runs over all solutions ([`one_variable`]) and over stable
+/// ones ([`case2_stable`]) refine alike (the verified error is the
+/// surrogate's pointwise error, whatever the bounds are over), so the
+/// second sweeps none of these again.
+static CASE2_SWEEPS: std::sync::Mutex<Vec<(Vec<f64>, uq::SampleResult)>> =
+    std::sync::Mutex::new(Vec::new());
+
+/// The case-2 sweeps at `points` (those not in [`CASE2_SWEEPS`] swept,
+/// assessed, and added), without their stability verdicts unless
+/// `stability` (a run over all solutions gets what an unassessed sweep
+/// gives).
+fn case2_sweeps(
+    space: &IntervalModel,
+    nom: &uq::Nominal,
+    points: &[Vec<f64>],
+    stability: bool,
+) -> Result<Vec<uq::SampleResult>, HostError> {
+    let mut cache = CASE2_SWEEPS.lock().unwrap();
+    let missing: Vec<Vec<f64>> = points
+        .iter()
+        .filter(|p| !cache.iter().any(|(g, _)| g == *p))
+        .cloned()
+        .collect();
+    let fresh = uq::run_samples_assessed(
+        space,
+        nom,
+        &UqSettings::default().sweep,
+        &missing,
+        &|_| {},
+        true,
+    )?;
+    cache.extend(missing.into_iter().zip(fresh));
+    Ok(points
+        .iter()
+        .map(|p| {
+            let s = cache.iter().find(|(g, _)| g == p).unwrap().1.clone();
+            if stability {
+                s
+            } else {
+                uq::SampleResult {
+                    unstable: None,
+                    indicator: Vec::new(),
+                    ..s
+                }
+            }
+        })
+        .collect())
+}
+
+pub(crate) fn one_variable(n: u32) -> &'static OneVariable {
+    static RUNS: [std::sync::OnceLock<OneVariable>; 7] = [const { std::sync::OnceLock::new() }; 7];
+    RUNS[(n - 1) as usize].get_or_init(|| {
+        let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+        assert_eq!(space.dim(), 1, "case {n}");
+        let s = UqSettings {
+            include_unstable: true,
+            tol: Some(uq::adapt::DEFAULT_TOL_PERCENT),
+            ..UqSettings::default()
+        };
+        if n != 2 {
+            let run = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+            let (grid, ism) = ism_samples(&run, 21);
+            return OneVariable {
+                run,
+                grid,
+                ism,
+                ism_assessed: Vec::new(),
+            };
+        }
+        let run = uq::run_uq_with(&space, &s, &|nom, pts| {
+            case2_sweeps(&space, nom, pts, false)
+        })
+        .unwrap();
+        // The 21 ISM sweeps, assessed once: without their verdicts for the
+        // ISM over all solutions, with them for the one over stable ones.
+        let grid: Vec<Vec<f64>> = (0..21).map(|i| ism::gamma_of(i, 1, 21)).collect();
+        let ism_assessed = uq::run_samples_assessed(
+            &space,
+            &run.nominal,
+            &UqSettings::default().sweep,
+            &grid,
+            &|_| {},
+            true,
+        )
+        .unwrap();
+        let ism = ism_assessed
+            .iter()
+            .map(|s| uq::SampleResult {
+                unstable: None,
+                indicator: Vec::new(),
+                ..s.clone()
+            })
+            .collect();
+        OneVariable {
+            run,
+            grid,
+            ism,
+            ism_assessed,
+        }
+    })
+}
+
+/// Case 2 as `dualrub uq --case 2` runs it (the default `--tol 0.1 %` and
+/// budget, bounds over stable solutions), and the ISM of 21 samples over
+/// stable solutions as `dualrub ism --case 2 --samples 21 --tol 0.1`
+/// builds it: each ISM sweep (shared with [`one_variable`]) left out of the
+/// envelope at the angle samples where it is unstable (its unstable
+/// stretches placed in the layout, [`uq::stable::intervals`]; a sample
+/// whose change points cannot be placed counts everywhere, as the ISM's
+/// rule).
+struct Case2Stable {
+    run: UqResult,
+    ism: ism::IsmResult,
+}
+
+fn case2_stable() -> &'static Case2Stable {
+    static C: std::sync::OnceLock<Case2Stable> = std::sync::OnceLock::new();
+    C.get_or_init(|| {
+        let o = one_variable(2);
+        let space = o.run.space.clone();
+        let s = UqSettings {
+            tol: Some(uq::adapt::DEFAULT_TOL_PERCENT),
+            ..UqSettings::default()
+        };
+        let run =
+            uq::run_uq_with(&space, &s, &|nom, pts| case2_sweeps(&space, nom, pts, true)).unwrap();
+        let l = &run.nominal.layouts;
+        let mut envelope = ism::Envelope::new(l[0].len(), l[1].len());
+        let mut kept = Vec::new();
+        let mut unplaced = 0;
+        for (g, smp) in o.grid.iter().zip(&o.ism_assessed) {
+            let st = smp.unstable.as_ref().unwrap();
+            let mask: [Option<Vec<bool>>; 2] = [0, 1].map(|k| {
+                if st.is_empty() {
+                    return None;
+                }
+                let m = uq::stable::intervals(&l[k], k, st, &smp.rho[k])
+                    .map(|iv| uq::stable::unstable_samples(&l[k], &iv));
+                unplaced += usize::from(m.is_none());
+                m
+            });
+            envelope.add_stable(&smp.rho, &mask);
+            kept.push(ism::KeptSample {
+                gamma: g.clone(),
+                rho: smp.rho.clone(),
+                unstable: mask,
+            });
+        }
+        let ism = ism::IsmResult {
+            samples: 21,
+            total: 21,
+            envelope,
+            computed: 21,
+            resumed: 0,
+            complete: true,
+            kept,
+            rub_bands: Vec::new(),
+            over_stable: true,
+            unplaced,
+            elapsed_s: 0.0,
+        };
+        Case2Stable { run, ism }
+    })
+}
+
+/// The one-variable cases the CI checks against the ISM of 21 samples
+/// (the others, and n = 3 against 7³, in the ignored
+/// `nine_cases_against_ism_and_the_verification_set`; figures in
+/// BENCHMARKS.md "Interval UQ").
+const CI_CASES: [u32; 2] = [1, 2];
+
+/// Issue 13, "all nine cases: verified max error ≤ 0.5 % in both metrics,
+/// for both rotors, against an ISM of 21 samples, plus the verification
+/// set", for [`CI_CASES`]: η (Eq. 53) and the amplitude error at the same
+/// speed of the bounds against the ISM envelope, the surrogate's own error
+/// at every ISM sample and at every verification sample. And the
+/// multi-element mechanism on these runs: the elements tile the box, each
+/// is fitted to at least twice its terms, and the piecewise surrogate
+/// equals each element's own at that element's points.
+#[test]
+fn one_variable_cases_against_ism_21_and_the_verification_set() {
+    let mut split = 0;
+    for n in CI_CASES {
+        let o = one_variable(n);
+        let r = &o.run;
+        let a = &r.adaptivity;
+        eprintln!("case {n}: {} element(s), {}", a.elements, a.stop_reason);
+        // Elements: they tile [−1, 1] (sorted, adjacent, no gap).
+        let els = &r.piecewise.elements;
+        assert_eq!(els.len(), a.elements);
+        assert_eq!(els[0].cell.lo, vec![-1.0]);
+        assert_eq!(els[els.len() - 1].cell.hi, vec![1.0]);
+        for w in els.windows(2) {
+            assert_eq!(w[0].cell.hi, w[1].cell.lo, "case {n}");
+        }
+        for (ei, e) in els.iter().enumerate() {
+            assert!(
+                e.samples.len() >= 2 * e.surrogates[0].basis().len(),
+                "case {n}: {e:?}"
+            );
+            for &i in &e.samples {
+                let g = &r.points[i];
+                if r.piecewise.index_of(g) == ei {
+                    let own = e.surrogates[0].eval(&e.cell.local(g));
+                    assert_eq!(r.piecewise.eval(0, g), own);
+                }
+            }
+        }
+        split += usize::from(els.len() > 1);
+        let v = r.verification.as_ref().unwrap();
+        let ism = against_ism_samples(r, 21, &o.grid, &o.ism);
+        for k in 0..2 {
+            let (be, ba, pe, pa) = ism[k];
+            let e = &v.rotors[k];
+            eprintln!(
+                "case {n} {}: verification eta {:.4} % amplitude {:.4} %",
+                e.rotor, e.eta_max_percent, e.amplitude_rel_max_percent
+            );
+            // The issue's 0.5 %, both metrics, both rotors.
+            for x in [
+                be,
+                ba,
+                pe,
+                pa,
+                e.eta_max_percent,
+                e.amplitude_rel_max_percent,
+            ] {
+                assert!(
+                    x <= 0.5,
+                    "case {n} rotor {k}: {x} % ({be} {ba} {pe} {pa} {e:?})"
+                );
+            }
+        }
+    }
+    // The default refinement splits the box (both runs miss 0.1 % at
+    // first).
+    assert!(split > 0, "no run was split");
+}
+
+/// Issue 13, "case 2: η ≤ 0.11 % (the paper's figure)": the adaptive run
+/// (default `--tol 0.1 %` and budget: the box is split once, q = 4 on
+/// both halves, 30 sweeps; a second split would exceed the budget of 40)
+/// over all solutions, against the ISM of 21 samples (over all solutions,
+/// computed by independent sweeps, shared with
+/// `one_variable_cases_against_ism_21_and_the_verification_set`): η (Eq. 53) of both bounds of both rotors at most 0.11 %, and
+/// in both metrics, at every ISM sample and every verification sample, the
+/// issue's 0.5 %.
+#[test]
+fn case_2_adaptive_bounds_meet_the_papers_eta_against_ism_21() {
+    let o = one_variable(2);
+    let r = &o.run;
+    eprintln!("case 2: q = {}, {}", r.order, r.adaptivity.stop_reason);
+    assert!(r.adaptivity.rounds.len() > 1, "{:?}", r.adaptivity);
+    let v = r.verification.as_ref().unwrap();
+    for (k, (be, ba, pe, pa)) in against_ism_samples(r, 21, &o.grid, &o.ism)
+        .into_iter()
+        .enumerate()
+    {
+        // The paper's η for case 2 (Section 6): 0.11 %.
+        assert!(be <= 0.11, "rotor {k}: bounds eta {be} %");
+        // The issue's 0.5 % in both metrics: the bounds' amplitude error,
+        // and the surrogate's pointwise error at the ISM samples and at the
+        // verification samples.
+        let e = &v.rotors[k];
+        for x in [ba, pe, pa, e.eta_max_percent, e.amplitude_rel_max_percent] {
+            assert!(x <= 0.5, "rotor {k}: {x} % ({be} {ba} {pe} {pa} {e:?})");
+        }
+    }
+}
+
+/// Diagnostic: where the bounds over stable solutions (the CLI default,
+/// `--tol 0.1 %`) miss the stable ISM of `UQ_M` samples per variable
+/// (default 21) in case `UQ_CASE` (default 2): at the worst angle samples
+/// of η, the bounds, the ISM envelope, each element's own min/max, the
+/// collocation and ISM samples' ρ and stability there, and the surrogate's
+/// value at each ISM sample.
+#[test]
+#[ignore = "diagnostic: UQ_CASE=2 UQ_M=21 cargo test -p dualrub-tests --test suite -- --ignored --nocapture diagnose_stable_eta"]
+fn diagnose_stable_eta_against_ism() {
+    let env = |k: &str| std::env::var(k).ok();
+    let n: u32 = env("UQ_CASE").map_or(2, |v| v.parse().unwrap());
+    let m: usize = env("UQ_M").map_or(21, |v| v.parse().unwrap());
+    let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+    let s = UqSettings {
+        tol: Some(env("UQ_TOL").map_or(0.1, |v| v.parse().unwrap())),
+        budget: env("UQ_BUDGET").map(|v| v.parse().unwrap()),
+        ..UqSettings::default()
+    };
+    let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+    eprintln!("case {n}: {}", r.adaptivity.stop_reason);
+    for e in &r.piecewise.elements {
+        eprintln!(
+            "  element {:?}..{:?} q = {}",
+            e.cell.lo, e.cell.hi, e.cell.order
+        );
+    }
+    if let Some(v) = &r.verification {
+        for e in &v.rotors {
+            eprintln!(
+                "  verified {}: eta {:.4} % at {:?} (rho {:.4}), amp {:.4} % at {:?}",
+                e.rotor,
+                e.eta_max_percent,
+                e.eta_at,
+                e.eta_at_rho,
+                e.amplitude_rel_max_percent,
+                e.amplitude_rel_at
+            );
+        }
+    }
+    let ir = ism::run_ism(
+        &space,
+        &r.nominal,
+        &s.sweep,
+        &IsmSettings {
+            samples: m,
+            ..IsmSettings::default()
+        },
+        &|_, _| {},
+    )
+    .unwrap();
+    let eta = ism::eta_reports(&r, &ir);
+    for (k, e) in eta.iter().enumerate() {
+        let l = &r.nominal.layouts[k];
+        eprintln!(
+            "{}: eta lower {:.4} % (j {}), upper {:.4} % (j {}), outside {:.4} %; mask {:?}",
+            e.rotor,
+            e.lower_max_percent,
+            e.lower_index,
+            e.upper_max_percent,
+            e.upper_index,
+            e.max_outside_percent,
+            r.stable
+                .as_ref()
+                .map(|m| (m.method, m.constrained[k], m.unstable[k]))
+        );
+        // The five worst angle samples of each side.
+        for (side, v) in [("lower", &e.eta_lo), ("upper", &e.eta_hi)] {
+            let mut idx: Vec<usize> = (0..v.len()).filter(|&j| v[j].is_finite()).collect();
+            idx.sort_by(|&a, &b| v[b].total_cmp(&v[a]));
+            for &j in idx.iter().take(3) {
+                let (part, _) = l.angle(j);
+                let (w, a) = l.to_cartesian(j, r.nominal.rho[k][j]);
+                eprintln!(
+                    "  {side} j {j} (sector {part}, nominal at {w:.2} rad/s, r {:.3} um): eta {:.4} %; bounds [{:.6}, {:.6}], ISM [{:.6}, {:.6}], ISM unstable at {} of {}, mask stable {:?}",
+                    a * 1e6,
+                    v[j],
+                    r.bounds[k].rho_lo[j],
+                    r.bounds[k].rho_hi[j],
+                    ir.envelope.lo[k][j],
+                    ir.envelope.hi[k][j],
+                    ir.envelope.unstable_at[k][j],
+                    ir.envelope.count,
+                    r.stable.as_ref().map(|m| m.stable[k][j])
+                );
+                for (ei, el) in r.piecewise.elements.iter().enumerate() {
+                    let (lo, hi) = el.surrogates[k].bounds();
+                    eprintln!(
+                        "    element {ei}: surrogate min/max [{:.6}, {:.6}]",
+                        lo[j], hi[j]
+                    );
+                }
+                for (g, sm) in r.points.iter().zip(&r.samples) {
+                    let u = uq::stable::sample_intervals(l, k, sm)
+                        .map(|iv| uq::stable::unstable_samples(l, &iv)[j]);
+                    eprintln!("    colloc {g:?}: rho {:.6} unstable {u:?}", sm.rho[k][j]);
+                }
+                for ks in &ir.kept {
+                    let sur = r.piecewise.eval(k, &ks.gamma)[j];
+                    eprintln!(
+                        "    ism {:?}: rho {:.6} unstable {:?} surrogate {:.6} ({:+.4} %)",
+                        ks.gamma,
+                        ks.rho[k][j],
+                        ks.unstable[k].as_ref().map(|u| u[j]),
+                        sur,
+                        (sur - ks.rho[k][j]) / ks.rho[k][j] * 100.0
+                    );
+                }
+                for locus in uq::stable::fold_tip_loci(l, k, &r.samples) {
+                    let g = uq::stable::sample_coordinate(l, j);
+                    if locus.first().is_some_and(|p| p.0 <= g)
+                        && locus.last().is_some_and(|p| p.0 >= g)
+                    {
+                        eprintln!("    fold-tip locus over g_j {g:.5}: {locus:?}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Issue 13, "case 2: η ≤ 0.11 % (the paper's figure)", over stable
+/// solutions (the default of `uq` and `ism`): the default adaptive run
+/// against the ISM of 21 samples over stable solutions ([`case2_stable`]),
+/// with the stability-boundary angles (some ISM samples stable, others
+/// not) left out of η as `ism` does ([`ism::eta_reports`]). Its sweeps
+/// are those of the run over all solutions (shared): this test adds the
+/// verification sweeps of the stable run and the Hill verdicts.
+#[test]
+fn case_2_stable_bounds_meet_the_papers_eta_against_the_stable_ism_21() {
+    let c = case2_stable();
+    let (r, all) = (&c.run, &one_variable(2).run);
+    // The same refinement as over all solutions (the verified error does
+    // not depend on what the bounds are over): same collocation points.
+    assert_eq!(r.points, all.points);
+    assert!(r.stable.is_some(), "{}", r.stability_note);
+    assert!(r.adaptivity.rounds.len() > 1, "{:?}", r.adaptivity);
+    for e in ism::eta_reports(r, &c.ism) {
+        eprintln!(
+            "case 2 over stable solutions {}: eta lower {:.4} % (j {}), upper {:.4} % (j {}), outside {:.4} %; boundary angles {}, their containment {:.4} %",
+            e.rotor,
+            e.lower_max_percent,
+            e.lower_index,
+            e.upper_max_percent,
+            e.upper_index,
+            e.max_outside_percent,
+            e.boundary.angles,
+            e.boundary.max_outside_percent
+        );
+        // The paper's η for case 2 (Section 6): 0.11 %.
+        assert!(
+            e.lower_max_percent <= 0.11 && e.upper_max_percent <= 0.11,
+            "{}: {:.4} / {:.4} %",
+            e.rotor,
+            e.lower_max_percent,
+            e.upper_max_percent
+        );
+        // Containment, at every angle with a stable ISM sample (boundary
+        // angles included): within the issue's 0.5 %.
+        assert!(e.max_outside_percent <= 0.5, "{e:?}");
+    }
+}
+
+/// Diagnostic: the surrogate of the default adaptive run of case `UQ_CASE`
+/// (over all solutions, as `nine_cases_against_ism_and_the_verification_set`)
+/// against a real sweep at `UQ_GAMMA` (comma-separated), rotor `UQ_ROTOR`,
+/// at the angle samples `UQ_J` ± 12: ρ, ρ̃, η, the point (ω, r) of both
+/// curves and the amplitude error at the same speed.
+#[test]
+#[ignore = "diagnostic: UQ_CASE=6 UQ_GAMMA=-0.9 UQ_ROTOR=0 UQ_J=7000 cargo test -p dualrub-tests --test suite -- --ignored --nocapture diagnose_point"]
+fn diagnose_point() {
+    let env = |k: &str| std::env::var(k).ok();
+    let n: u32 = env("UQ_CASE").map_or(6, |v| v.parse().unwrap());
+    let g: Vec<f64> = env("UQ_GAMMA")
+        .unwrap_or_else(|| "-0.9".into())
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let k: usize = env("UQ_ROTOR").map_or(0, |v| v.parse().unwrap());
+    let jc: Option<usize> = env("UQ_J").map(|v| v.parse().unwrap());
+    let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+    let s = UqSettings {
+        include_unstable: true,
+        tol: Some(0.1),
+        budget: env("UQ_BUDGET").map(|v| v.parse().unwrap()),
+        ..UqSettings::default()
+    };
+    let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+    eprintln!("case {n}: {}", r.adaptivity.stop_reason);
+    for e in &r.piecewise.elements {
+        eprintln!(
+            "  element {:?}..{:?} q = {}",
+            e.cell.lo, e.cell.hi, e.cell.order
+        );
+    }
+    let smp = uq::sample_rho_assessed(&space, &r.nominal, &s.sweep, &g, false).unwrap();
+    let l = &r.nominal.layouts[k];
+    let rs = r.piecewise.eval(k, &g);
+    let amps = uq::verify::amplitude_errors(l, &rs, &smp.rho[k]);
+    eprintln!("element {} at {g:?}", r.piecewise.index_of(&g));
+    let arg = |v: Vec<f64>| {
+        (0..v.len())
+            .max_by(|&a, &b| v[a].total_cmp(&v[b]))
+            .unwrap_or(0)
+    };
+    let j_eta = arg((0..l.len())
+        .map(|j| ((rs[j] - smp.rho[k][j]) / smp.rho[k][j]).abs())
+        .collect());
+    let j_amp = arg(amps.iter().map(|a| a.map_or(0.0, |(d, a)| d / a)).collect());
+    eprintln!("max eta at j {j_eta}, max amplitude error at j {j_amp}");
+    let centres: Vec<usize> = jc.map_or(vec![j_eta, j_amp], |j| vec![j]);
+    for &jc in &centres {
+        eprintln!("around j {jc}:");
+        for j in jc.saturating_sub(12)..(jc + 13).min(l.len()) {
+            let (w, a) = l.to_cartesian(j, smp.rho[k][j]);
+            let (ws, as_) = l.to_cartesian(j, rs[j]);
+            eprintln!(
+            "  j {j} sector {}: rho {:.5} sur {:.5} ({:+.4} %); sample ({w:.3}, {:.4} um), surrogate ({ws:.3}, {:.4} um); amplitude error {:?}",
+            l.angle(j).0,
+            smp.rho[k][j],
+            rs[j],
+            (rs[j] - smp.rho[k][j]) / smp.rho[k][j] * 100.0,
+            a * 1e6,
+            as_ * 1e6,
+            amps[j].map(|(d, a)| format!("{:.3} um ({:.3} %)", d * 1e6, d / a * 100.0))
+        );
+        }
+    }
+    // ρ_j at the centre angles: the collocation samples.
+    for (p, sm) in r.points.iter().zip(&r.samples) {
+        let v: Vec<String> = centres
+            .iter()
+            .map(|&j| format!("{:.5}", sm.rho[k][j]))
+            .collect();
+        eprintln!("  colloc {p:?}: rho_j {v:?}");
+    }
+}
