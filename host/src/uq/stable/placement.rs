@@ -18,8 +18,8 @@
 //!   there; the largest difference is the element's verified placement
 //!   error e (path-coordinate units: sectors). The constrained min/max is
 //!   taken again with every predicted stretch shrunk by e at both ends
-//!   (`stable::constrain`, the constrained min/max of the parent module): γ counts as possibly stable at j unless
-//!   g̃_a + e < g_j < g̃_b − e. The bounds are widened by the result (never
+//!   (`constrain` of the parent module): γ counts as possibly stable at j
+//!   unless g̃_a + e < g_j < g̃_b − e. The bounds are widened by the result (never
 //!   narrowed), and an angle sample that gains a possibly stable γ gets a
 //!   stable solution. A verification sample whose stretches cannot be
 //!   compared (another number of stretches, a change point not placed)
