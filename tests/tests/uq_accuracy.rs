@@ -720,6 +720,20 @@ fn case_2_adaptive_bounds_meet_the_papers_eta_against_ism_21() {
     }
 }
 
+/// The diagnostics' UQ run: `uq::run_uq`, then its stop reason and its
+/// elements (box and order) printed.
+fn run_and_report(n: u32, space: &IntervalModel, s: &UqSettings) -> UqResult {
+    let r = uq::run_uq(space, s, &|_, _| {}).unwrap();
+    eprintln!("case {n}: {}", r.adaptivity.stop_reason);
+    for e in &r.piecewise.elements {
+        eprintln!(
+            "  element {:?}..{:?} q = {}",
+            e.cell.lo, e.cell.hi, e.cell.order
+        );
+    }
+    r
+}
+
 /// Diagnostic: where the bounds over stable solutions (the CLI default,
 /// `--tol 0.1 %`) miss the stable ISM of `UQ_M` samples per variable
 /// (default 21) in case `UQ_CASE` (default 2): at the worst angle samples
@@ -738,14 +752,7 @@ fn diagnose_stable_eta_against_ism() {
         budget: env("UQ_BUDGET").map(|v| v.parse().unwrap()),
         ..UqSettings::default()
     };
-    let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
-    eprintln!("case {n}: {}", r.adaptivity.stop_reason);
-    for e in &r.piecewise.elements {
-        eprintln!(
-            "  element {:?}..{:?} q = {}",
-            e.cell.lo, e.cell.hi, e.cell.order
-        );
-    }
+    let r = run_and_report(n, &space, &s);
     if let Some(v) = &r.verification {
         for e in &v.rotors {
             eprintln!(
@@ -906,14 +913,7 @@ fn diagnose_point() {
         budget: env("UQ_BUDGET").map(|v| v.parse().unwrap()),
         ..UqSettings::default()
     };
-    let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
-    eprintln!("case {n}: {}", r.adaptivity.stop_reason);
-    for e in &r.piecewise.elements {
-        eprintln!(
-            "  element {:?}..{:?} q = {}",
-            e.cell.lo, e.cell.hi, e.cell.order
-        );
-    }
+    let r = run_and_report(n, &space, &s);
     let smp = uq::sample_rho_assessed(&space, &r.nominal, &s.sweep, &g, false).unwrap();
     let l = &r.nominal.layouts[k];
     let rs = r.piecewise.eval(k, &g);
