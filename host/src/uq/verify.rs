@@ -155,7 +155,7 @@ pub struct Verification {
     /// The verified placement of the stable part of the box at fold tips
     /// ([`super::stable::placement`]); `null` when no element places it by
     /// the change surrogate.
-    pub stable_placement: Option<super::stable::placement::Placement>,
+    pub stable_placement: Option<Placement>,
 }
 
 impl Verification {
@@ -370,6 +370,44 @@ pub fn measure(
         elapsed_s: 0.0,
         stable_placement: None,
     }
+}
+
+/// The verified placement of the stable part of the box
+/// ([`super::stable::placement`], which computes it; the report type lives
+/// here, with the verification it belongs to).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Placement {
+    /// Per rotor (r_h, r_l): the largest difference between a
+    /// verification sample's located change coordinate and the change
+    /// surrogate's, in path-coordinate units (1 = one sector's angle span);
+    /// `null` when no element uses the change surrogate, or a verification
+    /// sample's stretches could not be compared (`unverified` > 0: the
+    /// bounds there are over the whole element).
+    pub error: [Option<f64>; 2],
+    /// The same in angle samples of the sector that holds the change.
+    pub error_angle_samples: [Option<f64>; 2],
+    /// Where (per rotor): the verification point γ of the largest error.
+    pub at: [Option<Vec<f64>>; 2],
+    /// Verification samples compared (over every element using the change
+    /// surrogate; a point on a shared face counts per element).
+    pub compared: usize,
+    /// Verification samples that could not be compared.
+    pub unverified: usize,
+    /// Elements whose stable part is placed by the change surrogate.
+    pub change_surrogate_elements: usize,
+    /// Elements under the conservative rule (`"any-sample"`): there the
+    /// verification samples join the collocation samples (a stable
+    /// solution exists where any of them is stable).
+    pub any_sample_elements: usize,
+    /// Per rotor: angle samples whose bounds were widened by the placement
+    /// error.
+    pub widened: [usize; 2],
+    /// Per rotor: angle samples that gained a stable solution (a
+    /// verification sample stable there under `"any-sample"`, or a γ
+    /// possibly stable within the placement error): each one a miss of
+    /// the collocation samples' stable mask that an exported envelope
+    /// would have turned into a false alarm.
+    pub gained_stable: [usize; 2],
 }
 
 #[cfg(test)]
