@@ -203,16 +203,22 @@ fn verification_set_in_all_nine_cases() {
     }
 }
 
+/// The cases named by `UQ_CASES` (comma-separated; default all nine), for
+/// the long and diagnostic runs below.
+fn env_cases() -> Vec<u32> {
+    std::env::var("UQ_CASES")
+        .unwrap_or_else(|_| "1,2,3,4,5,6,7,8,9".into())
+        .split(',')
+        .map(|c| c.parse().unwrap())
+        .collect()
+}
+
 /// Diagnostic: the adaptive rounds of the cases in `UQ_CASES` (default
 /// all nine), with the tolerance `UQ_TOL` (default 0.1 %).
 #[test]
 #[ignore = "diagnostic (nine adaptive UQ runs): UQ_CASES=1,2 cargo test -p dualrub-tests --test suite -- --ignored --nocapture uq_accuracy::adaptive_rounds_report"]
 fn adaptive_rounds_report() {
-    let cases: Vec<u32> = std::env::var("UQ_CASES")
-        .unwrap_or_else(|_| "1,2,3,4,5,6,7,8,9".into())
-        .split(',')
-        .map(|c| c.parse().unwrap())
-        .collect();
+    let cases = env_cases();
     let tol = std::env::var("UQ_TOL").map_or(0.1, |t| t.parse().unwrap());
     for n in cases {
         let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
@@ -346,11 +352,7 @@ fn against_ism_samples(
 #[test]
 #[ignore = "long (nine adaptive UQ runs and 833 ISM sweeps; tens of minutes on a loaded 2-core machine): UQ_CASES=1,2 cargo test -p dualrub-tests --test suite -- --ignored --nocapture uq_accuracy::nine_cases_against_ism"]
 fn nine_cases_against_ism_and_the_verification_set() {
-    let cases: Vec<u32> = std::env::var("UQ_CASES")
-        .unwrap_or_else(|_| "1,2,3,4,5,6,7,8,9".into())
-        .split(',')
-        .map(|c| c.parse().unwrap())
-        .collect();
+    let cases = env_cases();
     let mut failed = Vec::new();
     for n in cases {
         let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
