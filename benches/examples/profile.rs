@@ -92,7 +92,16 @@ fn main() {
             gamma.resize(n, 0.3);
             let space = dualrub::uq::IntervalModel::new(*model.params(), vars).expect("space");
             let settings = dualrub::uq::UqSettings::default();
-            let nom = dualrub::uq::nominal(&space, &settings).expect("nominal");
+            let mut nom = dualrub::uq::nominal(&space, &settings).expect("nominal");
+            // The nominal's segment trackers, as `uq` records them
+            // (`PROFILE_NO_SEEDS` set: every verdict by the homotopy).
+            if std::env::var_os("PROFILE_NO_SEEDS").is_none() {
+                let (st, seeds) =
+                    dualrub::uq::stable::unstable_stretches_from(&nom.model, &nom.branch, None)
+                        .expect("nominal stability");
+                nom.unstable = Some(st);
+                nom.stability_seeds = Some(std::sync::Arc::new(seeds));
+            }
             for _ in 0..reps {
                 let s = dualrub::uq::sample_sweep_assessed(
                     &space,

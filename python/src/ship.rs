@@ -197,6 +197,7 @@ fn decode(space: &IntervalModel, bytes: &[u8]) -> Result<Nominal, HostError> {
         solve_residual: [0.0; 2],
         solve_unsolved: [0; 2],
         unstable,
+        stability_seeds: None,
         shared_linear,
         origins_note: String::new(),
     })

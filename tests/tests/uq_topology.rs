@@ -296,10 +296,20 @@ fn case_8_ism_subset_lies_inside_the_guard_banded_envelope() {
         .and_then(|v| v.stable_placement.as_ref())
         .expect("case 8 places its stable part by the change surrogate");
     eprintln!("case 8: stable placement {p:?}");
-    // One collocation sample has two unstable stretches (the others one):
-    // the conservative rule, which the verification samples join; the
-    // corner above is one of the angle samples it gains.
-    assert_eq!(p.any_sample_elements, res.piecewise.elements.len(), "{p:?}");
+    // Every element's stable part is placed (by the change surrogate, or
+    // by the conservative rule, which the verification samples join) and
+    // checked against the verification sweeps. With the event fold scan
+    // one collocation sample had two unstable stretches and the element
+    // took the conservative rule; with the path-point scan of UQ samples
+    // (`uq_sample_routes`) every sample has one, and the change surrogate's
+    // verified placement error is what lets the corner count at its last
+    // stable angle samples.
+    assert_eq!(
+        p.any_sample_elements + p.change_surrogate_elements,
+        res.piecewise.elements.len(),
+        "{p:?}"
+    );
+    assert_eq!(p.unverified, 0, "{p:?}");
     assert!(p.gained_stable[0] > 0, "{p:?}");
 }
 

@@ -5,7 +5,7 @@
 use dualrub_core::root::{illinois, RootTolerance};
 
 use super::engine::Engine;
-use super::{Fold, FoldKind, SweepSettings, AFT_N, NEAR_FOLD, NQ};
+use super::{Fold, FoldKind, FoldScan, SweepSettings, AFT_N, NEAR_FOLD, NQ};
 
 /// A path point on a segment: arc distance `s` from the segment start,
 /// scaled state `y`, exact unit tangent `t`.
@@ -25,7 +25,8 @@ pub(super) struct Sample {
 /// interpolated linearly) until no interval holds events at more than one
 /// place: this finds fold pairs narrower than a step. Each sample point is
 /// started between its two bracketing samples, on the factors already
-/// held ([`Engine::on_segment_near`]).
+/// held ([`Engine::on_segment_near`]). With [`FoldScan::PathPoints`] the
+/// samples are the two ends only.
 pub(super) fn segment_samples(
     eng: &mut Engine<'_>,
     (y0, t0): (&[f64], &[f64]),
@@ -43,7 +44,7 @@ pub(super) fn segment_samples(
         y: y1.to_vec(),
         t: t1.to_vec(),
     };
-    if t0[NQ].abs().min(t1[NQ].abs()) >= NEAR_FOLD {
+    if t0[NQ].abs().min(t1[NQ].abs()) >= NEAR_FOLD || settings.fold_scan == FoldScan::PathPoints {
         out.push(end);
         return out;
     }

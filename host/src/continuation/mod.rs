@@ -40,7 +40,7 @@ mod grazing;
 mod settings;
 
 pub use grazing::rub_bands;
-pub use settings::{SettingError, SweepSettings};
+pub use settings::{FoldScan, SettingError, SweepSettings};
 
 use std::time::Instant;
 

@@ -31,6 +31,26 @@ pub struct SweepSettings {
     pub(crate) tolerance: f64,
     pub(crate) max_turn: f64,
     pub(crate) amplitude_grid: usize,
+    pub(crate) fold_scan: FoldScan,
+}
+
+/// How a segment near a fold is searched for sign changes of dω1/ds
+/// ([`SweepSettings::with_fold_scan`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FoldScan {
+    /// Sample points that separate every contact event of the segment (an
+    /// AFT grid point crossing r = δ), so that fold pairs narrower than a
+    /// step, made by the jumps of dω1/ds at single events, are found too.
+    /// The default, and what `dualrub sweep` reports.
+    #[default]
+    Events,
+    /// Only the accepted path points: every sign change of dω1/ds between
+    /// two neighbouring path points is located (by the same root solve, to
+    /// the same precision); a fold pair that begins and ends inside one
+    /// step is not looked for. What UQ and ISM samples use
+    /// ([`crate::uq::uq_sweep_settings`], whose step cap is 0.05): about
+    /// half the sweep's instructions near the folds of the second peak.
+    PathPoints,
 }
 
 fn check(
@@ -71,6 +91,7 @@ impl SweepSettings {
             tolerance: 1e-9,
             max_turn: 0.5,
             amplitude_grid: dualrub_core::amplitude::DEFAULT_GRID,
+            fold_scan: FoldScan::Events,
         })
     }
 
@@ -171,6 +192,18 @@ impl SweepSettings {
         )?;
         self.max_turn = v;
         Ok(self)
+    }
+
+    /// How segments near a fold are searched for folds; default
+    /// [`FoldScan::Events`].
+    pub fn with_fold_scan(mut self, scan: FoldScan) -> Self {
+        self.fold_scan = scan;
+        self
+    }
+
+    /// The fold search of this sweep ([`Self::with_fold_scan`]).
+    pub fn fold_scan(&self) -> FoldScan {
+        self.fold_scan
     }
 
     /// Start speed [rad/s].

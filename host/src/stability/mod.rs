@@ -303,7 +303,7 @@ fn homotopy_family(op: &HillOperator, fam: &mut Family, tol: f64) -> Result<(), 
     while eps < 1.0 {
         let next = (eps + step).min(1.0);
         match refine(op, fam, next, tol, true) {
-            Some((s, x, _)) if (s - fam.s).norm() <= 0.05 * op.omega1().max(1.0) => {
+            Some((s, x, _)) if (s - fam.s).norm() <= STEP_WINDOW * op.omega1().max(1.0) => {
                 fam.s = s;
                 fam.x = x;
                 eps = next;
@@ -356,13 +356,20 @@ impl Tracker {
     /// `false` if one fails to converge or two merge (then re-seed with
     /// [`Tracker::homotopy`]).
     pub fn follow(&mut self, op: &HillOperator) -> bool {
+        self.follow_by(op, false)
+    }
+
+    /// [`Tracker::follow`] by residual inverse iteration (`newton` false:
+    /// from a nearby path point) or Newton's method (`true`: from the
+    /// same segment of another rotor, [`is_stable_from`]).
+    fn follow_by(&mut self, op: &HillOperator, newton: bool) -> bool {
         let tol = NEWTON_TOL * op.omega1().max(1.0);
         // Independent per family: in parallel (rayon; the result does not
         // depend on the thread count).
         let next: Vec<_> = self
             .families
             .par_iter()
-            .map(|fam| refine(op, fam, 1.0, tol, false))
+            .map(|fam| refine(op, fam, 1.0, tol, newton))
             .collect();
         for (fam, r) in self.families.iter_mut().zip(next) {
             match r {
@@ -486,6 +493,69 @@ pub fn is_stable(model: &RotorModel, omega1: f64, u: &[f64]) -> Result<bool, Hos
     }
     Ok(Tracker::homotopy(model, &op)?.stability(&op).stable)
 }
+
+/// [`is_stable`] with the families started from `seed`, the tracker of a
+/// nearby steady state (the same segment of the nominal's path, for a UQ
+/// sample): the families are followed to this point ([`Tracker::follow`])
+/// instead of through the contact homotopy from the linear eigenvalues. The
+/// start is accepted only if every family converges, none moves by more
+/// than the homotopy's own step window (0.05 ω1) and no two merge;
+/// otherwise the homotopy decides as in [`is_stable`].
+pub fn is_stable_from(
+    model: &RotorModel,
+    omega1: f64,
+    u: &[f64],
+    seed: Option<&Tracker>,
+) -> Result<SeededVerdict, HostError> {
+    let op = operator_at(model, omega1, u)?;
+    if op.kernel_norm() > 0.0 && op.det_sign(0.0, 1.0).is_some_and(|(sign, _)| sign < 0.0) {
+        return Ok(SeededVerdict {
+            stable: false,
+            tracker: None,
+            seeded: false,
+        });
+    }
+    let followed = seed.filter(|t| !t.families.is_empty()).and_then(|t| {
+        let mut t = t.clone();
+        let before: Vec<C64> = t.families.iter().map(|f| f.s).collect();
+        let window = STEP_WINDOW * op.omega1().max(1.0);
+        let near = |t: &Tracker| {
+            t.families
+                .iter()
+                .zip(&before)
+                .all(|(f, s)| (f.s - s).norm() <= window)
+        };
+        (t.follow_by(&op, true) && near(&t)).then_some(t)
+    });
+    let seeded = followed.is_some();
+    let mut t = match followed {
+        Some(t) => t,
+        None => Tracker::homotopy(model, &op)?,
+    };
+    let stable = t.stability(&op).stable;
+    Ok(SeededVerdict {
+        stable,
+        tracker: Some(t),
+        seeded,
+    })
+}
+
+/// What [`is_stable_from`] decided.
+#[derive(Debug, Clone)]
+pub struct SeededVerdict {
+    /// The verdict.
+    pub stable: bool,
+    /// The tracker it came from (`None` at a saddle, decided by det T(0) < 0
+    /// alone): the seed for the next sample.
+    pub tracker: Option<Tracker>,
+    /// Whether the families were followed from the seed (`false`: the
+    /// contact homotopy, or the saddle test).
+    pub seeded: bool,
+}
+
+/// Largest move of a family in one homotopy step, and of a seeded family
+/// ([`is_stable_from`]), relative to ω1.
+const STEP_WINDOW: f64 = 0.05;
 
 /// Number of unknowns of the condensed Hill problem and harmonics used.
 pub const HILL_SIZE: (usize, usize) = (HILL_LEN, HILL_HARMONICS);

@@ -386,7 +386,9 @@ pub fn run(
     // The nominal's stability, once.
     let t3 = Instant::now();
     if !settings.include_unstable {
-        nom.unstable = Some(stable::unstable_stretches(&nom.model, &nom.branch)?);
+        let (unstable, seeds) = stable::unstable_stretches_from(&nom.model, &nom.branch, None)?;
+        nom.unstable = Some(unstable);
+        nom.stability_seeds = Some(std::sync::Arc::new(seeds));
     }
     t.bounds_s += t3.elapsed().as_secs_f64();
     let mut points: Vec<Vec<f64>> = Vec::new();

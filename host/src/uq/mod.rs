@@ -48,7 +48,7 @@ use dualrub_core::RotorModel;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
-use crate::continuation::{sweep, Branch, Silent, SweepSettings};
+use crate::continuation::{sweep, Branch, FoldScan, Silent, SweepSettings};
 use crate::error::HostError;
 use crate::pai::{Curve, LinearResponse, OriginChoice, PaiLayout, PaiSettings};
 pub use chebyshev::{Basis, Surrogate};
@@ -150,10 +150,19 @@ impl Default for UqSettings {
 /// the knee then depends on where the nodes fall: ±1 % noise in ρ from
 /// sample to sample at the angles in the knee, which no smooth surrogate
 /// can follow. With the cap the knee is resolved and ρ(γ) is smooth.
+///
+/// Folds are searched between the path points ([`FoldScan::PathPoints`]):
+/// every sign change of dω1/ds between two accepted points (at most 0.05
+/// apart) is located as in the default sweep, but the contact events inside
+/// a step are not separated one by one. That halves the sweep's cost
+/// (callgrind, `profile uq`: 2.95 G → 1.47 G instructions) and finds the
+/// same folds on the reference rotor and at the box corners and interior
+/// points checked in `tests/tests/uq_sample_routes.rs`.
 pub fn uq_sweep_settings() -> SweepSettings {
     SweepSettings::paper()
         .with_steps(0.05, 1e-6, 0.05)
         .unwrap_or_else(|_| SweepSettings::paper())
+        .with_fold_scan(FoldScan::PathPoints)
 }
 
 /// The nominal (deterministic) response and the shared PAI layout.
@@ -188,6 +197,11 @@ pub struct Nominal {
     /// The unstable stretches of the nominal path ([`stable`]); `None`
     /// when not assessed.
     pub unstable: Option<Vec<stable::Stretch>>,
+    /// The Hill trackers of the nominal path's segments, recorded with
+    /// `unstable`: the starts of the samples' verdicts
+    /// ([`stable::unstable_stretches_from`]); `None` when not assessed
+    /// (the samples' verdicts then come from the contact homotopy alone).
+    pub stability_seeds: Option<Arc<stable::SegmentSeeds>>,
 }
 
 /// Computes the nominal sweep, curve and layouts.
@@ -225,6 +239,7 @@ pub fn nominal(space: &IntervalModel, settings: &UqSettings) -> Result<Nominal, 
         shared_linear,
         origins_note: String::new(),
         unstable: None,
+        stability_seeds: None,
     };
     nom.rho = [
         nom.layouts[0].sample(&nom.curve)?,

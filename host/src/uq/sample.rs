@@ -96,7 +96,12 @@ pub fn sample_sweep_assessed(
     }
     let curve = Curve::from_branch(&model, &branch, nom.shared_linear.as_ref()).map_err(&wrap)?;
     let unstable = if stability {
-        Some(stable::unstable_stretches(&model, &branch).map_err(&wrap)?)
+        let seeds = nom.stability_seeds.as_deref();
+        Some(
+            stable::unstable_stretches_from(&model, &branch, seeds)
+                .map_err(&wrap)?
+                .0,
+        )
     } else {
         None
     };

@@ -33,15 +33,15 @@
 //!   solution only if none is.
 
 pub mod placement;
+mod stretches;
 
-use dualrub_core::RotorModel;
+pub use stretches::{unstable_stretches, unstable_stretches_from, SegmentSeeds};
+
 use nalgebra::DMatrix;
 use serde::Serialize;
 
 use super::chebyshev::{Basis, Surrogate};
 use super::{Bounds, SampleResult};
-use crate::continuation::Branch;
-use crate::error::HostError;
 use crate::pai::PaiLayout;
 
 /// A point of a path: (ω1 [rad/s], r_l \[m\], r_h \[m\]).
@@ -80,84 +80,6 @@ pub struct StableMask {
     pub constrained: [usize; 2],
     /// Per rotor: angle samples without any stable solution.
     pub unstable: [usize; 2],
-}
-
-/// The unstable stretches of a complete sweep (module docs).
-///
-/// Per run of contact points, the run is cut at the sweep's located folds
-/// ([`Branch::folds`], root-solved on the path) into segments, and each
-/// segment's verdict is the Hill verdict ([`crate::stability::is_stable`]) at
-/// its middle path point (by arc length); a segment without a path point
-/// strictly inside takes the opposite verdict of the previous one (a fold
-/// turns one real exponent through zero). An unstable segment is a stretch
-/// from fold to fold (or run end). This assumes stability changes only at
-/// folds inside a contact run, which is what the Hill analysis finds for
-/// the reference rotor over 0–1500 rad/s (issue #12: unstable strictly
-/// between the two folds, stable elsewhere); one Hill analysis per segment
-/// instead of one per point keeps a UQ sample at a few tenths of a second.
-/// Points without contact are stable (linear, damped).
-pub fn unstable_stretches(model: &RotorModel, branch: &Branch) -> Result<Vec<Stretch>, HostError> {
-    let pts = &branch.points;
-    let contact = |p: &crate::continuation::BranchPoint| p.in_contact && p.contact_points > 0;
-    let point = |p: &crate::continuation::BranchPoint| (p.omega1, p.r_l, p.r_h);
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < pts.len() {
-        if !contact(&pts[i]) {
-            i += 1;
-            continue;
-        }
-        let i0 = i;
-        while i < pts.len() && contact(&pts[i]) {
-            i += 1;
-        }
-        let run = &pts[i0..i];
-        let (s0, s1) = (run[0].arc_length, run[run.len() - 1].arc_length);
-        let folds: Vec<&crate::continuation::Fold> = branch
-            .folds
-            .iter()
-            .filter(|f| f.arc_length > s0 && f.arc_length < s1)
-            .collect();
-        // Segment ends: run start, folds, run end (arc length, point).
-        let mut ends: Vec<(f64, PathPoint)> = vec![(s0, point(&run[0]))];
-        ends.extend(
-            folds
-                .iter()
-                .map(|f| (f.arc_length, (f.omega1, f.r_l, f.r_h))),
-        );
-        ends.push((s1, point(&run[run.len() - 1])));
-        let mut prev: Option<bool> = None;
-        for w in ends.windows(2) {
-            let (a, b) = (w[0].0, w[1].0);
-            let mid = 0.5 * (a + b);
-            let inner = run
-                .iter()
-                .filter(|p| p.arc_length > a && p.arc_length < b)
-                .min_by(|p, q| {
-                    (p.arc_length - mid)
-                        .abs()
-                        .total_cmp(&(q.arc_length - mid).abs())
-                });
-            let stable = match (inner, prev) {
-                (Some(p), _) => crate::stability::is_stable(model, p.omega1, &p.u)?,
-                (None, Some(v)) => !v,
-                (None, None) => true,
-            };
-            if !stable {
-                match out.last_mut() {
-                    // Two unstable segments in a row (a fold that does not
-                    // restore stability): one stretch.
-                    Some(Stretch { to, .. }) if prev == Some(false) => *to = w[1].1,
-                    _ => out.push(Stretch {
-                        from: w[0].1,
-                        to: w[1].1,
-                    }),
-                }
-            }
-            prev = Some(stable);
-        }
-    }
-    Ok(out)
 }
 
 /// The path coordinate g = k + t of the point (ω, r) of a sample's curve in
