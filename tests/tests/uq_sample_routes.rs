@@ -90,10 +90,12 @@ fn same_folds(case: u32, gamma: &[f64]) {
         !homotopy.is_empty(),
         "case {case} {gamma:?}: no unstable stretch to decide"
     );
-    // Two of the three contact verdicts (the first peak, the second peak's
+    // The three contact verdicts (the first peak, the second peak's
     // branches outside the folds; the middle one is the saddle test) follow
-    // the nominal's families; a test whose seeds were all rejected would
-    // compare the homotopy with itself.
+    // the nominal's families: all three at every sample here but case 8's
+    // corner [−1, 1, −1], where one start is rejected and the homotopy
+    // decides. A test whose seeds were all rejected would compare the
+    // homotopy with itself.
     assert!(
         record.seeded() >= 2,
         "case {case} {gamma:?}: {} seeded",

@@ -314,11 +314,12 @@ fn case_8_ism_subset_lies_inside_the_guard_banded_envelope() {
 }
 
 /// Issue 13, "case 8: every 7³ ISM sample curve lies inside the
-/// guard-banded envelope (polar test on every angle sample)". 343 sweeps:
-/// run with `--ignored` (BENCHMARKS.md "Case 8 containment": passes, 29
-/// min under load).
+/// guard-banded envelope (polar test on every angle sample)". 343 real
+/// sweeps with their Hill verdicts, every box corner among them; 5.4
+/// million (ω, r) points checked. In CI since the samples' cheaper routes
+/// (`uq_sample_routes`): ≈ 125 s wall on 2 cores (BENCHMARKS.md "Case 8
+/// containment").
 #[test]
-#[ignore]
 fn case_8_full_ism_7_lies_inside_the_guard_banded_envelope() {
     let res = case8();
     let g: Vec<Vec<f64>> = (0..343).map(|i| gamma_of(i, 3, 7)).collect();

@@ -395,6 +395,27 @@ impl Tracker {
         true
     }
 
+    /// Keeps one of every group of complex families on one exponent (or on
+    /// conjugates), the merge test of [`Tracker::follow`]: the contact
+    /// homotopy can end with two families on one exponent (the nominal's
+    /// first peak, e1 ± 10 %: −57.90 ± 35.81i twice), and a copy carries
+    /// nothing the verdict needs, but following both would fail the merge
+    /// test at once.
+    fn drop_duplicates(&mut self, w: f64) {
+        let mut kept: Vec<Family> = Vec::with_capacity(self.families.len());
+        for f in self.families.drain(..) {
+            let real = |s: C64| s.im.abs() <= 1e-6 * w;
+            let dup = kept.iter().any(|k| {
+                !(real(k.s) && real(f.s))
+                    && ((k.s - f.s).norm() <= 1e-6 * w || (k.s - f.s.conj()).norm() <= 1e-6 * w)
+            });
+            if !dup {
+                kept.push(f);
+            }
+        }
+        self.families = kept;
+    }
+
     /// The stability verdict at `op` from the followed families and the
     /// real-axis roots.
     ///
@@ -517,6 +538,7 @@ pub fn is_stable_from(
     }
     let followed = seed.filter(|t| !t.families.is_empty()).and_then(|t| {
         let mut t = t.clone();
+        t.drop_duplicates(op.omega1().max(1.0));
         let before: Vec<C64> = t.families.iter().map(|f| f.s).collect();
         let window = STEP_WINDOW * op.omega1().max(1.0);
         let near = |t: &Tracker| {
