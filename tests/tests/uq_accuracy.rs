@@ -617,11 +617,14 @@ fn case2_stable() -> &'static Case2Stable {
     })
 }
 
-/// The one-variable cases the CI checks against the ISM of 21 samples
-/// (the others, and n = 3 against 7³, in the ignored
-/// `nine_cases_against_ism_and_the_verification_set`; figures in
-/// BENCHMARKS.md "Interval UQ").
-const CI_CASES: [u32; 2] = [1, 2];
+/// The one-variable cases the CI checks against the ISM of 21 samples:
+/// every one that holds 0.5 %. Case 6 (0.91 %, the amplitude at the
+/// second peak's fold tip) does not, nor do the n = 3 cases 8 and 9 against
+/// 7³; all nine are in the ignored
+/// `nine_cases_against_ism_and_the_verification_set` (≈ 130 s for all
+/// nine since the cheaper sample routes; figures in BENCHMARKS.md
+/// "Interval UQ" and "UQ sample routes").
+const CI_CASES: [u32; 6] = [1, 2, 3, 4, 5, 7];
 
 /// Issue 13, "all nine cases: verified max error ≤ 0.5 % in both metrics,
 /// for both rotors, against an ISM of 21 samples, plus the verification
