@@ -44,6 +44,8 @@ mod sweep_features;
 mod uq;
 #[path = "uq_accuracy.rs"]
 mod uq_accuracy;
+#[path = "uq_diagnose.rs"]
+mod uq_diagnose;
 #[path = "uq_sample_routes.rs"]
 mod uq_sample_routes;
 #[path = "uq_stability.rs"]
