@@ -8,13 +8,13 @@ use num_complex::Complex64 as C64;
 use super::{operator_at, Family, Tracker, STEP_WINDOW};
 use crate::error::HostError;
 
-/// [`is_stable`] with the families started from `seed`, the tracker of a
+/// [`is_stable`](super::is_stable) with the families started from `seed`, the tracker of a
 /// nearby steady state (the same segment of the nominal's path, for a UQ
 /// sample): the families are followed to this point ([`Tracker::follow`])
 /// instead of through the contact homotopy from the linear eigenvalues. The
 /// start is accepted only if every family converges, none moves by more
 /// than the homotopy's own step window (0.05 ω1) and no two merge;
-/// otherwise the homotopy decides as in [`is_stable`].
+/// otherwise the homotopy decides as in [`is_stable`](super::is_stable).
 pub fn is_stable_from(
     model: &RotorModel,
     omega1: f64,
