@@ -9,6 +9,21 @@ use dualrub::uq::ism::{self, IsmSettings};
 use dualrub::uq::{self, IntervalModel, UqSettings};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+/// The ISM of `m` samples per variable on `nom`'s layouts, without a
+/// checkpoint or progress (the plain run several test files compare with).
+pub(crate) fn plain_ism(
+    space: &IntervalModel,
+    nom: &uq::Nominal,
+    sweep: &dualrub::continuation::SweepSettings,
+    m: usize,
+) -> ism::IsmResult {
+    let settings = IsmSettings {
+        samples: m,
+        ..IsmSettings::default()
+    };
+    ism::run_ism(space, nom, sweep, &settings, &|_, _| {}).unwrap()
+}
+
 #[test]
 fn resumed_run_equals_a_fresh_one() {
     // Two variables, 3 × 3 grid.
@@ -47,17 +62,7 @@ fn resumed_run_equals_a_fresh_one() {
     assert!(staged.complete);
     assert_eq!(total_new, 9, "every sample computed exactly once");
     assert_eq!(staged.resumed + staged.computed, 9);
-    let fresh = ism::run_ism(
-        &space,
-        &nom,
-        &s.sweep,
-        &IsmSettings {
-            samples: 3,
-            ..Default::default()
-        },
-        &|_, _| {},
-    )
-    .unwrap();
+    let fresh = plain_ism(&space, &nom, &s.sweep, 3);
     assert_eq!(
         fresh.envelope, staged.envelope,
         "same envelope, bit for bit"
@@ -291,18 +296,7 @@ fn case2_ism() -> &'static Case2Ism {
     static C: std::sync::OnceLock<Case2Ism> = std::sync::OnceLock::new();
     C.get_or_init(|| {
         let res = crate::uq_stability::case2();
-        let settings = IsmSettings {
-            samples: 7,
-            ..Default::default()
-        };
-        let stable = ism::run_ism(
-            &res.space,
-            &res.nominal,
-            &UqSettings::default().sweep,
-            &settings,
-            &|_, _| {},
-        )
-        .unwrap();
+        let stable = plain_ism(&res.space, &res.nominal, &UqSettings::default().sweep, 7);
         Case2Ism {
             space: res.space.clone(),
             stable,

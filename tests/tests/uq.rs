@@ -4,7 +4,7 @@
 use dualrub::core::{Field, RotorParams};
 use dualrub::pai::{curve_name, CURVES};
 use dualrub::uq::chebyshev::{collocation_points, Basis, Surrogate};
-use dualrub::uq::ism::{self, IsmSettings};
+use dualrub::uq::ism;
 use dualrub::uq::{self, IntervalModel, Uncertain, UqResult, UqSettings};
 use dualrub::HostError;
 
@@ -247,17 +247,7 @@ fn two_variable_case_against_ism(m: usize) {
     };
     let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
     assert_eq!((r.order, r.points.len()), (4, 30));
-    let i = ism::run_ism(
-        &space,
-        &r.nominal,
-        &s.sweep,
-        &IsmSettings {
-            samples: m,
-            ..IsmSettings::default()
-        },
-        &|_, _| {},
-    )
-    .unwrap();
+    let i = crate::ism::plain_ism(&space, &r.nominal, &s.sweep, m);
     assert_eq!(i.total, m * m);
     for (k, rotor) in CURVES.iter().enumerate() {
         let e = ism::eta(

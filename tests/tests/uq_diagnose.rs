@@ -5,7 +5,7 @@
 //! from `uq_accuracy.rs` (the accuracy tests themselves).
 
 use dualrub::core::RotorParams;
-use dualrub::uq::ism::{self, IsmSettings};
+use dualrub::uq::ism;
 use dualrub::uq::{self, IntervalModel, UqResult, UqSettings};
 
 use crate::uq_accuracy::env_cases;
@@ -102,17 +102,7 @@ fn diagnose_stable_eta_against_ism() {
             );
         }
     }
-    let ir = ism::run_ism(
-        &space,
-        &r.nominal,
-        &s.sweep,
-        &IsmSettings {
-            samples: m,
-            ..IsmSettings::default()
-        },
-        &|_, _| {},
-    )
-    .unwrap();
+    let ir = crate::ism::plain_ism(&space, &r.nominal, &s.sweep, m);
     let eta = ism::eta_reports(&r, &ir);
     for (k, e) in eta.iter().enumerate() {
         let l = &r.nominal.layouts[k];
