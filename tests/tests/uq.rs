@@ -20,20 +20,16 @@ fn run_case(n: u32) -> UqResult {
     run(uq::case(n).unwrap())
 }
 
-/// The tolerance of the shared case-2 run: between its first round's
-/// verified error (0.87 %, r_l amplitude at the second peak's fold, q = 4)
-/// and its second's (0.63 %, q = 5), so that one refinement is needed and
-/// suffices.
+/// The tolerance of the shared case-2 run (order only, used by the
+/// qualitative tests below).
 const CASE2_TOL: f64 = 0.7;
 
 /// Case 2 with the default settings and `--tol 0.7 %`, computed once for
-/// the tests that look at it (the adaptive one and the qualitative ones).
+/// the tests that look at it (the qualitative ones).
 fn case2() -> &'static UqResult {
     static C2: std::sync::OnceLock<UqResult> = std::sync::OnceLock::new();
     C2.get_or_init(|| {
         let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(2).unwrap()).unwrap();
-        // Order only (`--no-split`): the refinement this run is about
-        // (splitting: `one_variable_cases_against_ism_21_and_the_verification_set`).
         let s = UqSettings {
             tol: Some(CASE2_TOL),
             split: false,
@@ -43,26 +39,42 @@ fn case2() -> &'static UqResult {
     })
 }
 
-/// Issue 13, "adaptivity": case 2's first round (q = 4) misses the
+/// The tolerance of the order-refinement test: between case 1's first
+/// round's verified error (0.544 %, q = 4) and its second's (0.348 %,
+/// q = 5), so that one refinement is needed and suffices. (Case 2's η at
+/// the knee where contact on the first peak ends stays at 0.385–0.392 %
+/// from q = 4 to 11: a kink that a higher order does not resolve, only
+/// splitting does.)
+const ORDER_TOL: f64 = 0.45;
+
+/// Issue 13, "adaptivity": case 1's first round (q = 4) misses the
 /// tolerance, the second (q = 5, the 10 sweeps of q = 4 kept and 12 new
 /// ones) meets it, and the run stops there. The verified error is checked
 /// by fresh real sweeps at three points in neither the collocation nor the
 /// verification set.
 #[test]
 fn adaptivity_raises_the_order_until_the_tolerance_holds() {
-    let r = case2();
+    let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(1).unwrap()).unwrap();
+    // Order only (`--no-split`): the refinement this test is about
+    // (splitting: `one_variable_cases_against_ism_21_and_the_verification_set`).
+    let s = UqSettings {
+        tol: Some(ORDER_TOL),
+        split: false,
+        ..UqSettings::default()
+    };
+    let r = &uq::run_uq(&space, &s, &|_, _| {}).unwrap();
     let a = &r.adaptivity;
     eprintln!("{a:#?}");
-    assert_eq!(a.tol_percent, Some(CASE2_TOL));
+    assert_eq!(a.tol_percent, Some(ORDER_TOL));
     assert!(a.rounds.len() >= 2, "{a:?}");
     let first = a.rounds[0].error_percent.unwrap();
     let last = a.rounds.last().unwrap().error_percent.unwrap();
     assert!(
-        first > CASE2_TOL,
+        first > ORDER_TOL,
         "the first round must need refining: {a:?}"
     );
     assert!(
-        last <= CASE2_TOL && a.tolerance_met && !a.budget_exhausted,
+        last <= ORDER_TOL && a.tolerance_met && !a.budget_exhausted,
         "{a:?}"
     );
     assert_eq!(a.chosen_round, a.rounds.len() - 1);
@@ -110,7 +122,7 @@ fn adaptivity_raises_the_order_until_the_tolerance_holds() {
             e.rotor, e.eta_max_percent, e.eta_at, e.amplitude_rel_max_percent, e.amplitude_rel_at
         );
         assert!(
-            e.eta_max_percent <= 2.0 * CASE2_TOL && e.amplitude_rel_max_percent <= 2.0 * CASE2_TOL,
+            e.eta_max_percent <= 2.0 * ORDER_TOL && e.amplitude_rel_max_percent <= 2.0 * ORDER_TOL,
             "{e:?}"
         );
     }

@@ -265,6 +265,18 @@ fn against_ism_samples(
                 .fold(0.0, f64::max)
         };
         let amp_b = amp(&r.bounds[k].rho_lo, &lo).max(amp(&r.bounds[k].rho_hi, &hi));
+        if std::env::var("UQ_WHERE").is_ok() {
+            for (name, b, i) in [("lo", &r.bounds[k].rho_lo, &lo), ("hi", &r.bounds[k].rho_hi, &hi)] {
+                let a = uq::verify::amplitude_errors(l, b, i);
+                let (j, x) = a.iter().enumerate().filter_map(|(j, x)| x.map(|x| (j, x))).max_by(|p, q| (p.1.0 / p.1.1).total_cmp(&(q.1.0 / q.1.1))).unwrap();
+                eprintln!("   {name}: max amplitude error {:.4} % at j {j}", x.0 / x.1 * 100.0);
+                for jj in j.saturating_sub(6)..(j + 7).min(l.len()) {
+                    let (ws, rs) = l.to_cartesian(jj, b[jj]);
+                    let (wi, ri) = l.to_cartesian(jj, i[jj]);
+                    eprintln!("     {jj}: bound ({ws:.4}, {:.4} um)  ism ({wi:.4}, {:.4} um)  rho {:.5} {:.5}", rs * 1e6, ri * 1e6, b[jj], i[jj]);
+                }
+            }
+        }
         let refs: Vec<&[f64]> = rhos.iter().map(|v| v.as_slice()).collect();
         let pe = uq::verify::rotor_error(
             k,
@@ -572,13 +584,13 @@ fn case2_stable() -> &'static Case2Stable {
 }
 
 /// The one-variable cases the CI checks against the ISM of 21 samples:
-/// every one that holds 0.5 %. Case 6 (0.91 %, the amplitude at the
-/// second peak's fold tip) does not, nor do the n = 3 cases 8 and 9 against
-/// 7³; all nine are in the ignored
-/// `nine_cases_against_ism_and_the_verification_set` (≈ 130 s for all
-/// nine since the cheaper sample routes; figures in BENCHMARKS.md
-/// "Interval UQ" and "UQ sample routes").
-const CI_CASES: [u32; 6] = [1, 2, 3, 4, 5, 7];
+/// all seven. Case 6 (δ ± 10 %) holds since the default budget allows five
+/// splits (`uq::adapt::MIN_BUDGET`) and the amplitude error at the same
+/// speed compares a turning point with a turning point (`uq::verify`); the
+/// n = 3 cases 8 and 9 against 7³ do not hold; all nine are in the ignored
+/// `nine_cases_against_ism_and_the_verification_set` (figures in
+/// BENCHMARKS.md "Interval UQ" and "UQ sample routes").
+const CI_CASES: [u32; 7] = [1, 2, 3, 4, 5, 6, 7];
 
 /// Issue 13, "all nine cases: verified max error ≤ 0.5 % in both metrics,
 /// for both rotors, against an ISM of 21 samples, plus the verification
@@ -649,8 +661,8 @@ fn one_variable_cases_against_ism_21_and_the_verification_set() {
 }
 
 /// Issue 13, "case 2: η ≤ 0.11 % (the paper's figure)": the adaptive run
-/// (default `--tol 0.1 %` and budget: the box is split once, q = 4 on
-/// both halves, 30 sweeps; a second split would exceed the budget of 40)
+/// (default `--tol 0.1 %` and budget: the box is split until the
+/// tolerance holds or the budget of 120 sweeps runs out)
 /// over all solutions, against the ISM of 21 samples (over all solutions,
 /// computed by independent sweeps, shared with
 /// `one_variable_cases_against_ism_21_and_the_verification_set`): η (Eq. 53) of both bounds of both rotors at most 0.11 %, and

@@ -169,7 +169,7 @@ pub struct Args {
     #[arg(long, value_name = "PERCENT", default_value = "0.1")]
     pub tol: String,
     /// Most collocation sweeps over all rounds (default: 4 times the first
-    /// round's; 0: one round, no refinement).
+    /// round's, at least 120; 0: one round, no refinement).
     #[arg(long, value_name = "SWEEPS")]
     pub budget: Option<usize>,
     /// Refine by order only: do not split the box into elements

@@ -56,11 +56,19 @@ pub const DEFAULT_TOL_PERCENT: f64 = 0.1;
 /// The largest surrogate order a round may reach.
 pub const MAX_ORDER: usize = 12;
 
+/// The smallest default budget of collocation sweeps ([`default_budget`]).
+/// A one-variable box whose response has a kink in γ (a peak that starts
+/// to rub inside the box) needs about five splits next to the kink: case 6
+/// (δ ± 10 %) verifies to 0.64 % with 40 sweeps (one split) and to 0.16 %
+/// with 110 (five), against the 21-sample ISM to 0.91 % and 0.17 %.
+pub const MIN_BUDGET: usize = 120;
+
 /// The default budget of collocation sweeps over all rounds: four times
-/// the first round's (n = 1, q0 = 4: 40, which allows q = 5 and 6; n = 3,
-/// q0 = 4: 280, which allows q = 5).
+/// the first round's, at least [`MIN_BUDGET`] (n = 1, q0 = 4: 120, which
+/// allows five splits; n = 2: 120; n = 3, q0 = 4: 280, which allows one
+/// split).
 pub fn default_budget(first_round: usize) -> usize {
-    4 * first_round
+    (4 * first_round).max(MIN_BUDGET)
 }
 
 /// The verified error of one rotor in one round.

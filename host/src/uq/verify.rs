@@ -171,23 +171,71 @@ impl Verification {
     }
 }
 
-/// r of the polyline `s` (points of one sector, path order) at speed `w`,
-/// the candidate closest to `r_ref` among the segments within `window`
-/// indices of `j` that span `w`; `None` if no segment spans it.
-fn r_at_speed(s: &[(f64, f64)], j: usize, w: f64, r_ref: f64, window: usize) -> Option<f64> {
+/// r of the polyline `s` (points of one sector, path order) at speed `w`
+/// near its point `j`, `None` if it has none there. In order:
+/// 1. the segments at point `j` (to its neighbours) that span `w`;
+/// 2. else those that span it to within `slack` (rad/s): `w` lies beyond
+///    point `j` at a turning point of the polyline in ω, and the r of
+///    point `j` is taken;
+/// 3. else the segments within `window` indices of `j` that span `w` (the
+///    curve further along, e.g. another branch past a fold tip).
+///
+/// Among several candidates the one closest to `r_ref` wins.
+///
+/// Step 2 is what makes the measure well-posed at turning points: two
+/// points on one polar ray a polar distance Δρ apart differ by at most Δρ
+/// in speed, so a sample's point beyond the surrogate's turning point (a
+/// fold tip, or a zigzag of an envelope polyline where the extreme passes
+/// from one sample to another) by no more than the surrogate's own polar
+/// error there is the same feature, not a point of another branch.
+/// Without it, case 6's lower bound (ρ 1.4e-5 relative from the ISM's at
+/// r_h angle 7002, a turning point 5.6e-3 rad/s from the ISM point) was
+/// compared with the segment across the sector join: 0.886 % where the
+/// turning point gives 0.025 %.
+fn r_at_speed(
+    s: &[(f64, f64)],
+    j: usize,
+    w: f64,
+    r_ref: f64,
+    window: usize,
+    slack: f64,
+) -> Option<f64> {
     if s.len() < 2 {
         return None;
     }
-    let lo = j.saturating_sub(window);
-    let hi = (j + window).min(s.len() - 2);
+    let last = s.len() - 2;
+    let near = (j.saturating_sub(1), j.min(last));
+    closest_at_speed(s, near, w, r_ref, 0.0)
+        .or_else(|| closest_at_speed(s, near, w, r_ref, slack))
+        .or_else(|| {
+            let far = (j.saturating_sub(window), (j + window).min(last));
+            closest_at_speed(s, far, w, r_ref, 0.0)
+        })
+}
+
+/// The r at speed `w` of the segments `range.0..=range.1` of `s` that span
+/// `w` to within `slack` (beyond a segment's end: that end's r), the one
+/// closest to `r_ref`.
+fn closest_at_speed(
+    s: &[(f64, f64)],
+    range: (usize, usize),
+    w: f64,
+    r_ref: f64,
+    slack: f64,
+) -> Option<f64> {
     let mut best: Option<f64> = None;
-    for i in lo..=hi {
+    for i in range.0..=range.1 {
         let (a, b) = (s[i], s[i + 1]);
         let (w0, w1) = (a.0.min(b.0), a.0.max(b.0));
-        if w < w0 || w > w1 {
+        if w < w0 - slack || w > w1 + slack {
             continue;
         }
-        let r = if w1 - w0 <= 0.0 {
+        let end = |at: f64| if a.0 == at { a.1 } else { b.1 };
+        let r = if w < w0 {
+            end(w0)
+        } else if w > w1 {
+            end(w1)
+        } else if w1 - w0 <= 0.0 {
             if (a.1 - r_ref).abs() < (b.1 - r_ref).abs() {
                 a.1
             } else {
@@ -206,7 +254,8 @@ fn r_at_speed(s: &[(f64, f64)], j: usize, w: f64, r_ref: f64, window: usize) -> 
 /// Amplitude errors at the same speed of the surrogate radii `rho_s`
 /// against the sample radii `rho`, per angle sample: (|Δr| \[m\], r \[m\]) or
 /// `None` where the surrogate's curve has no point at that speed in the
-/// sector (a fold tip).
+/// sector (a fold tip beyond the surrogate's by more than the polar error
+/// at that angle, see [`r_at_speed`]).
 pub fn amplitude_errors(l: &PaiLayout, rho_s: &[f64], rho: &[f64]) -> Vec<Option<(f64, f64)>> {
     let mut out = vec![None; l.len()];
     for p in &l.parts {
@@ -221,7 +270,11 @@ pub fn amplitude_errors(l: &PaiLayout, rho_s: &[f64], rho: &[f64]) -> Vec<Option
         let s: Vec<(f64, f64)> = (lo..hi).map(|j| l.to_cartesian(j, rho_s[j])).collect();
         for j in p.offset..p.offset + p.samples {
             let (w, a) = l.to_cartesian(j, rho[j]);
-            if let Some(rs) = r_at_speed(&s, j - lo, w, a, 64) {
+            // The speed difference of the two points on ray j, and a
+            // rounding margin: the surrogate's own point at j is always
+            // within it.
+            let slack = (rho_s[j] - rho[j]).abs() * (1.0 + 1e-9) + 1e-12 * w.abs();
+            if let Some(rs) = r_at_speed(&s, j - lo, w, a, 64, slack) {
                 out[j] = Some(((rs - a).abs(), a.abs()));
             }
         }
@@ -489,12 +542,27 @@ mod tests {
     #[test]
     fn r_at_speed_interpolates_and_picks_the_nearest_branch() {
         let s: Vec<(f64, f64)> = (0..5).map(|i| (i as f64, 2.0 * i as f64)).collect();
-        assert_eq!(r_at_speed(&s, 2, 2.5, 0.0, 4), Some(5.0));
-        assert_eq!(r_at_speed(&s, 2, 9.0, 0.0, 4), None);
-        // A fold: the path goes back; the candidate nearest r_ref wins.
+        assert_eq!(r_at_speed(&s, 2, 2.5, 0.0, 4, 0.0), Some(5.0));
+        assert_eq!(r_at_speed(&s, 2, 9.0, 0.0, 4, 0.0), None);
+        // A fold: the path goes back. Of the segments at the point, the
+        // candidate nearest r_ref wins; the segment at (1.5, 2.25) is not
+        // at point 1, and is taken from point 2.
         let f = vec![(0.0, 0.0), (2.0, 1.0), (1.0, 2.0), (3.0, 3.0)];
-        assert_eq!(r_at_speed(&f, 1, 1.5, 2.0, 3), Some(2.25));
-        assert_eq!(r_at_speed(&f, 1, 1.5, 1.4, 3), Some(1.5));
-        assert_eq!(r_at_speed(&f, 1, 1.5, 0.0, 3), Some(0.75));
+        assert_eq!(r_at_speed(&f, 1, 1.5, 2.0, 3, 0.0), Some(1.5));
+        assert_eq!(r_at_speed(&f, 2, 1.5, 2.0, 3, 0.0), Some(2.25));
+        assert_eq!(r_at_speed(&f, 1, 1.5, 1.4, 3, 0.0), Some(1.5));
+        assert_eq!(r_at_speed(&f, 1, 1.5, 0.0, 3, 0.0), Some(0.75));
+        // The local branch wins over a farther one closer in r ...
+        assert_eq!(r_at_speed(&f, 0, 1.5, 2.0, 3, 0.0), Some(0.75));
+        // ... and where it does not reach the speed, the window's do.
+        assert_eq!(r_at_speed(&f, 0, 2.5, 3.0, 3, 0.0), Some(2.75));
+        // A turning point in ω at (2, 1): a speed 0.01 beyond it is the
+        // turning point's r within a slack of 0.02 (the polar error), and
+        // has no point without it.
+        let t = vec![(0.0, 0.0), (2.0, 1.0), (1.0, 2.0)];
+        assert_eq!(r_at_speed(&t, 1, 2.01, 1.0, 2, 0.02), Some(1.0));
+        assert_eq!(r_at_speed(&t, 1, 2.01, 1.0, 2, 0.005), None);
+        // Inside a segment the slack changes nothing.
+        assert_eq!(r_at_speed(&t, 1, 1.5, 0.0, 2, 0.02), Some(0.75));
     }
 }
