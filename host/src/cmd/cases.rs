@@ -39,43 +39,71 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
          |---|---|---|---|---|---|---|---|\n",
     );
     let mut sections = String::new();
-    for n in 1..=9u32 {
-        let space = IntervalModel::new(*model.params(), interval::case(n)?)?;
-        let settings = UqSettings::default();
-        let res = run_surrogate(&space, &settings)?;
-        top.set_prefix(&format!("case{n}"));
-        stage_uq(&mut top, &res, Some(n), settings.seed, true)?;
-        top.set_prefix("");
-        let w = |k: usize| {
-            output::sector_widths(&res.nominal.layouts[k], &res.bounds[k])
-                .iter()
-                .map(|v| format!("{:.1}", v * 1e6))
-                .collect::<Vec<_>>()
-                .join(" / ")
-        };
-        md.push_str(&format!(
-            "| {n} | {} | {} | {} | {} | {:.2} | {} | {} |\n",
-            interval::describe(&space.vars),
-            space.dim(),
-            res.order,
-            res.points.len(),
-            res.timings.total_s,
-            w(0),
-            w(1)
-        ));
-        sections.push_str(&format!(
-            "## Case {n}: {}\n\n![case {n} r_h](case{n}/uq_r_h.png)\n\n![case {n} r_l](case{n}/uq_r_l.png)\n\n```\n{}\n```\n\n",
-            interval::describe(&space.vars),
-            report(&res)
-        ));
-        writeln!(
-            out,
-            "case {n}: {} ({:.2} s)",
-            interval::describe(&space.vars),
-            res.timings.total_s
-        )
-        .map_err(HostError::Output)?;
-    }
+    // Case n's files and plots are staged on a second thread while case
+    // n + 1 computes: the staging (≈ 0.37 s a case, mostly the PNG plots)
+    // is serial, and the sweeps leave a core idle between their batches.
+    // The output set is still switched in only after every case succeeded.
+    std::thread::scope(|sc| -> Result<(), HostError> {
+        let (tx, rx) = std::sync::mpsc::channel::<(u32, crate::uq::UqResult)>();
+        let top = &mut top;
+        let (md, sections) = (&mut md, &mut sections);
+        let stager = sc.spawn(move || -> Result<(), HostError> {
+            for (n, res) in rx {
+                let settings = UqSettings::default();
+                top.set_prefix(&format!("case{n}"));
+                stage_uq(top, &res, Some(n), settings.seed, true)?;
+                top.set_prefix("");
+                let w = |k: usize| {
+                    output::sector_widths(&res.nominal.layouts[k], &res.bounds[k])
+                        .iter()
+                        .map(|v| format!("{:.1}", v * 1e6))
+                        .collect::<Vec<_>>()
+                        .join(" / ")
+                };
+                md.push_str(&format!(
+                    "| {n} | {} | {} | {} | {} | {:.2} | {} | {} |\n",
+                    interval::describe(&res.space.vars),
+                    res.space.dim(),
+                    res.order,
+                    res.points.len(),
+                    res.timings.total_s,
+                    w(0),
+                    w(1)
+                ));
+                sections.push_str(&format!(
+                    "## Case {n}: {}\n\n![case {n} r_h](case{n}/uq_r_h.png)\n\n![case {n} r_l](case{n}/uq_r_l.png)\n\n```\n{}\n```\n\n",
+                    interval::describe(&res.space.vars),
+                    report(&res)
+                ));
+            }
+            Ok(())
+        });
+        let computed = (|| -> Result<(), HostError> {
+            for n in 1..=9u32 {
+                let space = IntervalModel::new(*model.params(), interval::case(n)?)?;
+                let res = run_surrogate(&space, &UqSettings::default())?;
+                writeln!(
+                    out,
+                    "case {n}: {} ({:.2} s)",
+                    interval::describe(&space.vars),
+                    res.timings.total_s
+                )
+                .map_err(HostError::Output)?;
+                if tx.send((n, res)).is_err() {
+                    // The stager stopped on an error: it is reported below.
+                    break;
+                }
+            }
+            Ok(())
+        })();
+        drop(tx);
+        let staged = stager.join().unwrap_or_else(|_| {
+            Err(HostError::Output(std::io::Error::other(
+                "the staging thread of `cases` panicked",
+            )))
+        });
+        computed.and(staged)
+    })?;
     md.push('\n');
     md.push_str(&sections);
     top.stage("report.md", md.as_bytes())?;

@@ -255,7 +255,15 @@ fn closest_at_speed(
 /// against the sample radii `rho`, per angle sample: (|Δr| \[m\], r \[m\]) or
 /// `None` where the surrogate's curve has no point at that speed in the
 /// sector (a fold tip beyond the surrogate's by more than the polar error
-/// at that angle, see [`r_at_speed`]).
+/// at that angle).
+///
+/// At each angle sample the surrogate's segments at that sample are tried
+/// first; where they do not reach the sample's speed, the surrogate's own
+/// point there if the speed lies within the polar error |Δρ| (two points
+/// on one ray |Δρ| apart differ by at most |Δρ| in speed: a turning point
+/// in ω, i.e. a fold tip or a zigzag of an envelope polyline, overshot by
+/// no more than that is the same feature); only then the segments up to
+/// 64 samples away (another branch), the one closest in amplitude.
 pub fn amplitude_errors(l: &PaiLayout, rho_s: &[f64], rho: &[f64]) -> Vec<Option<(f64, f64)>> {
     let mut out = vec![None; l.len()];
     for p in &l.parts {
