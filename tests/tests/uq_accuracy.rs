@@ -325,7 +325,16 @@ fn nine_cases_against_ism_and_the_verification_set() {
         // Variants for the measurements of BENCHMARKS.md: UQ_SPLIT=0
         // (order only), UQ_NODES=lobatto, UQ_BUDGET=N, UQ_ORDER=q.
         let env = |k: &str| std::env::var(k).ok();
+        // UQ_R0H / UQ_R0L = level of the polar origins [m] (UQ_ORIGINS=auto
+        // for automatic speeds at that level).
+        let mut pai = UqSettings::default().pai;
+        pai.r0_h = env("UQ_R0H").map(|v| v.parse().unwrap());
+        pai.r0_l = env("UQ_R0L").map(|v| v.parse().unwrap());
+        if env("UQ_ORIGINS").is_some_and(|v| v == "auto") {
+            pai.origins = dualrub::pai::OriginChoice::Auto;
+        }
         let s = UqSettings {
+            pai,
             include_unstable: true,
             tol: Some(0.1),
             split: env("UQ_SPLIT").is_none_or(|v| v != "0"),

@@ -171,27 +171,23 @@ impl Verification {
     }
 }
 
-/// r of the polyline `s` (points of one sector, path order) at speed `w`
-/// near its point `j`, `None` if it has none there. In order:
-/// 1. the segments at point `j` (to its neighbours) that span `w`;
-/// 2. else those that span it to within `slack` (rad/s): `w` lies beyond
-///    point `j` at a turning point of the polyline in ω, and the r of
-///    point `j` is taken;
-/// 3. else the segments within `window` indices of `j` that span `w` (the
-///    curve further along, e.g. another branch past a fold tip).
+/// r of the polyline `s` (points of one sector, path order) at speed `w`,
+/// the candidate closest to `r_ref` among the segments within `window`
+/// indices of `j` that span `w` and, where point `j` is a turning point of
+/// the polyline in ω and `w` lies beyond it by at most `slack` (rad/s),
+/// point `j` itself; `None` if there is no candidate.
 ///
-/// Among several candidates the one closest to `r_ref` wins.
-///
-/// Step 2 is what makes the measure well-posed at turning points: two
-/// points on one polar ray a polar distance Δρ apart differ by at most Δρ
-/// in speed, so a sample's point beyond the surrogate's turning point (a
+/// The turning-point candidate is what makes the measure well-posed there:
+/// two points on one polar ray a polar distance Δρ apart differ by at most
+/// Δρ in speed, so a sample's point beyond the surrogate's turning point (a
 /// fold tip, or a zigzag of an envelope polyline where the extreme passes
-/// from one sample to another) by no more than the surrogate's own polar
-/// error there is the same feature, not a point of another branch.
-/// Without it, case 6's lower bound (ρ 1.4e-5 relative from the ISM's at
-/// r_h angle 7002, a turning point 5.6e-3 rad/s from the ISM point) was
-/// compared with the segment across the sector join: 0.886 % where the
-/// turning point gives 0.025 %.
+/// from one sample to another) on the same ray by no more than the
+/// surrogate's own polar error there is the same feature, not a point of
+/// another branch. Without it, case 6's lower bound (ρ 1.4e-5 relative
+/// from the ISM's at r_h angle 7002, a turning point 5.6e-3 rad/s from the
+/// ISM point) was compared with the segment across the sector join:
+/// 0.886 % where the turning point gives 0.025 %. It only adds a
+/// candidate, so the error is never larger than without it.
 fn r_at_speed(
     s: &[(f64, f64)],
     j: usize,
@@ -203,39 +199,21 @@ fn r_at_speed(
     if s.len() < 2 {
         return None;
     }
-    let last = s.len() - 2;
-    let near = (j.saturating_sub(1), j.min(last));
-    closest_at_speed(s, near, w, r_ref, 0.0)
-        .or_else(|| closest_at_speed(s, near, w, r_ref, slack))
-        .or_else(|| {
-            let far = (j.saturating_sub(window), (j + window).min(last));
-            closest_at_speed(s, far, w, r_ref, 0.0)
-        })
-}
-
-/// The r at speed `w` of the segments `range.0..=range.1` of `s` that span
-/// `w` to within `slack` (beyond a segment's end: that end's r), the one
-/// closest to `r_ref`.
-fn closest_at_speed(
-    s: &[(f64, f64)],
-    range: (usize, usize),
-    w: f64,
-    r_ref: f64,
-    slack: f64,
-) -> Option<f64> {
+    let lo = j.saturating_sub(window);
+    let hi = (j + window).min(s.len() - 2);
     let mut best: Option<f64> = None;
-    for i in range.0..=range.1 {
+    let mut offer = |r: f64| {
+        if best.is_none_or(|x: f64| (r - r_ref).abs() < (x - r_ref).abs()) {
+            best = Some(r);
+        }
+    };
+    for i in lo..=hi {
         let (a, b) = (s[i], s[i + 1]);
         let (w0, w1) = (a.0.min(b.0), a.0.max(b.0));
-        if w < w0 - slack || w > w1 + slack {
+        if w < w0 || w > w1 {
             continue;
         }
-        let end = |at: f64| if a.0 == at { a.1 } else { b.1 };
-        let r = if w < w0 {
-            end(w0)
-        } else if w > w1 {
-            end(w1)
-        } else if w1 - w0 <= 0.0 {
+        offer(if w1 - w0 <= 0.0 {
             if (a.1 - r_ref).abs() < (b.1 - r_ref).abs() {
                 a.1
             } else {
@@ -243,9 +221,19 @@ fn closest_at_speed(
             }
         } else {
             a.1 + (b.1 - a.1) * (w - a.0) / (b.0 - a.0)
+        });
+    }
+    if j >= 1 && j + 1 < s.len() {
+        let (p, c, n) = (s[j - 1].0, s[j].0, s[j + 1].0);
+        let beyond = if c > p && c > n {
+            w > c && w <= c + slack
+        } else if c < p && c < n {
+            w < c && w >= c - slack
+        } else {
+            false
         };
-        if best.is_none_or(|x| (r - r_ref).abs() < (x - r_ref).abs()) {
-            best = Some(r);
+        if beyond {
+            offer(s[j].1);
         }
     }
     best
@@ -257,13 +245,13 @@ fn closest_at_speed(
 /// sector (a fold tip beyond the surrogate's by more than the polar error
 /// at that angle).
 ///
-/// At each angle sample the surrogate's segments at that sample are tried
-/// first; where they do not reach the sample's speed, the surrogate's own
-/// point there if the speed lies within the polar error |Δρ| (two points
-/// on one ray |Δρ| apart differ by at most |Δρ| in speed: a turning point
-/// in ω, i.e. a fold tip or a zigzag of an envelope polyline, overshot by
-/// no more than that is the same feature); only then the segments up to
-/// 64 samples away (another branch), the one closest in amplitude.
+/// At each angle sample the candidates are the surrogate's segments up to
+/// 64 samples away that span the sample's speed and, where the
+/// surrogate's point at that angle sample is a turning point in ω that the
+/// speed overshoots by no more than the polar error |Δρ| there (two points
+/// on one ray |Δρ| apart differ by at most |Δρ| in speed: a fold tip or a
+/// zigzag of an envelope polyline), that point; the one closest in
+/// amplitude counts.
 pub fn amplitude_errors(l: &PaiLayout, rho_s: &[f64], rho: &[f64]) -> Vec<Option<(f64, f64)>> {
     let mut out = vec![None; l.len()];
     for p in &l.parts {
@@ -552,18 +540,11 @@ mod tests {
         let s: Vec<(f64, f64)> = (0..5).map(|i| (i as f64, 2.0 * i as f64)).collect();
         assert_eq!(r_at_speed(&s, 2, 2.5, 0.0, 4, 0.0), Some(5.0));
         assert_eq!(r_at_speed(&s, 2, 9.0, 0.0, 4, 0.0), None);
-        // A fold: the path goes back. Of the segments at the point, the
-        // candidate nearest r_ref wins; the segment at (1.5, 2.25) is not
-        // at point 1, and is taken from point 2.
+        // A fold: the path goes back; the candidate nearest r_ref wins.
         let f = vec![(0.0, 0.0), (2.0, 1.0), (1.0, 2.0), (3.0, 3.0)];
-        assert_eq!(r_at_speed(&f, 1, 1.5, 2.0, 3, 0.0), Some(1.5));
-        assert_eq!(r_at_speed(&f, 2, 1.5, 2.0, 3, 0.0), Some(2.25));
+        assert_eq!(r_at_speed(&f, 1, 1.5, 2.0, 3, 0.0), Some(2.25));
         assert_eq!(r_at_speed(&f, 1, 1.5, 1.4, 3, 0.0), Some(1.5));
         assert_eq!(r_at_speed(&f, 1, 1.5, 0.0, 3, 0.0), Some(0.75));
-        // The local branch wins over a farther one closer in r ...
-        assert_eq!(r_at_speed(&f, 0, 1.5, 2.0, 3, 0.0), Some(0.75));
-        // ... and where it does not reach the speed, the window's do.
-        assert_eq!(r_at_speed(&f, 0, 2.5, 3.0, 3, 0.0), Some(2.75));
         // A turning point in ω at (2, 1): a speed 0.01 beyond it is the
         // turning point's r within a slack of 0.02 (the polar error), and
         // has no point without it.
@@ -572,5 +553,19 @@ mod tests {
         assert_eq!(r_at_speed(&t, 1, 2.01, 1.0, 2, 0.005), None);
         // Inside a segment the slack changes nothing.
         assert_eq!(r_at_speed(&t, 1, 1.5, 0.0, 2, 0.02), Some(0.75));
+        // A zigzag (case 6's lower bound at r_h angle 7002): the segment
+        // that spans the speed lies far in r; the turning point within the
+        // slack is nearer and wins. Without the slack the far one is all.
+        let z = vec![(1.0, 280.1), (2.7, 280.0), (2.4, 277.6), (2.8, 276.4)];
+        assert_eq!(r_at_speed(&z, 2, 2.39, 277.6, 3, 0.02), Some(277.6));
+        let far = r_at_speed(&z, 2, 2.39, 277.6, 3, 0.0).unwrap();
+        assert!((far - (280.1 - 0.1 * 1.39 / 1.7)).abs() < 1e-9, "{far}");
+        // Not a turning point (the polyline runs on across a join): no
+        // slack candidate.
+        let m = vec![(0.0, 1.0), (1.0, 0.9), (2.0, 0.0)];
+        assert_eq!(
+            r_at_speed(&m, 1, 1.01, 0.9, 1, 0.02),
+            Some(0.9 - 0.9 * 0.01)
+        );
     }
 }
