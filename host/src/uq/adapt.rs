@@ -59,8 +59,8 @@ pub const MAX_ORDER: usize = 12;
 /// The smallest default budget of collocation sweeps ([`default_budget`]).
 /// A one-variable box whose response has a kink in γ (a peak that starts
 /// to rub inside the box) needs about five splits next to the kink: case 6
-/// (δ ± 10 %) verifies to 0.64 % with 40 sweeps (one split) and to 0.16 %
-/// with 110 (five), against the 21-sample ISM to 0.91 % and 0.17 %.
+/// (δ ± 10 %) verifies to 0.64 % with 40 sweeps (one split) and to 0.22 %
+/// with 110 (five); against the 21-sample ISM its largest error is 0.26 %.
 pub const MIN_BUDGET: usize = 120;
 
 /// The default budget of collocation sweeps over all rounds: four times
