@@ -308,7 +308,7 @@ def uq(
     percentage), Chebyshev surrogate of ``order`` (default 4 for ≤ 3
     variables, 3 for more), polar ``origins`` ("paper", "auto" or
     "w0,w1,…"). Adaptive rounds as the CLI's ``--tol`` (percent, default
-    0.1) and ``--budget`` (sweeps, default 4x the first round); ``tol=None``
+    0.1) and ``--budget`` (sweeps, default 4x the first round, at least 120); ``tol=None``
     runs one round. With ``out``, writes the CLI's files there."""
     run = _core.uq(rotor, tol=tol, budget=budget, **_spec(case, uncertain, order, seed, origins))
     res = UqResult(run)

@@ -62,7 +62,9 @@ def cli_ism_case2(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def cli_uq_case2(tmp_path_factory):
-    """`dualrub uq --case 2` output directory."""
+    """`dualrub uq --case 2 --budget 40` output directory (the budget the
+    default was before it became at least 120: the routes' equality does
+    not depend on it, and the run splits the box once)."""
     d = tmp_path_factory.mktemp("cli_uq2")
-    run_cli("uq", "--case", "2", "--out", d, "--no-plots")
+    run_cli("uq", "--case", "2", "--budget", "40", "--out", d, "--no-plots")
     return d

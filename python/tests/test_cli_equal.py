@@ -87,7 +87,7 @@ def test_campbell_equals_cli(tmp_path):
 
 
 def test_uq_case2_equals_cli(tmp_path, cli_uq_case2):
-    u = dualrub.uq(REF, case=2, out=tmp_path, plots=False)
+    u = dualrub.uq(REF, case=2, budget=40, out=tmp_path, plots=False)
     cli_csv = (cli_uq_case2 / "bounds.csv").read_text()
     assert u.bounds_csv == cli_csv
     assert (tmp_path / "bounds.csv").read_text() == cli_csv
@@ -99,8 +99,8 @@ def test_uq_case2_equals_cli(tmp_path, cli_uq_case2):
 
 
 def test_uq_uncertain_dict_equals_cli(tmp_path):
-    run_cli("uq", "--uncertain", "e2=10%", "--order", "3", "--out", tmp_path, "--no-plots")
-    u = dualrub.uq(REF, uncertain={"e2": "10%"}, order=3)
+    run_cli("uq", "--uncertain", "e2=10%", "--order", "3", "--budget", "32", "--out", tmp_path, "--no-plots")
+    u = dualrub.uq(REF, uncertain={"e2": "10%"}, order=3, budget=32)
     assert u.bounds_csv == (tmp_path / "bounds.csv").read_text()
 
 

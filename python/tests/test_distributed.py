@@ -44,7 +44,7 @@ def _once_each(path, total):
 
 
 def test_distributed_uq_case2_equals_cli(client, tmp_path, cli_uq_case2):
-    u = dd.uq(REF, case=2, client=client, out=tmp_path, plots=False)
+    u = dd.uq(REF, case=2, budget=40, client=client, out=tmp_path, plots=False)
     assert (tmp_path / "bounds.csv").read_text() == (cli_uq_case2 / "bounds.csv").read_text()
     assert strip(u.info) == strip(json.loads((cli_uq_case2 / "uq.json").read_text()))
 

@@ -18,7 +18,7 @@ def test_gil_released_during_computation():
     # While a UQ run (~1 s of Rust) runs in another thread, this thread
     # keeps executing Python bytecode: impossible if the call held the GIL.
     done = threading.Event()
-    t = threading.Thread(target=lambda: (dualrub.uq(dualrub.Rotor.reference(), case=2), done.set()))
+    t = threading.Thread(target=lambda: (dualrub.uq(dualrub.Rotor.reference(), case=2, budget=40), done.set()))
     count = 0
     t.start()
     time.sleep(0.05)
