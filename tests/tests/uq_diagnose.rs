@@ -240,3 +240,58 @@ fn diagnose_point() {
         eprintln!("  colloc {p:?}: rho_j {v:?}");
     }
 }
+
+/// Diagnostic (issue 13, the n = 3 cases): ρ_j of real sweeps along the
+/// three lines through the box corner `UQ_CORNER` (default case 9's
+/// [−1, −1, 1], where its η is largest), one variable moving at a time
+/// over 11 points, at the angle samples `UQ_JS` of rotor `UQ_ROTOR`, with
+/// each sweep's first rub band: a kink of ρ_j(γ) where contact starts
+/// shows as a jump of the slope between neighbouring points.
+#[test]
+#[ignore = "diagnostic: UQ_CASE=9 UQ_CORNER=-1,-1,1 UQ_ROTOR=0 UQ_JS=1165,2589 cargo test -p dualrub-tests --test suite -- --ignored --nocapture uq_diagnose::slice"]
+fn slice_through_a_corner() {
+    let env = |k: &str| std::env::var(k).ok();
+    let list = |v: String| -> Vec<f64> { v.split(',').map(|x| x.parse().unwrap()).collect() };
+    let n: u32 = env("UQ_CASE").map_or(9, |v| v.parse().unwrap());
+    let corner = env("UQ_CORNER").map_or(vec![-1.0, -1.0, 1.0], list);
+    let k: usize = env("UQ_ROTOR").map_or(0, |v| v.parse().unwrap());
+    let js: Vec<usize> = env("UQ_JS")
+        .map_or(vec![1165.0, 2589.0], list)
+        .into_iter()
+        .map(|j| j as usize)
+        .collect();
+    let space = IntervalModel::new(RotorParams::REFERENCE, uq::case(n).unwrap()).unwrap();
+    let s = UqSettings {
+        include_unstable: true,
+        budget: Some(0),
+        ..UqSettings::default()
+    };
+    let r = uq::run_uq(&space, &s, &|_, _| {}).unwrap();
+    for d in 0..corner.len() {
+        eprintln!("variable {d} moving from the corner {corner:?}:");
+        let pts: Vec<Vec<f64>> = (0..=10)
+            .map(|i| {
+                let mut g = corner.clone();
+                g[d] = -1.0 + 0.2 * i as f64;
+                g
+            })
+            .collect();
+        let smp =
+            uq::run_samples_assessed(&r.space, &r.nominal, &s.sweep, &pts, &|_| {}, false).unwrap();
+        for (g, sm) in pts.iter().zip(&smp) {
+            let rho: Vec<String> = js.iter().map(|&j| format!("{:.4}", sm.rho[k][j])).collect();
+            let band = sm
+                .rub_bands
+                .first()
+                .map(|b| format!("{:.2}..{:.2}", b.0, b.1));
+            eprintln!(
+                "  gamma_{d} = {:+.1}: rho_j {rho:?}; surrogate {:?}; {} rub bands, first {band:?}",
+                g[d],
+                js.iter()
+                    .map(|&j| format!("{:.4}", r.piecewise.eval(k, g)[j]))
+                    .collect::<Vec<_>>(),
+                sm.rub_bands.len()
+            );
+        }
+    }
+}
