@@ -244,7 +244,9 @@ fn ism_samples(r: &UqResult, m: usize) -> (Vec<Vec<f64>>, Vec<uq::SampleResult>)
     (grid, samples)
 }
 
-/// [`against_ism`] on ISM sweeps already computed.
+/// [`against_ism`] on ISM sweeps already computed. With `UQ_WHERE` set, it
+/// also prints where the bounds' amplitude error is largest, with the bound
+/// and ISM-envelope points around it.
 fn against_ism_samples(
     r: &UqResult,
     m: usize,
