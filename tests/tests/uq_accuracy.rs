@@ -244,6 +244,20 @@ fn ism_samples(r: &UqResult, m: usize) -> (Vec<Vec<f64>>, Vec<uq::SampleResult>)
     (grid, samples)
 }
 
+/// One line of an η report ([`ism::EtaReport`]): its rotor, the largest η
+/// of each bound with its angle sample, and the largest amount outside.
+pub(crate) fn eta_line(e: &ism::EtaReport) -> String {
+    format!(
+        "{}: eta lower {:.4} % (j {}), upper {:.4} % (j {}), outside {:.4} %",
+        e.rotor,
+        e.lower_max_percent,
+        e.lower_index,
+        e.upper_max_percent,
+        e.upper_index,
+        e.max_outside_percent
+    )
+}
+
 /// [`against_ism`] on ISM sweeps already computed. With `UQ_WHERE` set, it
 /// also prints where the bounds' amplitude error is largest, with the bound
 /// and ISM-envelope points around it.
@@ -720,13 +734,8 @@ fn case_2_stable_bounds_meet_the_papers_eta_against_the_stable_ism_21() {
     assert!(r.adaptivity.rounds.len() > 1, "{:?}", r.adaptivity);
     for e in ism::eta_reports(r, &c.ism) {
         eprintln!(
-            "case 2 over stable solutions {}: eta lower {:.4} % (j {}), upper {:.4} % (j {}), outside {:.4} %; boundary angles {}, their containment {:.4} %",
-            e.rotor,
-            e.lower_max_percent,
-            e.lower_index,
-            e.upper_max_percent,
-            e.upper_index,
-            e.max_outside_percent,
+            "case 2 over stable solutions {}; boundary angles {}, their containment {:.4} %",
+            eta_line(&e),
             e.boundary.angles,
             e.boundary.max_outside_percent
         );

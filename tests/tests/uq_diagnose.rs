@@ -107,13 +107,8 @@ fn diagnose_stable_eta_against_ism() {
     for (k, e) in eta.iter().enumerate() {
         let l = &r.nominal.layouts[k];
         eprintln!(
-            "{}: eta lower {:.4} % (j {}), upper {:.4} % (j {}), outside {:.4} %; mask {:?}",
-            e.rotor,
-            e.lower_max_percent,
-            e.lower_index,
-            e.upper_max_percent,
-            e.upper_index,
-            e.max_outside_percent,
+            "{}; mask {:?}",
+            crate::uq_accuracy::eta_line(e),
             r.stable
                 .as_ref()
                 .map(|m| (m.method, m.constrained[k], m.unstable[k]))

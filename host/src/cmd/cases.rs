@@ -43,13 +43,13 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
     // n + 1 computes: the staging (≈ 0.37 s a case, mostly the PNG plots)
     // is serial, and the sweeps leave a core idle between their batches.
     // The output set is still switched in only after every case succeeded.
+    let settings = &UqSettings::default();
     std::thread::scope(|sc| -> Result<(), HostError> {
         let (tx, rx) = std::sync::mpsc::channel::<(u32, crate::uq::UqResult)>();
         let top = &mut top;
         let (md, sections) = (&mut md, &mut sections);
         let stager = sc.spawn(move || -> Result<(), HostError> {
             for (n, res) in rx {
-                let settings = UqSettings::default();
                 top.set_prefix(&format!("case{n}"));
                 stage_uq(top, &res, Some(n), settings.seed, true)?;
                 top.set_prefix("");
@@ -81,7 +81,7 @@ pub fn run(args: &Args, out: &mut dyn Write) -> Result<(), HostError> {
         let computed = (|| -> Result<(), HostError> {
             for n in 1..=9u32 {
                 let space = IntervalModel::new(*model.params(), interval::case(n)?)?;
-                let res = run_surrogate(&space, &UqSettings::default())?;
+                let res = run_surrogate(&space, settings)?;
                 writeln!(
                     out,
                     "case {n}: {} ({:.2} s)",
